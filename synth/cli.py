@@ -1,0 +1,126 @@
+"""``synth``: list scenarios, render them.
+
+    synth list [DIR]
+    synth render SCENARIO.yaml -o OUT_DIR [--frames] [--preview] [--platform egl|osmesa] [--seed N]
+                 [--resolution WxH] [--duration S]
+
+Errors (a malformed scenario, an unusable output directory, no GL platform)
+print one message naming the file and the problem and exit with status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .camera import Camera, CameraError
+from .scenario import Scenario, ScenarioError, list_scenarios, load_scenario
+from .writers import OutputError
+
+__all__ = ["main", "apply_overrides"]
+
+DEFAULT_SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def _parse_resolution(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--resolution: expected WIDTHxHEIGHT such as 320x240, found {text!r}")
+    if w <= 0 or h <= 0 or w % 2 or h % 2:
+        raise argparse.ArgumentTypeError(f"--resolution: expected positive even sizes, found {text!r}")
+    return w, h
+
+
+def apply_overrides(scenario: Scenario, resolution: tuple[int, int] | None = None,
+                    duration_s: float | None = None) -> Scenario:
+    """A scenario at another resolution (K scaled with the image, pixel centres
+    kept: c' = (c + ½)·s − ½) and/or cut to a shorter duration."""
+    changes: dict = {}
+    resolved = dict(scenario.resolved)
+    if resolution is not None and resolution != (scenario.width, scenario.height):
+        w, h = resolution
+        sx, sy = w / scenario.width, h / scenario.height
+        K = np.array(scenario.camera.K, dtype=np.float64)
+        K[0, 0] *= sx
+        K[0, 1] *= sx
+        K[1, 1] *= sy
+        K[0, 2] = (K[0, 2] + 0.5) * sx - 0.5
+        K[1, 2] = (K[1, 2] + 0.5) * sy - 0.5
+        cam = scenario.camera
+        changes["camera"] = Camera(K=K, R=cam.R, t=cam.t, width=w, height=h, dist=cam.dist)
+        changes["width"], changes["height"] = w, h
+        resolved["resolution"] = [w, h]
+        cam_spec = dict(resolved.get("camera", {}))
+        for key in ("hfov_deg", "fx", "fy", "cx", "cy"):
+            cam_spec.pop(key, None)
+        cam_spec["K"] = K.tolist()
+        resolved["camera"] = cam_spec
+    if duration_s is not None:
+        if not duration_s > 0:
+            raise ScenarioError(scenario.source, "--duration", "a positive number of seconds", duration_s)
+        changes["duration_s"] = min(duration_s, scenario.duration_s)
+        resolved["duration_s"] = changes["duration_s"]
+    if not changes:
+        return scenario
+    return dataclasses.replace(scenario, resolved=resolved, **changes)
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    for path, name, description in list_scenarios(Path(args.directory)):
+        print(f"{name:<20} {path}  {description}")
+    return 0
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from .generate import RenderOptions, render_scenario
+
+    scenario = load_scenario(args.scenario, seed=args.seed)
+    scenario = apply_overrides(scenario, args.resolution, args.duration)
+    out = render_scenario(scenario, args.output, RenderOptions(
+        frames_png=args.frames, preview=args.preview, platform=args.platform, progress=not args.quiet))
+    print(f"wrote {out} ({scenario.n_frames} frames, {scenario.width}×{scenario.height})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="synth", description="Synthetic traffic scenes with exact 3-D ground truth")
+    sub = p.add_subparsers(dest="command", required=True)
+    pl = sub.add_parser("list", help="the scenarios shipped in scenarios/, one line each")
+    pl.add_argument("directory", nargs="?", default=str(DEFAULT_SCENARIO_DIR))
+    pl.set_defaults(func=_cmd_list)
+    pr = sub.add_parser("render", help="render a scenario into a run directory")
+    pr.add_argument("scenario", help="scenario YAML file")
+    pr.add_argument("-o", "--output", required=True, help="run directory to write (atomically)")
+    pr.add_argument("--frames", action="store_true", help="also write frames/NNNNNN.png")
+    pr.add_argument("--preview", action="store_true", help="also write preview.mp4 with the ground truth drawn")
+    pr.add_argument("--platform", choices=("egl", "osmesa"), default=None,
+                    help="OpenGL platform (default: EGL, falling back to OSMesa)")
+    pr.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    pr.add_argument("--resolution", type=_parse_resolution, default=None, help="override WIDTHxHEIGHT (K scales)")
+    pr.add_argument("--duration", type=float, default=None, help="render only the first S seconds")
+    pr.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    pr.set_defaults(func=_cmd_render)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ScenarioError, CameraError, OutputError) as exc:
+        print(f"synth: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("synth: interrupted; nothing was written", file=sys.stderr)
+        return 130
+    except RuntimeError as exc:  # e.g. no OpenGL platform: the message says what to install
+        print(f"synth: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,161 @@
+"""Render a scenario into a run directory: video, camera, exact ground truth.
+
+The frame loop: world state → render (pinhole, then lens distortion) → ground
+truth from the world and the label buffers → writers.  Everything is written
+into a hidden directory that is moved into place only when complete.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import cv2
+import numpy as np
+import yaml
+
+from . import __version__
+from .assets import Part, PartCode, occluder_parts, road_parts, vehicle_parts
+from .camera import Camera
+from .groundtruth import SceneObject, frame_ground_truth, project_static
+from .lens import render_camera_for
+from .scenario import Scenario
+from .vehicle import EDGES
+from .world import simulate
+from .writers import RUN_MARKER, AtomicRunDir, JsonlWriter, VideoWriter, kitti_rows, mot_rows, write_json, write_mask
+
+__all__ = ["RenderOptions", "render_scenario", "parts_triangles"]
+
+
+@dataclass(frozen=True)
+class RenderOptions:
+    """What to write besides the always-written outputs."""
+
+    frames_png: bool = False
+    preview: bool = False
+    platform: str | None = None
+    progress: bool = True
+    crf: int = 18
+
+
+def parts_triangles(parts: tuple[Part, ...], codes_excluded: frozenset[int] = frozenset()) -> np.ndarray:
+    """(M, 3, 3) triangles of the parts (their local frame)."""
+    tris = [p.mesh.vertices[p.mesh.faces] for p in parts if p.code not in codes_excluded]
+    return np.concatenate(tris, axis=0) if tris else np.zeros((0, 3, 3))
+
+
+def _draw_preview(rgb: np.ndarray, frame_gt: dict) -> np.ndarray:
+    """Ground-truth wireframes, ids and plates over the frame (BGR for OpenCV drawing)."""
+    img = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+    for v in frame_gt["vehicles"]:
+        uv = v["vertices_image"]
+        vis = v["vertex_visible"]
+        colour = {"normal": (60, 220, 60), "partial": (0, 200, 255), "total": (60, 60, 255)}[v["occlusion"]]
+        for a, b in EDGES:
+            if uv[a][0] is None or uv[b][0] is None:
+                continue
+            pa = (int(round(uv[a][0] * 16)), int(round(uv[a][1] * 16)))
+            pb = (int(round(uv[b][0] * 16)), int(round(uv[b][1] * 16)))
+            solid = vis[a] and vis[b]
+            cv2.line(img, pa, pb, colour if solid else (150, 150, 150), 1 if not solid else 2, cv2.LINE_AA, shift=4)
+        box = v["bbox_amodal"]
+        if box is not None:
+            label = f"{v['id']} {v['plate']} {v['occlusion']}"
+            cv2.putText(img, label, (int(box[0]), max(10, int(box[1]) - 3)), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
+                        colour, 1, cv2.LINE_AA)
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOptions = RenderOptions(),
+                    renderer_factory: Callable | None = None) -> Path:
+    """Render ``scenario`` into ``out_dir`` (atomically) and return the path.
+
+    Writes video.mp4, camera.json, ground_truth.jsonl, masks/NNNNNN.png,
+    gt/gt.txt (MOTChallenge), kitti/label_02/0000.txt, scenario.resolved.yaml,
+    run.json; optionally frames/NNNNNN.png and preview.mp4.
+    """
+    from .render import SceneRenderer  # the one GL backend, imported only when rendering
+
+    camera: Camera = scenario.camera
+    render_camera, remap = render_camera_for(camera)
+    static = road_parts(scenario.road)
+    occluders = [occluder_parts(o) for o in scenario.occluders]
+    static_all = tuple(static) + tuple(p for ps in occluders for p in ps)
+    static_objects = project_static(camera, [SceneObject(0, parts_triangles(ps)) for ps in occluders])
+
+    atomic = AtomicRunDir(out_dir)
+    factory = renderer_factory or SceneRenderer
+    t_start = time.perf_counter()
+    with atomic as tmp:
+        (tmp / "masks").mkdir()
+        (tmp / "gt").mkdir()
+        (tmp / "kitti" / "label_02").mkdir(parents=True)
+        if options.frames_png:
+            (tmp / "frames").mkdir()
+        write_json(tmp / "camera.json", camera.to_json_dict(fps=scenario.fps))
+        (tmp / "scenario.resolved.yaml").write_text(
+            yaml.safe_dump({**scenario.resolved, "synth_version": __version__}, sort_keys=False))
+
+        renderer = factory(render_camera, static_all, scenario.lighting, platform=options.platform)
+        try:
+            tris_local: dict[int, np.ndarray] = {}
+            for spec in scenario.vehicles:
+                parts = vehicle_parts(spec.shape, spec.color_rgb, spec.plate_text, spec.plate_style)
+                renderer.add_vehicle(spec.id, parts)
+                tris_local[spec.id] = parts_triangles(parts)
+            video = VideoWriter(tmp / "video.mp4", camera.width, camera.height, scenario.fps, crf=options.crf)
+            preview = VideoWriter(tmp / "preview.mp4", camera.width, camera.height, scenario.fps) \
+                if options.preview else None
+            gt_out = JsonlWriter(tmp / "ground_truth.jsonl")
+            mot, kitti = [], []
+            frames_iter = simulate(scenario)
+            if options.progress:
+                from tqdm import tqdm
+                frames_iter = tqdm(frames_iter, total=scenario.n_frames, desc=f"render {scenario.name}",
+                                   unit="frame", disable=None, leave=False)
+            for world in frames_iter:
+                poses = {v.id: v.pose.T_world_from_vehicle() for v in world.vehicles}
+                buf = renderer.render(poses)
+                color, vid, part = buf.color, buf.vehicle_id, buf.part
+                if remap is not None:
+                    color, vid, part = remap.color(color), remap.labels(vid), remap.labels(part)
+
+                def amodal(vehicle_id: int) -> np.ndarray:
+                    m = renderer.render_alone(vehicle_id)
+                    return remap.labels(m) if remap is not None else m
+
+                fgt = frame_ground_truth(world.frame, world.time_s, world.vehicles, tris_local, static_objects,
+                                         camera, vid, part, amodal).to_json_dict()
+                gt_out.write(fgt)
+                video.write(color)
+                write_mask(tmp / "masks" / f"{world.frame:06d}.png", vid)
+                if options.frames_png:
+                    cv2.imwrite(str(tmp / "frames" / f"{world.frame:06d}.png"), cv2.cvtColor(color, cv2.COLOR_RGB2BGR))
+                if preview is not None:
+                    preview.write(_draw_preview(color, fgt))
+                mot.extend(mot_rows(fgt))
+                kitti.extend(kitti_rows(fgt, camera.R, camera.t, camera.width, camera.height))
+            gt_out.close()
+            video.close()
+            if preview is not None:
+                preview.close()
+            platform = renderer.platform
+        finally:
+            renderer.close()
+        (tmp / "gt" / "gt.txt").write_text("".join(r + "\n" for r in mot))
+        (tmp / "kitti" / "label_02" / "0000.txt").write_text("".join(r + "\n" for r in kitti))
+        write_json(tmp / RUN_MARKER, {
+            "synth_version": __version__,
+            "scenario": scenario.name,
+            "source": scenario.source,
+            "seed": scenario.seed,
+            "frames": scenario.n_frames,
+            "fps": scenario.fps,
+            "width": camera.width,
+            "height": camera.height,
+            "platform": platform,
+            "wall_s": round(time.perf_counter() - t_start, 3),
+        })
+    return atomic.target

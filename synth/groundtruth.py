@@ -1,0 +1,321 @@
+"""Exact per-frame ground truth from the world state, the camera and the
+rendered label buffers.  Pure numpy: no GL (the renderer hands in buffers).
+
+Every field is computed from the scene geometry or counted from exact
+(non-antialiased) segmentation buffers; nothing is estimated.  docs/ground-truth.md
+defines each field, its frame and unit, and the occlusion rule.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from .camera import Camera
+from .raycast import segments_blocked
+from .vehicle import KERNELS, N_KERNELS, Pose, VehicleShape, face_normals_vehicle, plate_corners_vehicle, \
+    transform_points, vertices_vehicle
+
+__all__ = [
+    "OCCLUSION_STATES", "NORMAL_MIN_VISIBLE_FRACTION", "occlusion_state", "SceneObject",
+    "VehicleGT", "FrameGT", "frame_ground_truth", "polygon_area_px", "PART_PLATE_FRONT", "PART_PLATE_REAR",
+]
+
+OCCLUSION_STATES = ("normal", "partial", "total")
+#: A vehicle is "normal" when at least this fraction of its in-image silhouette is visible.
+NORMAL_MIN_VISIBLE_FRACTION = 0.9
+#: Part codes of the plates in the renderer's part buffer (synth.assets.PartCode).
+PART_PLATE_FRONT = 12
+PART_PLATE_REAR = 13
+#: Padding (px) of projected boxes when deciding what may overlap what.
+_BOX_PAD_PX = 2.0
+
+
+def occlusion_state(visible_px: int, amodal_px: int) -> str:
+    """The ground-truth occlusion rule.
+
+    total: no pixel visible; normal: visible_px / amodal_px ≥ 0.9; partial otherwise.
+    Both counts are of pixels inside the image, so leaving the frame is not occlusion.
+    """
+    if amodal_px <= 0:
+        raise ValueError("occlusion_state: the vehicle covers no pixel of the image")
+    if visible_px == 0:
+        return "total"
+    if visible_px >= NORMAL_MIN_VISIBLE_FRACTION * amodal_px:
+        return "normal"
+    return "partial"
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """Everything that can hide something: its world triangles and an owner key
+    (a vehicle id ≥ 1, or 0 for static occluders)."""
+
+    owner_id: int
+    triangles_world: np.ndarray  # (M, 3, 3) metres
+
+
+@dataclass(frozen=True)
+class VehicleGT:
+    id: int
+    vehicle_type: str
+    plate: str
+    shape: VehicleShape
+    pose: Pose
+    speed_mps: float
+    vertices_world: np.ndarray  # (16, 3) m
+    vertices_image: np.ndarray  # (16, 2) px, distortion applied; NaN behind the camera
+    vertex_depth_m: np.ndarray  # (16,) camera z
+    vertex_visible: np.ndarray  # (16,) bool
+    kernel_visible_fraction: np.ndarray  # (11,)
+    bbox_visible: tuple[float, float, float, float] | None
+    bbox_amodal: tuple[float, float, float, float] | None
+    visible_px: int
+    amodal_px: int
+    occlusion: str
+    occluded_by: tuple[int, ...]
+    plate_corners_image: Mapping[str, np.ndarray]  # "front"/"rear" → (4, 2) px
+    plate_visible_fraction: Mapping[str, float]
+
+    @property
+    def visible_fraction(self) -> float:
+        return self.visible_px / self.amodal_px
+
+    def to_json_dict(self) -> dict:
+        def pts(a: np.ndarray, nd: int) -> list:
+            return [[None if not np.isfinite(x) else round(float(x), nd) for x in row] for row in a]
+
+        return {
+            "id": self.id,
+            "type": self.vehicle_type,
+            "plate": self.plate,
+            "shape": {k: round(v, 6) for k, v in self.shape.as_dict().items()},
+            "pose": {k: round(v, 6) for k, v in self.pose.as_dict().items()},
+            "speed_mps": round(self.speed_mps, 6),
+            "vertices_world": pts(self.vertices_world, 6),
+            "vertices_image": pts(self.vertices_image, 4),
+            "vertex_visible": [bool(b) for b in self.vertex_visible],
+            "kernel_visible_fraction": [round(float(f), 6) for f in self.kernel_visible_fraction],
+            "bbox_visible": None if self.bbox_visible is None else list(self.bbox_visible),
+            "bbox_amodal": None if self.bbox_amodal is None else list(self.bbox_amodal),
+            "visible_px": self.visible_px,
+            "amodal_px": self.amodal_px,
+            "visible_fraction": round(self.visible_fraction, 6),
+            "occlusion": self.occlusion,
+            "occluded_by": list(self.occluded_by),
+            "plate_corners_image": {
+                side: {"corners": pts(self.plate_corners_image[side], 4),
+                       "visible_fraction": round(self.plate_visible_fraction[side], 6)}
+                for side in ("front", "rear")
+            },
+        }
+
+
+@dataclass(frozen=True)
+class FrameGT:
+    frame: int
+    time_s: float
+    vehicles: tuple[VehicleGT, ...]
+
+    def to_json_dict(self) -> dict:
+        return {"frame": self.frame, "time_s": round(self.time_s, 9),
+                "vehicles": [v.to_json_dict() for v in self.vehicles]}
+
+
+def polygon_area_px(camera: Camera, polygon_world: np.ndarray, samples_per_edge: int = 8) -> float:
+    """Area (px²) of a planar world polygon's image, distortion included.
+
+    The boundary is sampled densely (distortion bends straight edges), projected,
+    and the shoelace formula A = ½ |Σ (u_i v_{i+1} − u_{i+1} v_i)| applied.
+    """
+    P = np.asarray(polygon_world, dtype=np.float64)
+    if camera.has_distortion:
+        s = np.linspace(0.0, 1.0, samples_per_edge, endpoint=False)[None, :, None]
+        P = (P[:, None, :] + s * (np.roll(P, -1, axis=0) - P)[:, None, :]).reshape(-1, 3)
+    uv, z = camera.project(P)
+    if np.any(z <= 1e-6):
+        return 0.0
+    u, v = uv[:, 0], uv[:, 1]
+    return 0.5 * abs(float(np.dot(u, np.roll(v, -1)) - np.dot(np.roll(u, -1), v)))
+
+
+def _box_of(uv: np.ndarray) -> np.ndarray:
+    return np.array([uv[:, 0].min(), uv[:, 1].min(), uv[:, 0].max(), uv[:, 1].max()])
+
+
+def _boxes_overlap(a: np.ndarray, b: np.ndarray, pad: float = _BOX_PAD_PX) -> bool:
+    return not (a[2] + pad < b[0] or b[2] + pad < a[0] or a[3] + pad < b[1] or b[3] + pad < a[1])
+
+
+def _mask_box(mask: np.ndarray) -> tuple[float, float, float, float] | None:
+    """Box of a mask's pixels in OpenCV pixel coordinates: pixel i spans [i − ½, i + ½]."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    return (cols[0] - 0.5, rows[0] - 0.5, cols[-1] + 0.5, rows[-1] + 0.5)
+
+
+@dataclass
+class _Projected:
+    """One object's projection this frame, for culling."""
+
+    owner_id: int
+    triangles_world: np.ndarray
+    box_px: np.ndarray  # [u0, v0, u1, v1]; the whole plane when it reaches behind the camera
+    z_min_m: float
+    z_max_m: float
+
+
+def _project_object(camera: Camera, owner_id: int, triangles_world: np.ndarray) -> _Projected:
+    pts = triangles_world.reshape(-1, 3)
+    uv, z = camera.project(pts)
+    if np.any(z <= 1e-6):
+        box = np.array([-np.inf, -np.inf, np.inf, np.inf])
+    else:
+        box = _box_of(uv)
+    return _Projected(owner_id, triangles_world, box, float(z.min()), float(z.max()))
+
+
+def frame_ground_truth(
+    frame: int,
+    time_s: float,
+    vehicles: Sequence,  # synth.world.VehicleState
+    vehicle_triangles_local: Mapping[int, np.ndarray],
+    static_objects: Sequence[_Projected],
+    camera: Camera,
+    vehicle_id_px: np.ndarray,
+    part_px: np.ndarray,
+    amodal_mask: Callable[[int], np.ndarray],
+) -> FrameGT:
+    """Ground truth of one frame.
+
+    Parameters
+    ----------
+    vehicles : the vehicles present in the world (``VehicleState``: id, shape, pose …)
+    vehicle_triangles_local : id → (M, 3, 3) triangles of everything drawn for the
+        vehicle (body, wheels, plates), vehicle frame, metres
+    static_objects : :func:`project_static` of the static occluders (once per run)
+    camera : the output camera (distortion included)
+    vehicle_id_px : (H, W) uint16 rendered vehicle ids (0 = none), in the output image
+    part_px : (H, W) uint8 rendered part codes (kernel k+1, plates 12/13 …)
+    amodal_mask : id → (H, W) bool, that vehicle's silhouette rendered alone; called
+        only for vehicles that something may hide
+
+    Returns
+    -------
+    FrameGT with one entry per vehicle whose silhouette covers a pixel of the image.
+    """
+    H, W = camera.height, camera.width
+    C_world = camera.center_world
+    # Counts of (vehicle id, part) pixels: one bincount for the whole frame
+    n_parts = 32
+    key = vehicle_id_px.astype(np.int64) * n_parts + part_px.astype(np.int64)
+    counts_flat = np.bincount(key.ravel(), minlength=(int(vehicle_id_px.max()) + 1) * n_parts)
+    counts = counts_flat.reshape(-1, n_parts)
+
+    def count(vid: int, part: int | None = None) -> int:
+        if vid >= counts.shape[0]:
+            return 0
+        return int(counts[vid].sum() if part is None else counts[vid, part])
+
+    # Project every vehicle (all its drawn geometry) for culling.
+    projected: dict[int, _Projected] = {}
+    for v in vehicles:
+        T = v.pose.T_world_from_vehicle()
+        tri = vehicle_triangles_local[v.id]
+        tri_w = (tri.reshape(-1, 3) @ T[:3, :3].T + T[:3, 3]).reshape(tri.shape)
+        projected[v.id] = _project_object(camera, v.id, tri_w)
+    image_box = np.array([-0.5, -0.5, W - 0.5, H - 0.5])
+    others_all = list(projected.values()) + list(static_objects)
+
+    out: list[VehicleGT] = []
+    for v in vehicles:
+        me = projected[v.id]
+        if me.z_max_m <= 1e-6 or not _boxes_overlap(me.box_px, image_box, pad=0.0):
+            continue
+        # Potential occluders: another object whose box overlaps ours and reaches nearer
+        occluders = [o for o in others_all if o is not me and o.z_min_m < me.z_max_m
+                     and _boxes_overlap(o.box_px, me.box_px)]
+        visible_mask_full = None
+        visible_px = count(v.id)
+        if occluders or visible_px == 0:
+            amodal = amodal_mask(v.id)
+            amodal_px = int(np.count_nonzero(amodal))
+        else:
+            amodal = None
+            amodal_px = visible_px  # nothing can be in front: the amodal silhouette is the visible one
+        if amodal_px == 0:
+            continue
+        visible_mask_full = vehicle_id_px == v.id
+        occluded_by: tuple[int, ...] = ()
+        if amodal is not None and visible_px < amodal_px:
+            hidden = amodal & ~visible_mask_full
+            by_vehicle = np.unique(vehicle_id_px[hidden])
+            ids = {int(i) for i in by_vehicle if i != 0}
+            if np.any(vehicle_id_px[hidden] == 0):
+                ids.add(0)  # hidden by something static
+            occluded_by = tuple(sorted(ids))
+
+        shape = v.shape
+        T = v.pose.T_world_from_vehicle()
+        V_w = transform_points(T, vertices_vehicle(shape))
+        uv, z = camera.project(V_w)
+        in_image = (z > 1e-6) & (uv[:, 0] >= -0.5) & (uv[:, 0] < W - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] < H - 0.5)
+        in_image &= np.all(np.isfinite(uv), axis=1)
+        # Exact visibility: the segment camera → vertex must cross no triangle of this
+        # vehicle (self-occlusion) or of anything whose box holds the vertex and reaches nearer.
+        vertex_visible = np.zeros(16, dtype=bool)
+        idx = np.flatnonzero(in_image)
+        if idx.size:
+            blockers = [me.triangles_world]
+            for o in occluders:
+                if o.z_min_m < z[idx].max() and np.any(
+                        (uv[idx, 0] >= o.box_px[0] - _BOX_PAD_PX) & (uv[idx, 0] <= o.box_px[2] + _BOX_PAD_PX)
+                        & (uv[idx, 1] >= o.box_px[1] - _BOX_PAD_PX) & (uv[idx, 1] <= o.box_px[3] + _BOX_PAD_PX)):
+                    blockers.append(o.triangles_world)
+            tris = np.concatenate(blockers, axis=0)
+            vertex_visible[idx] = ~segments_blocked(C_world, V_w[idx], tris)
+
+        # Kernel visibility: visible pixels of face k / area of its image (0 if it faces away)
+        R_wv = T[:3, :3]
+        normals_w = face_normals_vehicle(shape) @ R_wv.T
+        kvf = np.zeros(N_KERNELS)
+        for k, face in enumerate(KERNELS):
+            P = V_w[list(face)]
+            if np.dot(normals_w[k], C_world - P.mean(axis=0)) <= 0:
+                continue
+            area = polygon_area_px(camera, P)
+            if area > 0:
+                kvf[k] = min(1.0, count(v.id, k + 1) / area)
+
+        plates_w = {s: transform_points(T, c) for s, c in plate_corners_vehicle(shape).items()}
+        plate_uv: dict[str, np.ndarray] = {}
+        plate_vf: dict[str, float] = {}
+        for side, code, sign in (("front", PART_PLATE_FRONT, 1.0), ("rear", PART_PLATE_REAR, -1.0)):
+            Pp = plates_w[side]
+            plate_uv[side] = camera.project(Pp)[0]
+            n_w = R_wv[:, 0] * sign
+            frac = 0.0
+            if np.dot(n_w, C_world - Pp.mean(axis=0)) > 0:
+                area = polygon_area_px(camera, Pp)
+                if area > 0:
+                    frac = min(1.0, count(v.id, code) / area)
+            plate_vf[side] = frac
+
+        out.append(VehicleGT(
+            id=v.id, vehicle_type=v.vehicle_type, plate=v.plate_text, shape=shape, pose=v.pose,
+            speed_mps=float(v.speed_mps), vertices_world=V_w, vertices_image=uv, vertex_depth_m=z,
+            vertex_visible=vertex_visible, kernel_visible_fraction=kvf,
+            bbox_visible=_mask_box(visible_mask_full) if visible_px else None,
+            bbox_amodal=_mask_box(amodal) if amodal is not None else _mask_box(visible_mask_full),
+            visible_px=visible_px, amodal_px=amodal_px, occlusion=occlusion_state(visible_px, amodal_px),
+            occluded_by=occluded_by, plate_corners_image=plate_uv, plate_visible_fraction=plate_vf,
+        ))
+    return FrameGT(frame=frame, time_s=time_s, vehicles=tuple(out))
+
+
+def project_static(camera: Camera, objects: Sequence[SceneObject]) -> list[_Projected]:
+    """Project the static occluders once per run, for :func:`frame_ground_truth`."""
+    return [_project_object(camera, o.owner_id, o.triangles_world) for o in objects]
