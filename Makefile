@@ -1,0 +1,43 @@
+# make demo   — set up a fresh machine, render the demo scenario, run and score the baseline tracker
+# make test   — set up if needed, run the whole test suite
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
+
+.PHONY: demo test bench system-deps venv clean
+
+system-deps:
+	@missing=""; for p in $(SYSTEM_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then echo "installing$$missing"; apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; \
+	  else echo "OpenGL platform packages missing:$$missing — run: sudo apt-get install$$missing"; fi; \
+	fi
+
+$(STAMP): pyproject.toml requirements.txt
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r requirements.txt
+	# pyrender 0.1.45 pins PyOpenGL==3.1.0 (breaks OSMesa and Python 3.12) and trackeval
+	# requires opencv-python (collides with opencv-python-headless): both without their pins.
+	$(PY) -m pip install -q --no-deps pyrender==0.1.45 trackeval==1.3.0
+	$(PY) -m pip install -q --no-deps -e .
+	touch $(STAMP)
+
+venv: system-deps $(STAMP)
+
+demo: venv
+	$(VENV)/bin/synth render scenarios/demo.yaml -o runs/demo --preview
+	$(VENV)/bin/tracker run runs/demo --method kalman2d -o runs/demo/tracks/kalman2d
+	$(VENV)/bin/tracker eval runs/demo runs/demo/tracks/kalman2d
+	@echo "outputs: runs/demo (video.mp4, preview.mp4, ground_truth.jsonl, masks/, gt/gt.txt), runs/demo/tracks/kalman2d (tracks.jsonl, metrics.json)"
+
+test: venv
+	$(PY) -m pytest -q
+
+bench: venv
+	$(PY) -m synth.bench
+
+clean:
+	rm -rf runs report .cache .pytest_cache
