@@ -1,0 +1,101 @@
+"""The 16-vertex model: layout, validity rules, faces, sampler, plate corners."""
+import numpy as np
+import pytest
+
+from synth.vehicle import (EDGES, KERNELS, BOTTOM_FACE, SHAPE_PARAMETERS, VEHICLE_TYPES, Pose, ShapeError,
+                           VehicleShape, face_normals_vehicle, plate_corners_vehicle, plate_corners_world, preset,
+                           sample_shape, vertices_vehicle, vertices_world, vertices_world_batch)
+
+
+@pytest.mark.parametrize("vehicle_type", VEHICLE_TYPES)
+def test_faces_planar_outward_and_closed(vehicle_type):
+    shape = preset(vehicle_type)
+    V = vertices_vehicle(shape)
+    normals = face_normals_vehicle(shape)
+    centre = V.mean(axis=0)
+    for k, face in enumerate(KERNELS):
+        P = V[list(face)]
+        assert np.abs((P - P[0]) @ normals[k]).max() < 1e-9, f"K{k + 1} not planar"
+        assert (P.mean(axis=0) - centre) @ normals[k] > 0, f"K{k + 1} normal points inward"
+    # closed surface: every directed edge of the faces (with the bottom) appears once, its reverse once
+    directed = [(f[i], f[(i + 1) % len(f)]) for f in KERNELS + (BOTTOM_FACE,) for i in range(len(f))]
+    assert len(set(directed)) == len(directed)
+    assert all((b, a) in set(directed) for a, b in directed)
+    # the 26 wireframe edges are exactly the undirected face edges
+    assert {tuple(sorted(e)) for e in directed} == {tuple(sorted(e)) for e in EDGES}
+    assert len(EDGES) == 26
+
+
+def test_vertex_layout_matches_the_table():
+    s = preset("sedan")
+    V = vertices_vehicle(s)
+    L, W1, W2, Ta = s.length, s.width, s.roof_width, s.clearance
+    np.testing.assert_allclose(V[0], [L / 2, W1 / 2, Ta])  # front bottom left
+    np.testing.assert_allclose(V[6], [-L / 2, -W1 / 2, Ta + s.rear_height])  # rear top right
+    np.testing.assert_allclose(V[9], [s.rear_window_x, W1 / 2, Ta + s.belt_height])
+    np.testing.assert_allclose(V[15], [s.roof_front_x, -W2 / 2, Ta + s.roof_height])
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("length", -1.0, "'length': expected > 0"),  # negative length
+    ("roof_width", 2.5, "'roof_width': expected ≤ width"),  # roof wider than body
+    ("roof_rear_x", 0.5, "'roof_rear_x': expected < roof_front_x"),  # roof rear ahead of roof front
+    ("windscreen_x", 3.0, "'windscreen_x': expected ≤ length/2"),  # windscreen beyond the front
+    ("front_height", 0.9, "'front_height': expected ≤ belt_height"),  # bonnet above the belt
+    ("belt_height", 1.3, "'belt_height': expected < roof_height"),  # belt above the roof
+    ("clearance", float("nan"), "expected a finite number"),  # not a number
+    ("width", "wide", "expected a number"),  # wrong type
+])
+def test_invalid_parameters_are_named(name, value, message):
+    with pytest.raises(ShapeError, match=message.replace("(", r"\(")) as err:
+        preset("sedan").replace(**{name: value})
+    assert name in str(err.value)
+
+
+def test_unknown_type_and_parameter():
+    with pytest.raises(ShapeError, match="vehicle type"):
+        preset("tank")
+    with pytest.raises(ShapeError, match="unknown parameter"):
+        preset("sedan").replace(wheelbase=2.0)
+
+
+def test_round_trips():
+    s = preset("suv")
+    assert VehicleShape.from_array(s.as_array()) == s
+    assert VehicleShape.from_dict(s.as_dict()) == s
+    assert tuple(s.as_dict()) == SHAPE_PARAMETERS
+
+
+@pytest.mark.parametrize("vehicle_type", VEHICLE_TYPES)
+def test_sampler_is_seeded_and_valid(vehicle_type):
+    a = [sample_shape(vehicle_type, np.random.default_rng(7)) for _ in range(2)]
+    assert a[0] == a[1]
+    rng = np.random.default_rng(1)
+    shapes = [sample_shape(vehicle_type, rng) for _ in range(50)]
+    lengths = np.array([s.length for s in shapes])
+    assert lengths.std() > 0.01 * preset(vehicle_type).length  # it really varies
+    assert abs(np.median(lengths) / preset(vehicle_type).length - 1) < 0.05
+
+
+def test_pose_transform_and_batch():
+    s = preset("sedan")
+    pose = Pose(3.0, -2.0, np.pi / 2)
+    Vw = vertices_world(s, pose)
+    # front (vertex 0, +x in the vehicle) points along world +y after a quarter turn
+    np.testing.assert_allclose(Vw[0, :2], [3.0 - s.width / 2, -2.0 + s.length / 2], atol=1e-12)
+    batch = vertices_world_batch(np.stack([s.as_array()] * 3), np.array([[3.0, -2.0, np.pi / 2]] * 3))
+    np.testing.assert_allclose(batch[1], Vw, atol=1e-12)
+
+
+def test_plate_corners_on_front_and_rear_faces():
+    s = preset("hatchback")
+    plates = plate_corners_vehicle(s)
+    assert np.allclose(plates["front"][:, 0], s.length / 2 + 0.005)
+    assert np.allclose(plates["rear"][:, 0], -s.length / 2 - 0.005)
+    for quad in plates.values():
+        assert np.isclose(quad[:, 1].mean(), 0.0)  # centred in y
+        assert quad[:, 2].min() > s.clearance and quad[:, 2].max() < s.clearance + min(s.front_height, s.rear_height)
+    # top-left of the front plate, seen facing it, is on the vehicle's right (−y)
+    assert plates["front"][0, 1] < 0 and plates["front"][0, 2] > plates["front"][3, 2]
+    w = plate_corners_world(s, Pose(0, 0, 0))
+    np.testing.assert_allclose(w["rear"], plates["rear"])
