@@ -1,0 +1,145 @@
+"""Ground truth from geometry and label buffers, without GL: the buffers here are
+rasterised with cv2 from the same model, so every expected value is analytic."""
+from types import SimpleNamespace
+
+import cv2
+import numpy as np
+import pytest
+
+from synth.camera import Camera
+from synth.groundtruth import (SceneObject, frame_ground_truth, occlusion_state, polygon_area_px, project_static)
+from synth.vehicle import KERNELS, Pose, face_normals_vehicle, preset, transform_points, vertices_vehicle
+
+W, H = 320, 240
+
+
+def _camera(dist=(0, 0, 0, 0, 0)):
+    # A surveillance view: 8 m up, beside and behind-left of the vehicle's path
+    return Camera.look_at([-12.0, 10.0, 8.0], [0.0, 0.0, 0.8], W, H, hfov_deg=50.0, dist=dist)
+
+
+def _body_triangles(shape):
+    V = vertices_vehicle(shape)
+    tris = []
+    for face in KERNELS + ((0, 3, 2, 1),):
+        for i in range(1, len(face) - 1):
+            tris.append(V[[face[0], face[i], face[i + 1]]])
+    return np.array(tris)
+
+
+def _rasterise(camera, vehicle, triangles_local):
+    """Painter's-algorithm label buffers of one vehicle (faces sorted far to near)."""
+    vid = np.zeros((H, W), np.uint16)
+    part = np.zeros((H, W), np.uint8)
+    T = vehicle.pose.T_world_from_vehicle()
+    V = transform_points(T, vertices_vehicle(vehicle.shape))
+    normals = face_normals_vehicle(vehicle.shape) @ T[:3, :3].T
+    C = camera.center_world
+    order = []
+    for k, face in enumerate(KERNELS):
+        P = V[list(face)]
+        if np.dot(normals[k], C - P.mean(0)) > 0:
+            order.append((np.linalg.norm(P.mean(0) - C), k, P))
+    for _, k, P in sorted(order, reverse=True):
+        uv, _ = camera.project(P)
+        poly = np.round(uv * 16).astype(np.int32)
+        mask = np.zeros((H, W), np.uint8)
+        cv2.fillPoly(mask, [poly], 1, lineType=cv2.LINE_8, shift=4)
+        vid[mask > 0] = vehicle.id
+        part[mask > 0] = k + 1
+    return vid, part
+
+
+def _vehicle(vid=1, pose=Pose(0.0, 0.0, 0.0)):
+    return SimpleNamespace(id=vid, vehicle_type="sedan", shape=preset("sedan"), pose=pose, speed_mps=10.0,
+                           plate_text="AB-1234", plate_style="eu")
+
+
+def test_occlusion_rule():
+    assert occlusion_state(0, 100) == "total"
+    assert occlusion_state(90, 100) == "normal"
+    assert occlusion_state(89, 100) == "partial"
+    with pytest.raises(ValueError):
+        occlusion_state(0, 0)
+
+
+def test_polygon_area_of_a_square_facing_the_camera():
+    cam = Camera.look_at([0, 0, 10], [0, 1e-9 + 1, 10], W, H, K=np.array([[100.0, 0, 159.5], [0, 100.0, 119.5], [0, 0, 1]]))
+    sq = np.array([[-1, 10, 11], [1, 10, 11], [1, 10, 9], [-1, 10, 9]], float)  # 2×2 m at 10 m
+    assert polygon_area_px(cam, sq) == pytest.approx((2 * 100 / 10) ** 2, rel=1e-6)
+
+
+def test_unoccluded_vehicle_self_occlusion_and_kernels():
+    cam = _camera()
+    v = _vehicle()
+    tris = {1: _body_triangles(v.shape)}
+    vid, part = _rasterise(cam, v, tris[1])
+    called = []
+    gt = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid, part, lambda i: called.append(i))
+    (g,) = gt.vehicles
+    assert not called  # nothing can hide it: no render-alone needed
+    assert g.occlusion == "normal" and g.visible_fraction == 1.0 and g.occluded_by == ()
+    # Seen from behind-left-above: the front-bottom-right vertex (3) is hidden by the body, the rear-left-top (5) seen
+    assert not g.vertex_visible[3] and g.vertex_visible[5] and g.vertex_visible[12]
+    # Faces turned away read 0; faces seen unhidden read ≈ 1
+    T = v.pose.T_world_from_vehicle()
+    normals = face_normals_vehicle(v.shape) @ T[:3, :3].T
+    V = transform_points(T, vertices_vehicle(v.shape))
+    for k, face in enumerate(KERNELS):
+        facing = np.dot(normals[k], cam.center_world - V[list(face)].mean(0)) > 0
+        if not facing:
+            assert g.kernel_visible_fraction[k] == 0.0
+    assert g.kernel_visible_fraction[3] > 0.9  # roof
+    assert g.kernel_visible_fraction[7] > 0.9  # left side
+    # bbox_visible is the mask's box in continuous pixel coordinates
+    ys, xs = np.nonzero(vid == 1)
+    assert g.bbox_visible == (xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5, ys.max() + 0.5)
+    assert g.bbox_amodal == g.bbox_visible
+    # The rear plate faces the camera, the front plate does not
+    assert g.plate_visible_fraction["front"] == 0.0
+
+
+def test_wall_in_front_hides_vertices_and_asks_for_the_amodal_mask():
+    cam = _camera()
+    v = _vehicle()
+    tris = {1: _body_triangles(v.shape)}
+    vid_full, part_full = _rasterise(cam, v, tris[1])
+    # A wall between camera and vehicle covering its left part: rows/cols in the image
+    wall = np.array([[[-4, 1, 0], [-4, 4, 0], [-4, 4, 2]], [[-4, 1, 0], [-4, 4, 2], [-4, 1, 2]]], float)
+    static = project_static(cam, [SceneObject(0, wall)])
+    uvw, _ = cam.project(wall.reshape(-1, 3))
+    wall_mask = np.zeros((H, W), np.uint8)
+    cv2.fillPoly(wall_mask, [np.round(cv2.convexHull(uvw.astype(np.float32))[:, 0]).astype(np.int32)], 1)
+    vid = np.where(wall_mask > 0, 0, vid_full).astype(np.uint16)
+    part = np.where(wall_mask > 0, 30, part_full).astype(np.uint8)
+    gt = frame_ground_truth(0, 0.0, [v], tris, static, cam, vid, part, lambda i: vid_full == i)
+    (g,) = gt.vehicles
+    assert g.amodal_px == int(np.count_nonzero(vid_full == 1))
+    assert 0 < g.visible_px < g.amodal_px and g.occluded_by == (0,)
+    # Without the wall: self-occlusion only
+    (g0,) = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid_full, part_full, lambda i: vid_full == i).vehicles
+    hull = cv2.convexHull(uvw.astype(np.float32))
+    hidden_by_wall = 0
+    for i in range(16):
+        inside = cv2.pointPolygonTest(hull, tuple(map(float, g.vertices_image[i])), True)
+        if inside > 1.0:  # its image lies inside the wall's, and the wall is nearer: hidden
+            assert not g.vertex_visible[i]
+            hidden_by_wall += g0.vertex_visible[i]
+        elif inside < -1.0:  # clear of the wall: as without it
+            assert g.vertex_visible[i] == g0.vertex_visible[i]
+    assert hidden_by_wall >= 1
+
+
+def test_totally_hidden_and_out_of_view():
+    cam = _camera()
+    v = _vehicle()
+    far = _vehicle(2, Pose(500.0, 500.0, 0.0))  # nowhere near the view
+    tris = {1: _body_triangles(v.shape), 2: _body_triangles(far.shape)}
+    vid_alone, _ = _rasterise(cam, v, tris[1])
+    empty = np.zeros((H, W), np.uint16)
+    gt = frame_ground_truth(3, 0.1, [v, far], tris, [], cam, empty, empty.astype(np.uint8), lambda i: vid_alone == i)
+    assert [g.id for g in gt.vehicles] == [1]
+    (g,) = gt.vehicles
+    assert g.occlusion == "total" and g.bbox_visible is None and g.bbox_amodal is not None
+    d = gt.to_json_dict()
+    assert d["frame"] == 3 and d["vehicles"][0]["visible_fraction"] == 0.0
