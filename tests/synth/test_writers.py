@@ -1,0 +1,77 @@
+"""Writers: atomic run directory, H.264 video, masks, MOTChallenge rows."""
+import cv2
+import numpy as np
+import pytest
+
+from synth.writers import AtomicRunDir, OutputError, VideoWriter, mot_rows, read_video_frames, write_mask
+
+
+def test_atomic_dir_leaves_nothing_on_failure(tmp_path):
+    target = tmp_path / "run"
+    with pytest.raises(RuntimeError):
+        with AtomicRunDir(target) as tmp:
+            (tmp / "half.txt").write_text("x")
+            raise RuntimeError("interrupted")
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_atomic_dir_replaces_a_finished_run_but_not_other_data(tmp_path):
+    target = tmp_path / "run"
+    with AtomicRunDir(target) as tmp:
+        (tmp / "run.json").write_text("{}")
+        (tmp / "a.txt").write_text("1")
+    with AtomicRunDir(target) as tmp:
+        (tmp / "run.json").write_text("{}")
+    assert sorted(p.name for p in target.iterdir()) == ["run.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    other = tmp_path / "precious"
+    other.mkdir()
+    (other / "thesis.tex").write_text("…")
+    with pytest.raises(OutputError, match="not a synth run"):
+        AtomicRunDir(other)
+
+
+def test_h264_video_reads_back_with_opencv(tmp_path):
+    path = tmp_path / "v.mp4"
+    w = VideoWriter(path, 64, 48, 30.0)
+    rng = np.random.default_rng(0)
+    frames = []
+    for k in range(5):
+        img = np.full((48, 64, 3), 40 * k, np.uint8)
+        img[10:30, 10 + 5 * k:30 + 5 * k] = (250, 20, 20)
+        frames.append(img)
+        w.write(img)
+    w.close()
+    cap = cv2.VideoCapture(str(path))
+    assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 5
+    fourcc = int(cap.get(cv2.CAP_PROP_FOURCC)).to_bytes(4, "little").decode()
+    assert fourcc.lower() in ("avc1", "h264")
+    back = read_video_frames(path)
+    assert len(back) == 5
+    for a, b in zip(frames, back):
+        assert np.abs(a.astype(int) - b.astype(int)).mean() < 4  # lossy but close
+
+
+def test_odd_size_refused(tmp_path):
+    with pytest.raises(OutputError, match="even frame size"):
+        VideoWriter(tmp_path / "v.mp4", 65, 48, 30.0)
+
+
+def test_mask_is_lossless_16_bit(tmp_path):
+    m = np.zeros((20, 30), np.uint16)
+    m[2:5, 3:9] = 1
+    m[10:12, 10:20] = 300  # above 8 bits
+    write_mask(tmp_path / "m.png", m)
+    back = cv2.imread(str(tmp_path / "m.png"), cv2.IMREAD_UNCHANGED)
+    assert back.dtype == np.uint16 and np.array_equal(back, m)
+
+
+def test_mot_rows_convention():
+    fgt = {"frame": 0, "vehicles": [
+        {"id": 4, "bbox_amodal": [9.5, 19.5, 29.5, 49.5], "occlusion": "partial", "visible_fraction": 0.5},
+        {"id": 5, "bbox_amodal": [0.5, 0.5, 2.5, 2.5], "occlusion": "total", "visible_fraction": 0.0},
+    ]}
+    rows = mot_rows(fgt)
+    # pixel columns 10..29 → 1-based left 11, width 20
+    assert rows[0] == "1,4,11.00,21.00,20.00,30.00,1,3,0.5000"
+    assert rows[1].split(",")[6] == "0"  # totally occluded: ignored by MOT evaluation
