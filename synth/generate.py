@@ -17,7 +17,7 @@ import numpy as np
 import yaml
 
 from . import __version__
-from .assets import Part, PartCode, occluder_parts, road_parts, vehicle_parts
+from .assets import Part, occluder_parts, road_parts, vehicle_parts
 from .camera import Camera
 from .groundtruth import SceneObject, frame_ground_truth, project_static
 from .lens import render_camera_for
@@ -26,7 +26,7 @@ from .vehicle import EDGES
 from .world import simulate
 from .writers import RUN_MARKER, AtomicRunDir, JsonlWriter, VideoWriter, kitti_rows, mot_rows, write_json, write_mask
 
-__all__ = ["RenderOptions", "render_scenario", "parts_triangles"]
+__all__ = ["RenderOptions", "ScenePipeline", "FrameOutput", "render_scenario", "parts_triangles"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,71 @@ def _draw_preview(rgb: np.ndarray, frame_gt: dict) -> np.ndarray:
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
+@dataclass(frozen=True)
+class FrameOutput:
+    """One processed frame: the image as the camera sees it, its instance ids and ground truth."""
+
+    color: np.ndarray  # (H, W, 3) uint8 RGB
+    vehicle_id: np.ndarray  # (H, W) uint16
+    ground_truth: dict  # FrameGT.to_json_dict()
+
+
+class ScenePipeline:
+    """Renders world states of one scenario and computes their ground truth.
+
+    Owns the (one per process) GL renderer: vehicles' meshes are uploaded once.
+    Use as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(self, scenario: Scenario, platform: str | None = None, renderer_factory: Callable | None = None):
+        from .render import SceneRenderer  # the one GL backend, imported only when rendering
+
+        self.camera: Camera = scenario.camera
+        render_camera, self._remap = render_camera_for(self.camera)
+        occluders = [occluder_parts(o) for o in scenario.occluders]
+        static_all = tuple(road_parts(scenario.road)) + tuple(p for ps in occluders for p in ps)
+        self._static_objects = project_static(self.camera, [SceneObject(0, parts_triangles(ps)) for ps in occluders])
+        factory = renderer_factory or SceneRenderer
+        self.renderer = factory(render_camera, static_all, scenario.lighting, platform=platform)
+        try:
+            self._tris_local: dict[int, np.ndarray] = {}
+            for spec in scenario.vehicles:
+                parts = vehicle_parts(spec.shape, spec.color_rgb, spec.plate_text, spec.plate_style)
+                self.renderer.add_vehicle(spec.id, parts)
+                self._tris_local[spec.id] = parts_triangles(parts)
+        except BaseException:
+            self.renderer.close()
+            raise
+
+    @property
+    def platform(self) -> str:
+        return self.renderer.platform
+
+    def _amodal(self, vehicle_id: int) -> np.ndarray:
+        m = self.renderer.render_alone(vehicle_id)
+        return self._remap.labels(m) if self._remap is not None else m
+
+    def frame(self, world) -> FrameOutput:
+        """Render one ``WorldState`` and compute its ground truth."""
+        poses = {v.id: v.pose.T_world_from_vehicle() for v in world.vehicles}
+        buf = self.renderer.render(poses)
+        color, vid, part = buf.color, buf.vehicle_id, buf.part
+        if self._remap is not None:
+            color, vid, part = self._remap.color(color), self._remap.labels(vid), self._remap.labels(part)
+        fgt = frame_ground_truth(world.frame, world.time_s, world.vehicles, self._tris_local, self._static_objects,
+                                 self.camera, vid, part, self._amodal)
+        return FrameOutput(color, vid, fgt.to_json_dict())
+
+    def close(self) -> None:
+        self.renderer.close()
+
+    def __enter__(self) -> "ScenePipeline":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOptions = RenderOptions(),
                     renderer_factory: Callable | None = None) -> Path:
     """Render ``scenario`` into ``out_dir`` (atomically) and return the path.
@@ -76,17 +141,8 @@ def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOpti
     gt/gt.txt (MOTChallenge), kitti/label_02/0000.txt, scenario.resolved.yaml,
     run.json; optionally frames/NNNNNN.png and preview.mp4.
     """
-    from .render import SceneRenderer  # the one GL backend, imported only when rendering
-
-    camera: Camera = scenario.camera
-    render_camera, remap = render_camera_for(camera)
-    static = road_parts(scenario.road)
-    occluders = [occluder_parts(o) for o in scenario.occluders]
-    static_all = tuple(static) + tuple(p for ps in occluders for p in ps)
-    static_objects = project_static(camera, [SceneObject(0, parts_triangles(ps)) for ps in occluders])
-
+    camera = scenario.camera
     atomic = AtomicRunDir(out_dir)
-    factory = renderer_factory or SceneRenderer
     t_start = time.perf_counter()
     with atomic as tmp:
         (tmp / "masks").mkdir()
@@ -97,14 +153,7 @@ def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOpti
         write_json(tmp / "camera.json", camera.to_json_dict(fps=scenario.fps))
         (tmp / "scenario.resolved.yaml").write_text(
             yaml.safe_dump({**scenario.resolved, "synth_version": __version__}, sort_keys=False))
-
-        renderer = factory(render_camera, static_all, scenario.lighting, platform=options.platform)
-        try:
-            tris_local: dict[int, np.ndarray] = {}
-            for spec in scenario.vehicles:
-                parts = vehicle_parts(spec.shape, spec.color_rgb, spec.plate_text, spec.plate_style)
-                renderer.add_vehicle(spec.id, parts)
-                tris_local[spec.id] = parts_triangles(parts)
+        with ScenePipeline(scenario, options.platform, renderer_factory) as pipeline:
             video = VideoWriter(tmp / "video.mp4", camera.width, camera.height, scenario.fps, crf=options.crf)
             preview = VideoWriter(tmp / "preview.mp4", camera.width, camera.height, scenario.fps) \
                 if options.preview else None
@@ -116,34 +165,23 @@ def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOpti
                 frames_iter = tqdm(frames_iter, total=scenario.n_frames, desc=f"render {scenario.name}",
                                    unit="frame", disable=None, leave=False)
             for world in frames_iter:
-                poses = {v.id: v.pose.T_world_from_vehicle() for v in world.vehicles}
-                buf = renderer.render(poses)
-                color, vid, part = buf.color, buf.vehicle_id, buf.part
-                if remap is not None:
-                    color, vid, part = remap.color(color), remap.labels(vid), remap.labels(part)
-
-                def amodal(vehicle_id: int) -> np.ndarray:
-                    m = renderer.render_alone(vehicle_id)
-                    return remap.labels(m) if remap is not None else m
-
-                fgt = frame_ground_truth(world.frame, world.time_s, world.vehicles, tris_local, static_objects,
-                                         camera, vid, part, amodal).to_json_dict()
+                out = pipeline.frame(world)
+                fgt = out.ground_truth
                 gt_out.write(fgt)
-                video.write(color)
-                write_mask(tmp / "masks" / f"{world.frame:06d}.png", vid)
+                video.write(out.color)
+                write_mask(tmp / "masks" / f"{world.frame:06d}.png", out.vehicle_id)
                 if options.frames_png:
-                    cv2.imwrite(str(tmp / "frames" / f"{world.frame:06d}.png"), cv2.cvtColor(color, cv2.COLOR_RGB2BGR))
+                    cv2.imwrite(str(tmp / "frames" / f"{world.frame:06d}.png"),
+                                cv2.cvtColor(out.color, cv2.COLOR_RGB2BGR))
                 if preview is not None:
-                    preview.write(_draw_preview(color, fgt))
+                    preview.write(_draw_preview(out.color, fgt))
                 mot.extend(mot_rows(fgt))
                 kitti.extend(kitti_rows(fgt, camera.R, camera.t, camera.width, camera.height))
             gt_out.close()
             video.close()
             if preview is not None:
                 preview.close()
-            platform = renderer.platform
-        finally:
-            renderer.close()
+            platform = pipeline.platform
         (tmp / "gt" / "gt.txt").write_text("".join(r + "\n" for r in mot))
         (tmp / "kitti" / "label_02" / "0000.txt").write_text("".join(r + "\n" for r in kitti))
         write_json(tmp / RUN_MARKER, {
