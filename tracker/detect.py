@@ -1,0 +1,178 @@
+"""Moving-vehicle detection: background subtraction → morphology sized from the
+camera geometry → connected blobs → :class:`Detections`.
+
+Blobs of touching vehicles merge; that is expected and left to the trackers
+(they see it as one detection overlapping several predicted tracks).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from synth.camera import Camera
+
+__all__ = ["DetectorParams", "Detections", "BlobDetector", "pixels_per_metre"]
+
+
+@dataclass(frozen=True)
+class DetectorParams:
+    """Background subtraction and blob parameters.
+
+    Attributes
+    ----------
+    method : ``"mog2"`` or ``"knn"`` (OpenCV background subtractors)
+    history : frames of history of the background model
+    var_threshold : MOG2 squared Mahalanobis threshold (KNN: squared distance)
+    detect_shadows : model shadows (marked 127 by OpenCV) and drop them from the mask
+    kernel_m : size (metres on the road) of the opening/closing element at each image band
+    close_factor : the closing element is this multiple of the opening element
+    n_bands : horizontal image bands, each with its own element size
+    min_area_m2 : smallest blob kept, in square metres of road at the blob's foot
+    warmup_frames : frames during which the model only learns (no detections)
+    """
+
+    method: str = "mog2"
+    history: int = 300
+    var_threshold: float = 25.0
+    detect_shadows: bool = True
+    kernel_m: float = 0.5
+    close_factor: float = 1.5
+    n_bands: int = 4
+    min_area_m2: float = 1.5
+    warmup_frames: int = 2
+
+    def __post_init__(self) -> None:
+        if self.method not in ("mog2", "knn"):
+            raise ValueError(f"detector 'method': expected 'mog2' or 'knn', found {self.method!r}")
+        for name in ("history", "n_bands"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"detector {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
+        for name in ("var_threshold", "kernel_m", "close_factor", "min_area_m2"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"detector {name!r}: expected > 0, found {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class Detections:
+    """The blobs of one frame, struct of arrays (N blobs).
+
+    Attributes
+    ----------
+    bbox_px : (N, 4) float64 ``x1, y1, x2, y2`` (x2, y2 exclusive: one past the last pixel)
+    foot_px : (N, 2) float64, bottom centre of the box: the ground-contact point in the image
+    ground_xy_m : (N, 2) float64 world metres of ``foot_px`` on the road plane (NaN above the horizon)
+    area_px : (N,) int64 foreground pixels of each blob
+    labels : (H, W) int32 label image: blob i has label i + 1, background 0
+    mask : (H, W) uint8 cleaned foreground mask (255 foreground)
+    """
+
+    bbox_px: np.ndarray
+    foot_px: np.ndarray
+    ground_xy_m: np.ndarray
+    area_px: np.ndarray
+    labels: np.ndarray
+    mask: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.bbox_px.shape[0])
+
+    def subset(self, keep: np.ndarray) -> "Detections":
+        """The detections at indices ``keep`` (labels renumbered to match)."""
+        keep = np.asarray(keep, dtype=np.int64)
+        lut = np.zeros(len(self) + 1, np.int32)
+        lut[keep + 1] = np.arange(1, keep.size + 1, dtype=np.int32)
+        return Detections(self.bbox_px[keep], self.foot_px[keep], self.ground_xy_m[keep], self.area_px[keep],
+                          lut[self.labels], self.mask)
+
+
+def pixels_per_metre(camera: Camera, v_px: np.ndarray, u_px: float | None = None) -> np.ndarray:
+    """Image scale of the road at image rows ``v_px``: pixels per metre of road
+    (mean of the world x and y directions) at column ``u_px`` (default: centre).
+    NaN for rows above the horizon.
+
+    g = ground_point(u, v);  s = ½ (‖π(g + ½ eₓ) − π(g − ½ eₓ)‖ + ‖π(g + ½ e_y) − π(g − ½ e_y)‖)
+    """
+    v = np.asarray(v_px, dtype=np.float64)
+    u = np.full_like(v, (camera.width - 1) / 2 if u_px is None else u_px)
+    g = camera.ground_point(np.stack([u, v], axis=-1))
+    scale = np.zeros_like(v)
+    for axis in (0, 1):
+        d = np.zeros(3)
+        d[axis] = 0.5
+        a, _ = camera.project(g + d)
+        b, _ = camera.project(g - d)
+        scale += 0.5 * np.linalg.norm(a - b, axis=-1)
+    return scale
+
+
+class BlobDetector:
+    """Background subtraction → cleaned mask → blobs.
+
+    Call once per frame, every frame, in order (the background model learns
+    from each).  The morphology works in ``params.n_bands`` horizontal bands;
+    in each the elements are ``kernel_m`` of road at the band's lowest row
+    (the nearest, largest scale), so the cleaning scales with the distance.
+    """
+
+    def __init__(self, camera: Camera, params: DetectorParams = DetectorParams()):
+        self.camera, self.params = camera, params
+        if params.method == "mog2":
+            self._bg = cv2.createBackgroundSubtractorMOG2(params.history, params.var_threshold, params.detect_shadows)
+        else:
+            self._bg = cv2.createBackgroundSubtractorKNN(params.history, params.var_threshold, params.detect_shadows)
+        H = camera.height
+        edges = np.linspace(0, H, params.n_bands + 1).round().astype(int)
+        ppm = pixels_per_metre(camera, np.arange(H, dtype=float))
+        finite = np.isfinite(ppm) & (ppm > 0)
+        ppm_min = float(ppm[finite].min()) if finite.any() else 1.0
+        self._ppm_row = np.where(finite, ppm, ppm_min)  # above the horizon: the farthest scale
+        self._bands = []
+        for a, b in zip(edges[:-1], edges[1:]):
+            s = float(self._ppm_row[b - 1])
+            k_open = int(np.clip(round(params.kernel_m * s), 1, 41))
+            k_close = int(np.clip(round(params.kernel_m * params.close_factor * s), 1, 61))
+            self._bands.append((a, b, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_open, k_open)),
+                                cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_close, k_close)), max(k_open, k_close)))
+        self._n_seen = 0
+
+    @property
+    def element_sizes_px(self) -> list[tuple[int, int]]:
+        """(opening, closing) element sizes of each band, top to bottom."""
+        return [(o.shape[0], c.shape[0]) for _, _, o, c, _ in self._bands]
+
+    def foreground(self, frame_bgr: np.ndarray) -> np.ndarray:
+        """Update the background model with the frame; return the cleaned mask (uint8, 255 = moving)."""
+        raw = self._bg.apply(frame_bgr)
+        # shadows are 127 in OpenCV's masks: keep only the confident foreground (255)
+        fg = np.where(raw > 200, np.uint8(255), np.uint8(0))
+        out = np.zeros_like(fg)
+        H = fg.shape[0]
+        for a, b, k_open, k_close, pad in self._bands:
+            a0, b0 = max(0, a - pad), min(H, b + pad)
+            band = cv2.morphologyEx(fg[a0:b0], cv2.MORPH_OPEN, k_open)
+            band = cv2.morphologyEx(band, cv2.MORPH_CLOSE, k_close)
+            out[a:b] = band[a - a0:b - a0]
+        return out
+
+    def __call__(self, frame_bgr: np.ndarray) -> Detections:
+        """Detect the moving blobs of this frame."""
+        mask = self.foreground(frame_bgr)
+        self._n_seen += 1
+        if self._n_seen <= self.params.warmup_frames:
+            mask[:] = 0
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_32S)
+        stats = stats[1:]
+        x, y, w, h, area = (stats[:, i].astype(np.int64) for i in range(5))
+        bbox = np.stack([x, y, x + w, y + h], axis=1).astype(np.float64)
+        foot = np.stack([x + (w - 1) / 2.0, y + h - 1.0], axis=1).astype(np.float64)
+        # area threshold: min_area_m2 · (pixels per metre at the foot's row)²
+        ppm = self._ppm_row[np.clip(foot[:, 1].astype(int), 0, mask.shape[0] - 1)] if n > 1 else np.zeros(0)
+        keep = np.nonzero(area >= self.params.min_area_m2 * ppm ** 2)[0]
+        ground = self.camera.ground_point(foot)[:, :2] if n > 1 else np.zeros((0, 2))
+        lut = np.zeros(n, np.int32)
+        lut[keep + 1] = np.arange(1, keep.size + 1, dtype=np.int32)
+        labels = lut[labels]
+        mask = np.where(labels > 0, mask, np.uint8(0))
+        return Detections(bbox[keep], foot[keep], ground[keep], area[keep], labels, mask)

@@ -1,0 +1,213 @@
+"""Input and output of the tracker: the :class:`Sequence` a method reads (video +
+camera) and the tracks files it writes (docs/tracks-format.md).
+
+This is the only tracker module that touches codecs (OpenCV's FFmpeg reader).
+Every user-facing failure raises :class:`InputError` naming the file and the
+problem; outputs are written into a temporary sibling directory that is renamed
+into place only when complete (:func:`atomic_output_dir`).
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator, Sequence as SequenceT
+
+import cv2
+import numpy as np
+
+from synth.camera import Camera, CameraError
+
+from .track import Track, TrackFormatError
+
+__all__ = [
+    "InputError", "Sequence", "TrackFrame", "atomic_output_dir", "write_tracks", "read_tracks",
+    "VIDEO_NAME", "CAMERA_NAME", "TRACKS_JSONL", "TRACKS_MOT", "RUN_JSON",
+]
+
+VIDEO_NAME = "video.mp4"
+CAMERA_NAME = "camera.json"
+TRACKS_JSONL = "tracks.jsonl"
+TRACKS_MOT = "tracks.txt"
+RUN_JSON = "run.json"
+
+#: A sequence needs at least this many frames (background subtraction and any
+#: motion model need a previous frame).
+MIN_FRAMES = 2
+
+
+class InputError(ValueError):
+    """A user's input (run directory, video, camera, tracks file) is unusable.
+    ``str(err)`` names the file and what is wrong with it."""
+
+
+# --------------------------------------------------------------------------- input
+class Sequence:
+    """The frames and the calibrated camera of one run directory.
+
+    Needs only ``video.mp4`` and ``camera.json`` in ``run_dir``.  Iterating
+    yields ``(k, frame_bgr)`` with ``k`` the 0-based frame index (= the ground
+    truth's frame) and ``frame_bgr`` a ``(height, width, 3) uint8`` image.
+
+    Raises :class:`InputError` when a file is missing or unreadable, the camera
+    is malformed, the video's size differs from the camera's, or the video has
+    fewer than two frames.
+    """
+
+    def __init__(self, run_dir: str | os.PathLike[str]):
+        self.run_dir = Path(run_dir)
+        if not self.run_dir.is_dir():
+            raise InputError(f"{self.run_dir}: not a directory (expected a run directory holding "
+                             f"{VIDEO_NAME} and {CAMERA_NAME})")
+        self.video_path = self.run_dir / VIDEO_NAME
+        self.camera_path = self.run_dir / CAMERA_NAME
+        self.camera, self._camera_fps = _load_camera(self.camera_path)
+        if not self.video_path.is_file():
+            raise InputError(f"{self.video_path}: file not found")
+        cap = cv2.VideoCapture(str(self.video_path))
+        try:
+            if not cap.isOpened():
+                raise InputError(f"{self.video_path}: not a readable video")
+            n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+            w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
+            video_fps = float(cap.get(cv2.CAP_PROP_FPS))
+            ok, _ = cap.read()
+            if not ok:
+                raise InputError(f"{self.video_path}: no decodable frame (empty or corrupt video)")
+        finally:
+            cap.release()
+        if (w, h) != (self.camera.width, self.camera.height):
+            raise InputError(f"{self.video_path}: frames are {w}×{h} but {self.camera_path.name} says "
+                             f"{self.camera.width}×{self.camera.height}")
+        if n < MIN_FRAMES:
+            raise InputError(f"{self.video_path}: {n} frame(s); a sequence needs at least {MIN_FRAMES}")
+        self.n_frames = n
+        self.fps = self._camera_fps if self._camera_fps else (video_fps if video_fps > 0 else 25.0)
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) in pixels."""
+        return self.camera.width, self.camera.height
+
+    def __len__(self) -> int:
+        return self.n_frames
+
+    def __iter__(self) -> Iterator[tuple[int, np.ndarray]]:
+        cap = cv2.VideoCapture(str(self.video_path))
+        if not cap.isOpened():
+            raise InputError(f"{self.video_path}: not a readable video")
+        try:
+            for k in range(self.n_frames):
+                ok, frame = cap.read()
+                if not ok:
+                    raise InputError(f"{self.video_path}: frame {k} of {self.n_frames} cannot be decoded "
+                                     "(truncated or corrupt video)")
+                yield k, frame
+        finally:
+            cap.release()
+
+
+def _load_camera(path: Path) -> tuple[Camera, float | None]:
+    try:
+        camera = Camera.load(path)
+    except CameraError as exc:
+        msg = str(exc)
+        raise InputError(msg if str(path) in msg else f"{path}: {msg}") from None
+    fps = json.loads(path.read_text()).get("fps")
+    if fps is not None:
+        if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not fps > 0:
+            raise InputError(f"{path}: 'fps': expected a positive number, found {fps!r}")
+        fps = float(fps)
+    return camera, fps
+
+
+# -------------------------------------------------------------------------- output
+@contextlib.contextmanager
+def atomic_output_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a fresh temporary directory beside ``path``; on success it replaces
+    ``path`` (an existing directory there is removed), on error it is deleted and
+    ``path`` is left as it was."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old = None
+    if target.exists():
+        old = target.parent / f".{target.name}.old-{os.getpid()}"
+        os.rename(target, old)
+    os.rename(tmp, target)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+@dataclass(frozen=True)
+class TrackFrame:
+    """The tracks of one frame: ``frame`` is the 0-based video frame."""
+
+    frame: int
+    tracks: tuple[Track, ...]
+
+
+def write_tracks(out_dir: Path, frames: SequenceT[TrackFrame], run_info: dict[str, Any]) -> None:
+    """Write ``tracks.jsonl``, ``tracks.txt`` (MOTChallenge) and ``run.json`` into
+    ``out_dir`` (use inside :func:`atomic_output_dir`)."""
+    out_dir = Path(out_dir)
+    with open(out_dir / TRACKS_JSONL, "w") as fj, open(out_dir / TRACKS_MOT, "w") as fm:
+        for tf in frames:
+            fj.write(json.dumps({"frame": tf.frame, "tracks": [t.to_json_dict() for t in tf.tracks]},
+                                separators=(",", ":")) + "\n")
+            for t in tf.tracks:
+                x1, y1, x2, y2 = t.bbox
+                # MOTChallenge: frame (1-based), id, left, top, width, height, conf, x, y, z
+                fm.write(f"{tf.frame + 1},{t.id},{x1:.2f},{y1:.2f},{x2 - x1:.2f},{y2 - y1:.2f},"
+                         f"{t.score:.4f},-1,-1,-1\n")
+    (out_dir / RUN_JSON).write_text(json.dumps(run_info, indent=2) + "\n")
+
+
+def read_tracks(path: str | os.PathLike[str]) -> list[TrackFrame]:
+    """Read a ``tracks.jsonl`` (or the directory holding one).
+
+    Frames must be consecutive from 0 and ids unique within a frame; any
+    violation raises :class:`InputError` naming the file and line.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / TRACKS_JSONL
+    if not path.is_file():
+        raise InputError(f"{path}: file not found")
+    frames: list[TrackFrame] = []
+    with open(path) as fh:
+        for lineno, line in enumerate(fh, 1):
+            if not line.strip():
+                continue
+            where = f"{path}:{lineno}"
+            try:
+                obj = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise InputError(f"{where}: not valid JSON ({exc.msg})") from None
+            if not isinstance(obj, dict) or "frame" not in obj or "tracks" not in obj:
+                raise InputError(f"{where}: expected an object with 'frame' and 'tracks'")
+            k = obj["frame"]
+            if isinstance(k, bool) or not isinstance(k, int) or k != len(frames):
+                raise InputError(f"{where}: 'frame': expected {len(frames)} (frames consecutive from 0), found {k!r}")
+            if not isinstance(obj["tracks"], list):
+                raise InputError(f"{where}: 'tracks': expected a list")
+            try:
+                tracks = tuple(Track.from_json_dict(t) for t in obj["tracks"])
+            except TrackFormatError as exc:
+                raise InputError(f"{where}: {exc}") from None
+            ids = [t.id for t in tracks]
+            if len(set(ids)) != len(ids):
+                raise InputError(f"{where}: a track id occurs twice in frame {k}: {sorted(ids)}")
+            frames.append(TrackFrame(k, tracks))
+    if not frames:
+        raise InputError(f"{path}: no frames")
+    return frames

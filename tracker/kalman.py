@@ -1,0 +1,138 @@
+"""Ground-plane constant-velocity Kalman model on filterpy.
+
+State (world metres, metres per second)::
+
+    x = [x, y, vx, vy]ᵀ
+
+Measurement: the ground-contact point of a blob, back-projected through the
+calibrated camera onto the road (Camera.ground_point), z = [x, y]ᵀ.  Its noise
+is a pixel noise carried through the back-projection's Jacobian, so a far
+vehicle (many metres per pixel) is trusted less than a near one.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+from synth.camera import Camera
+
+__all__ = [
+    "MotionParams", "transition_matrix", "process_noise", "measurement_matrix", "measurement_noise",
+    "ground_jacobian", "make_filter", "mahalanobis_sq",
+]
+
+
+@dataclass(frozen=True)
+class MotionParams:
+    """Noise levels of the constant-velocity model.
+
+    Attributes
+    ----------
+    accel_std_mps2 : σ_a, white acceleration noise (m/s²)
+    pixel_std_px : σ_px, noise of the measured ground-contact pixel (px, each axis)
+    min_measurement_std_m : floor on the ground noise (metres) for near vehicles
+    init_speed_std_mps : prior σ of each velocity component at birth (m/s)
+    """
+
+    accel_std_mps2: float = 3.0
+    pixel_std_px: float = 2.0
+    min_measurement_std_m: float = 0.15
+    init_speed_std_mps: float = 10.0
+
+    def __post_init__(self) -> None:
+        for name in ("accel_std_mps2", "pixel_std_px", "min_measurement_std_m", "init_speed_std_mps"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"motion {name!r}: expected > 0, found {getattr(self, name)!r}")
+
+
+def transition_matrix(dt: float) -> np.ndarray:
+    """F (4×4): constant velocity over dt seconds.
+
+    x_{k+1} = x_k + dt·vx_k;  y_{k+1} = y_k + dt·vy_k;  v_{k+1} = v_k
+    F = [[I, dt·I], [0, I]]
+    """
+    F = np.eye(4)
+    F[0, 2] = F[1, 3] = dt
+    return F
+
+
+def process_noise(dt: float, accel_std_mps2: float) -> np.ndarray:
+    """Q (4×4): discrete white-noise acceleration, independent in x and y.
+
+    w ~ N(0, σ_a² I₂) acts through G = [[dt²/2 · I], [dt · I]];  Q = σ_a² G Gᵀ
+    (Bar-Shalom, "discretised white noise acceleration" in its piecewise-constant form)
+    """
+    G = np.vstack([0.5 * dt * dt * np.eye(2), dt * np.eye(2)])
+    return accel_std_mps2 ** 2 * (G @ G.T)
+
+
+def measurement_matrix() -> np.ndarray:
+    """H (2×4): the position is observed.  z = H x = [x, y]ᵀ"""
+    return np.hstack([np.eye(2), np.zeros((2, 2))])
+
+
+def ground_jacobian(camera: Camera, uv_px: np.ndarray, h_px: float = 0.5) -> np.ndarray:
+    """J = ∂(x, y)_ground / ∂(u, v) at each pixel, (N, 2, 2), by central differences."""
+    uv = np.atleast_2d(np.asarray(uv_px, dtype=np.float64))
+    J = np.empty((uv.shape[0], 2, 2))
+    for j in range(2):
+        d = np.zeros(2)
+        d[j] = h_px
+        # ∂g/∂u_j ≈ (g(uv + h e_j) − g(uv − h e_j)) / 2h
+        J[:, :, j] = (camera.ground_point(uv + d)[:, :2] - camera.ground_point(uv - d)[:, :2]) / (2 * h_px)
+    return J
+
+
+def measurement_noise(camera: Camera, uv_px: np.ndarray, params: MotionParams = MotionParams()) -> np.ndarray:
+    """R (N, 2, 2) of ground-contact measurements at pixels ``uv_px`` (N, 2).
+
+    R = σ_px² J Jᵀ + σ_min² I   (first-order propagation of the pixel noise)
+    """
+    J = ground_jacobian(camera, uv_px)
+    R = params.pixel_std_px ** 2 * np.einsum("nij,nkj->nik", J, J)
+    R += params.min_measurement_std_m ** 2 * np.eye(2)
+    # above the horizon the Jacobian is NaN: make such a measurement useless, not fatal
+    bad = ~np.all(np.isfinite(R), axis=(1, 2))
+    R[bad] = 1e6 * np.eye(2)
+    return R
+
+
+def make_filter(xy_m: np.ndarray, R: np.ndarray, dt: float, params: MotionParams = MotionParams()) -> KalmanFilter:
+    """A filterpy KalmanFilter started at the ground point ``xy_m`` (2,) with zero velocity.
+
+    x₀ = [x, y, 0, 0]ᵀ;  P₀ = blockdiag(R, σ_v² I)
+    """
+    kf = KalmanFilter(dim_x=4, dim_z=2)
+    kf.F = transition_matrix(dt)
+    kf.Q = process_noise(dt, params.accel_std_mps2)
+    kf.H = measurement_matrix()
+    kf.R = np.array(R, dtype=float)
+    kf.x = np.array([xy_m[0], xy_m[1], 0.0, 0.0], dtype=float).reshape(4, 1)
+    P = np.zeros((4, 4))
+    P[:2, :2] = R
+    P[2:, 2:] = params.init_speed_std_mps ** 2 * np.eye(2)
+    kf.P = P
+    return kf
+
+
+def mahalanobis_sq(x_pred: np.ndarray, P_pred: np.ndarray, z: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Squared Mahalanobis distances of measurements to predicted tracks.
+
+    Parameters
+    ----------
+    x_pred : (T, 4) predicted states;  P_pred : (T, 4, 4) their covariances
+    z : (D, 2) measured ground points;  R : (D, 2, 2) their noise
+
+    Returns
+    -------
+    (T, D): d² = yᵀ S⁻¹ y with y = z − H x, S = H P Hᵀ + R
+    """
+    T, D = x_pred.shape[0], z.shape[0]
+    if T == 0 or D == 0:
+        return np.zeros((T, D))
+    y = z[None, :, :] - x_pred[:, None, :2]  # y = z − H x
+    S = P_pred[:, None, :2, :2] + R[None, :, :, :]  # S = H P Hᵀ + R
+    sol = np.linalg.solve(S, y[..., None])[..., 0]
+    return np.einsum("tdi,tdi->td", y, sol)

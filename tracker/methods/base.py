@@ -1,0 +1,126 @@
+"""The interface every tracking method implements, and parameter parsing.
+
+A method is constructed once per sequence from the calibrated camera, the
+frame rate and a frozen ``Params`` dataclass, and is then fed every frame in
+order through :meth:`Method.update`.  3-D methods (kcmk3d, pf3d, plates,
+features) plug in behind the same interface: :class:`~tracker.track.Track`
+carries pose, shape, vertices and an occlusion class.
+"""
+from __future__ import annotations
+
+import abc
+import dataclasses
+import typing
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+from synth.camera import Camera
+
+from ..track import Track
+
+__all__ = ["Method", "ParamError", "parse_params", "params_as_dict"]
+
+
+class ParamError(ValueError):
+    """A method parameter is unknown or has a bad value; the message names it."""
+
+
+class Method(abc.ABC):
+    """Base class of the tracking methods.
+
+    Subclasses set the class attributes ``name`` (the registry key),
+    ``summary`` (one line for ``tracker methods``), ``outputs_3d`` and
+    ``Params`` (a frozen dataclass whose defaults are the method's defaults).
+    """
+
+    name: ClassVar[str]
+    summary: ClassVar[str]
+    Params: ClassVar[type]
+    outputs_3d: ClassVar[bool] = False
+    outputs_occlusion: ClassVar[bool] = False
+
+    def __init__(self, camera: Camera, fps: float, params: Any = None):
+        if not (isinstance(fps, (int, float)) and fps > 0):
+            raise ParamError(f"{self.name}: 'fps': expected a positive frame rate, found {fps!r}")
+        if params is None:
+            params = self.Params()
+        if not isinstance(params, self.Params):
+            raise ParamError(f"{self.name}: 'params': expected {self.Params.__name__}, found {type(params).__name__}")
+        self.camera, self.fps, self.params = camera, float(fps), params
+        self.dt = 1.0 / self.fps
+
+    @abc.abstractmethod
+    def update(self, frame_bgr: np.ndarray) -> list[Track]:
+        """Advance the tracker by one frame.
+
+        Contract: call once for every frame of the video, in order, starting at
+        frame 0, even when nothing moves (the background model and the motion
+        model advance with each call); ``frame_bgr`` is ``(height, width, 3)
+        uint8`` matching the camera.  Returns the confirmed tracks of *this*
+        frame (possibly empty), ids unique within the frame and stable over a
+        track's life.  Tentative tracks are never returned.
+        """
+
+
+def params_as_dict(params: Any) -> dict[str, Any]:
+    """A parameters dataclass as nested plain data (for run.json)."""
+    return dataclasses.asdict(params)
+
+
+def _convert(value: Any, annotation: Any, where: str) -> Any:
+    if not isinstance(value, str):
+        return value
+    if annotation in (bool, "bool"):
+        low = value.strip().lower()
+        if low in ("1", "true", "yes", "on"):
+            return True
+        if low in ("0", "false", "no", "off"):
+            return False
+        raise ParamError(f"{where}: expected true or false, found {value!r}")
+    for kind in (int, float):
+        if annotation in (kind, kind.__name__):
+            try:
+                return kind(value)
+            except ValueError:
+                raise ParamError(f"{where}: expected a {kind.__name__}, found {value!r}") from None
+    return value
+
+
+def parse_params(cls: type, overrides: Mapping[str, Any], method: str = "method") -> Any:
+    """Build ``cls`` (a frozen, possibly nested dataclass) from defaults plus
+    ``overrides`` given as ``{"field": value}`` or ``{"sub.field": value}``;
+    string values are converted to the field's type."""
+    nested: dict[str, dict[str, Any]] = {}
+    flat: dict[str, Any] = {}
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    for key, value in overrides.items():
+        head, _, rest = key.partition(".")
+        if head not in fields:
+            raise ParamError(f"{method}: unknown parameter {key!r}; known: {', '.join(sorted(_all_keys(cls)))}")
+        if rest:
+            if not dataclasses.is_dataclass(hints[head]):
+                raise ParamError(f"{method}: parameter {head!r} has no field {rest!r}")
+            nested.setdefault(head, {})[rest] = value
+        else:
+            if dataclasses.is_dataclass(hints[head]):
+                raise ParamError(f"{method}: parameter {key!r} is a group; set its fields as {key}.NAME=VALUE")
+            flat[head] = _convert(value, hints[head], f"{method}: parameter {key!r}")
+    for head, sub in nested.items():
+        flat[head] = parse_params(hints[head], sub, f"{method}: {head}")
+    try:
+        return cls(**flat)
+    except (TypeError, ValueError) as exc:
+        raise ParamError(f"{method}: {exc}") from None
+
+
+def _all_keys(cls: type, prefix: str = "") -> list[str]:
+    hints = typing.get_type_hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(hints[f.name]):
+            out += _all_keys(hints[f.name], f"{prefix}{f.name}.")
+        else:
+            out.append(prefix + f.name)
+    return out
