@@ -74,6 +74,7 @@ class FrameOutput:
 
     color: np.ndarray  # (H, W, 3) uint8 RGB
     vehicle_id: np.ndarray  # (H, W) uint16
+    depth_m: np.ndarray  # (H, W) float32 camera z, 0 where nothing
     ground_truth: dict  # FrameGT.to_json_dict()
 
 
@@ -116,12 +117,13 @@ class ScenePipeline:
         """Render one ``WorldState`` and compute its ground truth."""
         poses = {v.id: v.pose.T_world_from_vehicle() for v in world.vehicles}
         buf = self.renderer.render(poses)
-        color, vid, part = buf.color, buf.vehicle_id, buf.part
+        color, vid, part, depth = buf.color, buf.vehicle_id, buf.part, buf.depth_m
         if self._remap is not None:
             color, vid, part = self._remap.color(color), self._remap.labels(vid), self._remap.labels(part)
+            depth = self._remap.labels(depth)
         fgt = frame_ground_truth(world.frame, world.time_s, world.vehicles, self._tris_local, self._static_objects,
                                  self.camera, vid, part, self._amodal)
-        return FrameOutput(color, vid, fgt.to_json_dict())
+        return FrameOutput(color, vid, depth, fgt.to_json_dict())
 
     def close(self) -> None:
         self.renderer.close()

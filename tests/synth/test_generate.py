@@ -1,0 +1,169 @@
+"""End to end: ground truth against the render, determinism, atomic output, the CLI.
+
+Rendering tests need an OpenGL platform (EGL or OSMesa); they skip with the
+reason where none works.  Clips are short and small.
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from synth.camera import Camera
+from synth.cli import apply_overrides, main
+from synth.scenario import load_scenario
+from synth.vehicle import KERNELS
+from synth.world import simulate
+
+pytestmark = pytest.mark.gl
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _load(name, resolution=(320, 240), duration=None):
+    return apply_overrides(load_scenario(SCENARIOS / f"{name}.yaml"), resolution, duration)
+
+
+def _pipeline_frames(gl_platform, scenario, every=1):
+    from synth.generate import ScenePipeline
+
+    with ScenePipeline(scenario, gl_platform) as pipe:
+        for world in simulate(scenario):
+            if world.frame % every == 0:
+                yield world, pipe.frame(world)
+
+
+def _face_silhouette(camera, vertices_world, shape):
+    """cv2 raster of the projected faces (vertex-exact polygon, no GL)."""
+    mask = np.zeros((camera.height, camera.width), np.uint8)
+    uv, _ = camera.project(np.asarray(vertices_world))
+    for face in KERNELS + ((0, 3, 2, 1),):
+        cv2.fillPoly(mask, [np.round(uv[list(face)] * 256).astype(np.int32)], 1, cv2.LINE_8, shift=8)
+    return mask.astype(bool)
+
+
+def test_ground_truth_agrees_with_the_render(gl_platform):
+    scenario = _load("partial_occlusion", duration=3.0)
+    checked_vertices = 0
+    centroid_offsets = []
+    for world, out in _pipeline_frames(gl_platform, scenario, every=6):
+        for v in out.ground_truth["vehicles"]:
+            mask = out.vehicle_id == v["id"]
+            # bbox_visible is the mask's box
+            if v["bbox_visible"] is None:
+                assert not mask.any()
+            else:
+                ys, xs = np.nonzero(mask)
+                assert v["bbox_visible"] == [xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5, ys.max() + 0.5]
+                assert v["visible_px"] == mask.sum()
+            # each visible vertex lies on its own mask, at its own camera depth
+            for i in range(16):
+                if not v["vertex_visible"][i]:
+                    continue
+                u, vv = v["vertices_image"][i]
+                x0, y0 = int(np.floor(u)), int(np.floor(vv))
+                win = (slice(max(y0 - 1, 0), y0 + 3), slice(max(x0 - 1, 0), x0 + 3))
+                own = out.vehicle_id[win] == v["id"]
+                assert own.any(), f"frame {world.frame} vehicle {v['id']} vertex {i} not on its mask"
+                z = scenario.camera.world_to_camera(np.array(v["vertices_world"][i]))[2]
+                dz = np.abs(out.depth_m[win][own] - z).min()
+                assert dz < 0.01 * z + 0.02, f"vertex {i}: depth {z:.3f} m, render {dz:.3f} m off"
+                checked_vertices += 1
+            # silhouette of an unoccluded, untruncated vehicle: no systematic offset
+            if v["occlusion"] == "normal" and v["visible_fraction"] == 1.0 and v["bbox_amodal"][0] > 2 \
+                    and v["bbox_amodal"][1] > 2 and v["bbox_amodal"][2] < scenario.width - 3 \
+                    and v["bbox_amodal"][3] < scenario.height - 3:
+                body = mask & (out.part_px_body(v["id"]) if hasattr(out, "part_px_body") else mask)
+                poly = _face_silhouette(scenario.camera, v["vertices_world"], None)
+                inter = (poly & body).sum()
+                union = (poly | body).sum()
+                if poly.sum() > 400:
+                    assert inter / union > 0.9  # wheels and plates make the mask a bit larger
+                    ys, xs = np.nonzero(poly & body)
+                    ys2, xs2 = np.nonzero(poly)
+                    centroid_offsets.append((xs.mean() - xs2.mean(), ys.mean() - ys2.mean()))
+    assert checked_vertices > 50
+    if centroid_offsets:
+        off = np.mean(centroid_offsets, axis=0)
+        assert np.all(np.abs(off) < 0.1), f"systematic silhouette offset {off} px"
+
+
+def test_total_occlusion_has_an_empty_mask(gl_platform):
+    scenario = _load("total_occlusion", resolution=(160, 120))
+    states = {}
+    for world, out in _pipeline_frames(gl_platform, scenario):
+        for v in out.ground_truth["vehicles"]:
+            states.setdefault(v["id"], []).append(v["occlusion"])
+            if v["occlusion"] == "total":
+                assert not (out.vehicle_id == v["id"]).any()
+                assert v["bbox_visible"] is None and not any(v["vertex_visible"])
+    # some vehicle goes normal → total → visible again
+    def reappears(seq):
+        s = "".join({"normal": "n", "partial": "p", "total": "t"}[x] for x in seq)
+        return "t" in s and s.index("t") > 0 and s.rstrip("t") != s[: s.index("t")] and s.rfind("n") > s.index("t")
+    assert any(reappears(seq) for seq in states.values()), states
+
+
+def _render_cli(out, *extra):
+    return main(["render", str(SCENARIOS / "demo.yaml"), "-o", str(out), "--resolution", "160x120",
+                 "--duration", "1.0", "-q", *extra])
+
+
+def test_cli_end_to_end_and_determinism(gl_platform, tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert _render_cli(a, "--preview", "--frames", "--platform", gl_platform) == 0
+    assert _render_cli(b, "--platform", gl_platform) == 0
+    for f in ("video.mp4", "camera.json", "ground_truth.jsonl", "gt/gt.txt", "kitti/label_02/0000.txt",
+              "scenario.resolved.yaml", "run.json", "preview.mp4", "frames/000000.png", "masks/000000.png"):
+        assert (a / f).is_file(), f
+    cam = json.loads((a / "camera.json").read_text())
+    assert {"width", "height", "K", "dist", "R", "t", "fps"} <= set(cam)
+    Camera.from_json_dict(cam)
+    lines = (a / "ground_truth.jsonl").read_text().splitlines()
+    assert len(lines) == 30 and json.loads(lines[0])["frame"] == 0
+    cap = cv2.VideoCapture(str(a / "video.mp4"))
+    assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 30
+    assert int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)) == 160
+    mask = cv2.imread(str(a / "masks" / "000010.png"), cv2.IMREAD_UNCHANGED)
+    assert mask.dtype == np.uint16 and mask.shape == (120, 160)
+    # determinism: byte-identical ground truth, masks and video
+    assert (a / "ground_truth.jsonl").read_bytes() == (b / "ground_truth.jsonl").read_bytes()
+    assert (a / "video.mp4").read_bytes() == (b / "video.mp4").read_bytes()
+    for m in sorted((a / "masks").iterdir()):
+        assert m.read_bytes() == (b / "masks" / m.name).read_bytes()
+    # the resolved scenario renders the same ground truth again
+    c = tmp_path / "c"
+    assert main(["render", str(a / "scenario.resolved.yaml"), "-o", str(c), "-q", "--platform", gl_platform]) == 0
+    assert (c / "ground_truth.jsonl").read_bytes() == (a / "ground_truth.jsonl").read_bytes()
+
+
+def test_interrupted_render_leaves_nothing(gl_platform, tmp_path):
+    from synth.generate import RenderOptions, render_scenario
+    from synth.render import SceneRenderer
+
+    class Failing(SceneRenderer):
+        calls = 0
+
+        def render(self, poses):
+            Failing.calls += 1
+            if Failing.calls == 5:
+                raise RuntimeError("simulated crash mid-render")
+            return super().render(poses)
+
+    scenario = _load("demo", resolution=(160, 120), duration=0.5)
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        render_scenario(scenario, tmp_path / "run", RenderOptions(platform=gl_platform, progress=False),
+                        renderer_factory=Failing)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_bad_scenario_exits_2_and_writes_nothing(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nfps: thirty\n")
+    proc = subprocess.run([sys.executable, "-m", "synth.cli", "render", str(bad), "-o", str(tmp_path / "out")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert str(bad) in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists()
