@@ -1,0 +1,162 @@
+"""``tracker eval``: score one tracks file against its run's ground truth."""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tabulate import tabulate
+
+from ..io import RUN_JSON, InputError, TrackFrame, atomic_output_dir, read_tracks
+from ..track import OCCLUSION_STATES
+from .groundtruth import EvalError, GroundTruth, read_ground_truth
+from .matching import match_frames, occlusion_confusion, reid_after_total_occlusion, vertex_error
+from .scoring import DEFAULT_SCOPE, IOU_THRESHOLD, sequence_data, trackeval_metrics
+
+__all__ = ["evaluate", "evaluate_frames", "write_metrics", "metrics_table", "METRICS_JSON", "METRICS_MD"]
+
+METRICS_JSON = "metrics.json"
+METRICS_MD = "metrics.md"
+
+#: Figures reported per occlusion state (read recall and identity, not precision: see docs/evaluation.md).
+STATE_FIELDS = ("gt_dets", "recall", "IDSW", "Frag", "IDR", "DetRe", "AssA")
+
+
+def evaluate_frames(gt: GroundTruth, tracks: list[TrackFrame], tracks_name: str = "tracks",
+                    min_visible_fraction: float = 0.0, reid_window: int = 10) -> dict[str, Any]:
+    """All metrics of one sequence (see docs/evaluation.md for each figure)."""
+    if len(tracks) != len(gt):
+        raise EvalError(f"{tracks_name}: {len(tracks)} frames, but {gt.path} has {len(gt)}: "
+                        "the tracks were not made from this run's video")
+    frames = gt.frames
+    overall = trackeval_metrics(sequence_data(frames, tracks, DEFAULT_SCOPE, min_visible_fraction))
+    by_state = {}
+    for s in OCCLUSION_STATES:
+        d = sequence_data(frames, tracks, (s,), min_visible_fraction)
+        m = trackeval_metrics(d) if d["num_gt_dets"] else None
+        by_state[s] = {k: m[k] for k in STATE_FIELDS} if m else {"gt_dets": 0}
+    matches = match_frames(frames, tracks)
+    per_frame_iou, per_frame_gt, per_frame_matched, per_frame_tracks = [], [], [], []
+    for g, tf, fm in zip(frames, tracks, matches):
+        vis_rows = [r for r in range(len(g.ids)) if g.occlusion[r] != OCCLUSION_STATES.index("total")]
+        ious = [fm.ious[r] for r in vis_rows if r in fm.ious]
+        per_frame_gt.append(len(vis_rows))
+        per_frame_matched.append(len(ious))
+        per_frame_tracks.append(len(tf.tracks))
+        per_frame_iou.append(float(np.mean(ious)) if ious else None)
+    verr = vertex_error(frames, tracks, matches)
+    result = {
+        "ground_truth": str(gt.path),
+        "tracks": tracks_name,
+        "frames": len(gt),
+        "scoring": {
+            "similarity": "box IoU", "iou_threshold": IOU_THRESHOLD,
+            "scored_states": list(DEFAULT_SCOPE), "scored_box": "bbox_visible",
+            "dont_care": "totally occluded vehicles (bbox_amodal) and vehicles below min_visible_fraction",
+            "min_visible_fraction": min_visible_fraction,
+            "library": "TrackEval 1.3.0 (HOTA, CLEAR, Identity)",
+        },
+        "overall": overall,
+        "by_occlusion": by_state,
+        "reid_after_total_occlusion": reid_after_total_occlusion(frames, tracks, matches, reid_window),
+        "vertex_error": verr,
+        "occlusion_confusion": occlusion_confusion(frames, tracks, matches),
+        "per_frame": {"gt_visible": per_frame_gt, "matched": per_frame_matched, "tracks": per_frame_tracks,
+                      "mean_iou": per_frame_iou,
+                      "vertex_error_m": verr["per_frame_m"] if verr else None},
+    }
+    return result
+
+
+def evaluate(run_dir: str | os.PathLike[str], tracks_dir: str | os.PathLike[str], **kwargs) -> dict[str, Any]:
+    """Evaluate ``tracks_dir/tracks.jsonl`` against ``run_dir/ground_truth.jsonl``."""
+    gt = read_ground_truth(Path(run_dir))
+    try:
+        tracks = read_tracks(tracks_dir)
+    except InputError as exc:
+        raise EvalError(str(exc)) from None
+    tracks_path = Path(tracks_dir)
+    result = evaluate_frames(gt, tracks, str(tracks_path), **kwargs)
+    run_json = (tracks_path if tracks_path.is_dir() else tracks_path.parent) / RUN_JSON
+    if run_json.is_file():
+        info = json.loads(run_json.read_text())
+        result["method"] = info.get("method")
+        result["fps"] = info.get("fps")
+        result["fps_with_decode"] = info.get("fps_with_decode")
+    return result
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    return str(v)
+
+
+def metrics_table(result: dict[str, Any]) -> str:
+    """The Markdown summary of one evaluation."""
+    o = result["overall"]
+    keys = ("HOTA", "DetA", "AssA", "MOTA", "IDF1", "IDSW", "Frag", "recall", "precision", "FP", "FN")
+    lines = [f"# Evaluation of {result.get('method') or result['tracks']}", "",
+             f"ground truth: `{result['ground_truth']}`, {result['frames']} frames; scored states "
+             f"{', '.join(result['scoring']['scored_states'])} (totally occluded = don't care)", "",
+             tabulate([[_fmt(o[k]) for k in keys]], headers=keys, tablefmt="github"), "",
+             "## By ground-truth occlusion state", ""]
+    rows = [[s] + [_fmt(result["by_occlusion"][s].get(k)) for k in STATE_FIELDS] for s in OCCLUSION_STATES]
+    lines += [tabulate(rows, headers=("state",) + STATE_FIELDS, tablefmt="github"), ""]
+    r = result["reid_after_total_occlusion"]
+    lines += ["## Re-identification after total occlusion", "",
+              f"{r['episodes']} episode(s), {r['scored']} scored, {r['reidentified']} with the same id back "
+              f"(rate {_fmt(r['rate'])})", ""]
+    if r["details"]:
+        lines += [tabulate([[e["vehicle"], e["first_frame"], e["last_frame"], _fmt(e["id_before"]), _fmt(e["id_after"]),
+                             e["outcome"]] for e in r["details"]],
+                           headers=("vehicle", "first", "last", "id before", "id after", "outcome"), tablefmt="github"), ""]
+    v = result["vertex_error"]
+    lines += ["## Eq. 6 vertex error (sum over 16 vertices, metres)", ""]
+    if v:
+        lines += [f"mean per vehicle {v['mean_per_vehicle_m']:.3f} m over {v['vehicles']} vehicles "
+                  f"({v['pairs']} matched frames); by state: "
+                  + ", ".join(f"{s} {_fmt(x)}" for s, x in v["by_occlusion_m"].items()), ""]
+    else:
+        lines += ["not applicable (the method outputs no 3-D vertices)", ""]
+    c = result["occlusion_confusion"]
+    lines += ["## Occlusion classifier", ""]
+    if c:
+        lines += [tabulate([[c["labels"][i]] + row for i, row in enumerate(c["matrix"])],
+                           headers=["GT \\ method"] + c["labels"], tablefmt="github"), "",
+                  f"accuracy {c['accuracy']:.3f}", ""]
+    else:
+        lines += ["not applicable (the method does not classify occlusion)", ""]
+    if result.get("fps") is not None:
+        lines += [f"speed: {result['fps']:.1f} frames/s (method only), {result.get('fps_with_decode') or 0:.1f} with decoding", ""]
+    return "\n".join(lines)
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
+
+
+def write_metrics(result: dict[str, Any], out_dir: str | os.PathLike[str]) -> Path:
+    """Write metrics.json and metrics.md into ``out_dir`` (both appear together or not at all)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    staging = out / ".metrics-staging"
+    with atomic_output_dir(staging) as tmp:
+        (tmp / METRICS_JSON).write_text(json.dumps(_jsonable(result), indent=1) + "\n")
+        (tmp / METRICS_MD).write_text(metrics_table(result) + "\n")
+    for name in (METRICS_JSON, METRICS_MD):
+        os.replace(staging / name, out / name)
+    staging.rmdir()
+    return out / METRICS_JSON

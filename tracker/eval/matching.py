@@ -1,0 +1,145 @@
+"""Per-frame matching of tracks to every listed ground-truth vehicle, and the
+figures built on it that TrackEval does not compute: re-identification after
+total occlusion, the first paper's eq. 6 vertex error, and the occlusion
+classifier's confusion matrix.
+
+A vehicle is matched by its visible box, or by its amodal box while totally
+occluded (it has no visible box then); Hungarian on IoU ≥ 0.5 per frame.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..io import TrackFrame
+from ..track import OCCLUSION_STATES
+from .groundtruth import GTFrame
+from .scoring import IOU_THRESHOLD, _match
+from ..association import box_iou
+
+__all__ = ["FrameMatch", "match_frames", "reid_after_total_occlusion", "vertex_error", "occlusion_confusion"]
+
+TOTAL = OCCLUSION_STATES.index("total")
+
+
+@dataclass(frozen=True)
+class FrameMatch:
+    """Matches of one frame: ``pairs`` maps (row in the GT frame) → (index in the track frame)."""
+
+    frame: int
+    pairs: dict[int, int]
+    ious: dict[int, float]
+
+
+def match_frames(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame]) -> list[FrameMatch]:
+    out = []
+    for g, tf in zip(gt_frames, track_frames):
+        boxes = g.scoring_boxes()
+        ok = np.nonzero(np.all(np.isfinite(boxes), axis=1))[0]
+        tb = np.array([t.bbox for t in tf.tracks], dtype=float).reshape(-1, 4)
+        sim = box_iou(boxes[ok], tb)
+        m = _match(sim, IOU_THRESHOLD)
+        out.append(FrameMatch(g.frame, {int(ok[r]): c for r, c in m}, {int(ok[r]): float(sim[r, c]) for r, c in m}))
+    return out
+
+
+def reid_after_total_occlusion(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame],
+                               matches: Sequence[FrameMatch], window: int = 10) -> dict:
+    """For each GT vehicle that goes totally occluded and reappears: did the same track id come back?
+
+    An *episode* is a maximal run of frames in which a vehicle is listed as
+    ``total``, with the vehicle not totally occluded in the frames just before
+    and just after.  The id *before* is the track matched to it in the last
+    matched frame among the ``window`` frames before the episode; the id
+    *after*, in the first matched frame among the ``window`` frames after it.
+    An episode without an id before is not scored (the tracker never had it);
+    one without an id after is a failure.
+    """
+    # per vehicle: list of (frame, state, track id or None)
+    history: dict[int, list[tuple[int, int, int | None]]] = {}
+    for g, tf, fm in zip(gt_frames, track_frames, matches):
+        for row, vid in enumerate(g.ids):
+            tid = tf.tracks[fm.pairs[row]].id if row in fm.pairs else None
+            history.setdefault(int(vid), []).append((g.frame, int(g.occlusion[row]), tid))
+    episodes = []
+    for vid, hist in sorted(history.items()):
+        states = np.array([h[1] for h in hist])
+        frames = np.array([h[0] for h in hist])
+        k = 0
+        while k < len(hist):
+            if states[k] != TOTAL:
+                k += 1
+                continue
+            start = k
+            while k < len(hist) and states[k] == TOTAL:
+                k += 1
+            end = k  # first index after the run
+            if start == 0 or end == len(hist):
+                continue  # not seen before, or never seen again
+            before = [h[2] for h in hist[max(0, start - window):start] if h[2] is not None and h[1] != TOTAL]
+            after = [h[2] for h in hist[end:end + window] if h[2] is not None and h[1] != TOTAL]
+            id_before = before[-1] if before else None
+            id_after = after[0] if after else None
+            if id_before is None:
+                outcome = "never tracked before"
+            elif id_after is None:
+                outcome = "not found after"
+            else:
+                outcome = "same id" if id_after == id_before else "new id"
+            episodes.append({"vehicle": vid, "first_frame": int(frames[start]), "last_frame": int(frames[end - 1]),
+                             "id_before": id_before, "id_after": id_after, "outcome": outcome})
+    scored = [e for e in episodes if e["id_before"] is not None]
+    same = sum(e["outcome"] == "same id" for e in scored)
+    return {"episodes": len(episodes), "scored": len(scored), "reidentified": same,
+            "rate": same / len(scored) if scored else None, "details": episodes}
+
+
+def vertex_error(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame],
+                 matches: Sequence[FrameMatch]) -> dict | None:
+    """Lee 2013 eq. 6: e = Σ_{i=1}^{16} ‖x_i − g_i‖ (metres, a sum over the vertices)
+    for every matched pair whose track has vertices; averaged per vehicle, then
+    over vehicles.  None when no matched track carries vertices."""
+    per_vehicle: dict[int, list[float]] = {}
+    per_state: dict[int, list[float]] = {s: [] for s in range(len(OCCLUSION_STATES))}
+    per_frame = []
+    for g, tf, fm in zip(gt_frames, track_frames, matches):
+        errs = []
+        for row, ti in fm.pairs.items():
+            V = tf.tracks[ti].vertices_world
+            G = g.vertices_world[row]
+            if V is None or not np.all(np.isfinite(G)):
+                continue
+            e = float(np.linalg.norm(V - G, axis=1).sum())  # eq. 6
+            errs.append(e)
+            per_vehicle.setdefault(int(g.ids[row]), []).append(e)
+            per_state[int(g.occlusion[row])].append(e)
+        per_frame.append(float(np.mean(errs)) if errs else None)
+    if not per_vehicle:
+        return None
+    means = [float(np.mean(v)) for v in per_vehicle.values()]
+    return {
+        "mean_per_vehicle_m": float(np.mean(means)),
+        "vehicles": len(means),
+        "pairs": int(sum(len(v) for v in per_vehicle.values())),
+        "by_vehicle_m": {str(k): float(np.mean(v)) for k, v in sorted(per_vehicle.items())},
+        "by_occlusion_m": {OCCLUSION_STATES[s]: (float(np.mean(v)) if v else None) for s, v in per_state.items()},
+        "per_frame_m": per_frame,
+    }
+
+
+def occlusion_confusion(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame],
+                        matches: Sequence[FrameMatch]) -> dict | None:
+    """Confusion matrix (rows: ground truth, columns: method) of the occlusion
+    state over matched pairs whose track states one.  None when no track does."""
+    n = len(OCCLUSION_STATES)
+    M = np.zeros((n, n), dtype=np.int64)
+    for g, tf, fm in zip(gt_frames, track_frames, matches):
+        for row, ti in fm.pairs.items():
+            occ = tf.tracks[ti].occlusion
+            if occ is not None:
+                M[int(g.occlusion[row]), OCCLUSION_STATES.index(occ)] += 1
+    if M.sum() == 0:
+        return None
+    return {"labels": list(OCCLUSION_STATES), "matrix": M.tolist(), "accuracy": float(np.trace(M) / M.sum())}
