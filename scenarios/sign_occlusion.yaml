@@ -1,0 +1,29 @@
+# The second paper's setting: a low roadside camera facing oncoming traffic; a
+# road sign on the shoulder hides an approaching car, which reappears closer to
+# the camera with its front plate readable (re-identification by plate).
+name: sign_occlusion
+description: >-
+  An approaching car disappears behind a roadside sign and reappears closer to a
+  low camera, its front plate readable; a second car passes in the other lane.
+seed: 4
+duration_s: 8.0
+camera:
+  position: [40.0, -10.0, 3.5]
+  look_at: [0.0, -4.0, 0.5]
+  hfov_deg: 45.0
+road: {kind: straight, lanes_per_direction: 2}
+occluders:
+  - kind: sign
+    position: [25.0, -8.5]
+    yaw_deg: 90.0
+vehicles:
+  - id: 1
+    type: sedan
+    color: dark_blue
+    plate: RS-2013
+    plate_style: eu
+    trajectory: {route: straight, direction: east, lane: 1, from_m: -60.0, to_m: 36.0, speed_mps: 12.0}
+  - id: 2
+    type: minivan
+    color: grey
+    trajectory: {route: straight, direction: east, lane: 0, from_m: -60.0, to_m: 99.0, speed_mps: 14.0, start_s: 2.0}
