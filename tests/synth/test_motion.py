@@ -1,0 +1,133 @@
+"""Trajectories: analytic straight motion, yaw from the tangent, speed profile bounds."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from synth.motion import MotionError, PathMotion
+
+
+def test_straight_path_is_analytic_at_constant_speed():
+    # x(t) = x₀ + v (t − t₀) along the segment, y and yaw constant
+    m = PathMotion([[-10.0, 2.0], [90.0, 2.0]], speed_mps=12.5, start_s=1.0)
+    t = np.linspace(1.0, 1.0 + 100.0 / 12.5, 57)
+    state, present = m.states_at(t)
+    assert present.all()
+    np.testing.assert_allclose(state[:, 0], -10.0 + 12.5 * (t - 1.0), atol=1e-9)
+    np.testing.assert_allclose(state[:, 1], 2.0, atol=1e-12)
+    np.testing.assert_allclose(state[:, 2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(state[:, 3], 12.5, atol=1e-9)
+    assert m.length_m == pytest.approx(100.0)
+    assert m.end_s == pytest.approx(1.0 + 8.0)
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 37.0, 90.0, 180.0, -135.0])
+def test_yaw_is_the_heading_of_a_straight_path(heading_deg):
+    h = math.radians(heading_deg)
+    d = np.array([math.cos(h), math.sin(h)])
+    m = PathMotion([[1.0, 1.0], (1.0, 1.0) + 40 * d], speed_mps=8.0)
+    for t in (0.0, 2.0, 4.9):
+        x, y, yaw, _ = m.state_at(t)
+        # wrapped difference of the angles
+        assert abs(math.remainder(yaw - h, 2 * math.pi)) < 1e-9
+        np.testing.assert_allclose([x, y], (1.0, 1.0) + 8.0 * t * d, atol=1e-9)
+
+
+def test_collinear_uneven_waypoints_stay_straight_and_monotone():
+    # a centripetal spline through collinear points neither leaves the line nor turns back
+    m = PathMotion([[0.0, 0.0], [1.0, 0.0], [10.0, 0.0], [10.5, 0.0], [40.0, 0.0]], speed_mps=10.0)
+    x, y, yaw = m.path_at(np.linspace(0.0, m.length_m, 2000))
+    assert np.all(np.diff(x) > 0)
+    np.testing.assert_allclose(y, 0.0, atol=1e-12)
+    np.testing.assert_allclose(yaw, 0.0, atol=1e-12)
+    assert m.length_m == pytest.approx(40.0, abs=1e-9)
+
+
+def test_path_passes_through_every_waypoint():
+    P = np.array([[0.0, 0.0], [20.0, 0.0], [30.0, 8.0], [30.0, 30.0], [10.0, 45.0]])
+    m = PathMotion(P, speed_mps=10.0)
+    x, y, _ = m.path_at(m.waypoint_s)
+    np.testing.assert_allclose(np.stack([x, y], axis=1), P, atol=1e-9)
+
+
+def test_yaw_is_continuous_through_a_turn():
+    # a right-angle turn: yaw goes from 0 to +π/2 without jumps
+    m = PathMotion([[-30.0, 0.0], [-5.0, 0.0], [0.0, 5.0], [0.0, 30.0]], speed_mps=6.0)
+    t = np.linspace(0.0, m.end_s, 4000)
+    state, present = m.states_at(t)
+    assert present.all()
+    dyaw = np.diff(np.unwrap(state[:, 2]))
+    assert np.max(np.abs(dyaw)) < 0.01  # about 2.4 ms apart: no step
+    assert state[0, 2] == pytest.approx(0.0, abs=1e-9)
+    assert state[-1, 2] == pytest.approx(math.pi / 2, abs=1e-9)
+    # yaw = atan2 of the path's direction of motion (finite differences)
+    step = np.diff(state[:, :2], axis=0)
+    moving = np.linalg.norm(step, axis=1) > 1e-6
+    heading = np.arctan2(step[moving, 1], step[moving, 0])
+    mid = 0.5 * (state[:-1, 2] + state[1:, 2])[moving]
+    assert np.max(np.abs(np.remainder(heading - mid + np.pi, 2 * np.pi) - np.pi)) < 0.02
+
+
+def test_acceleration_bound_and_speed_changes():
+    # slow to 4 m/s from waypoint 2 on, then back to cruise from waypoint 3; |dv/dt| ≤ a
+    m = PathMotion([[0.0, 0.0], [50.0, 0.0], [80.0, 0.0], [140.0, 0.0]], speed_mps=15.0, accel_mps2=1.5,
+                   waypoint_speeds_mps=[None, 4.0, 15.0, None])
+    t = np.linspace(0.0, m.end_s, 20001)
+    state, _ = m.states_at(t)
+    acc = np.diff(state[:, 3]) / np.diff(t)
+    assert np.max(np.abs(acc)) <= 1.5 + 1e-6
+    # the lower speed is reached by its waypoint and held to the next
+    s = m.profile_s
+    v = m.profile_speed_mps
+    on = (s >= 50.0) & (s <= 80.0)
+    assert np.max(v[on]) == pytest.approx(4.0, abs=1e-9)
+    # braking to 4 m/s over the first 50 m caps the entry speed: v₀ = √(4² + 2·1.5·50)
+    assert v[0] == pytest.approx(math.sqrt(16.0 + 2 * 1.5 * 50.0))
+    # from 4 m/s at waypoint 2, 60 m of acceleration: v_end = √(4² + 2·1.5·60) = 14
+    assert v[-1] == pytest.approx(14.0)
+
+
+def test_stop_dwell_time():
+    # decelerate to 0 at the stop, wait stop_s there, go on
+    a, v0, stop = 2.0, 10.0, 3.0
+    m = PathMotion([[0.0, 0.0], [60.0, 0.0], [100.0, 0.0]], speed_mps=v0, accel_mps2=a, stop_s=[0.0, stop, 0.0])
+    # braking distance v²/2a = 25 m: cruise 35 m, brake v/a = 5 s
+    t_arrive = 35.0 / v0 + v0 / a
+    for t in np.linspace(t_arrive + 1e-6, t_arrive + stop - 1e-6, 7):
+        x, y, _, v = m.state_at(t)
+        assert x == pytest.approx(60.0, abs=1e-6) and v == pytest.approx(0.0, abs=1e-5)
+    x, _, _, v = m.state_at(t_arrive - 1.0)
+    assert v == pytest.approx(a * 1.0, abs=1e-3) and x < 60.0
+    x, _, _, v = m.state_at(t_arrive + stop + 1.0)
+    assert v == pytest.approx(a * 1.0, abs=1e-3) and x == pytest.approx(60.0 + 0.5 * a, abs=1e-3)
+    # 40 m from rest: v = √(2·a·40) ≤ v0? √160 ≈ 12.6 > 10, so it accelerates 5 s to v0 then cruises
+    assert m.end_s == pytest.approx(t_arrive + stop + v0 / a + (40.0 - 25.0) / v0, abs=1e-6)
+
+
+def test_absent_before_start_and_after_end():
+    m = PathMotion([[0.0, 0.0], [30.0, 0.0]], speed_mps=10.0, start_s=2.0)
+    assert m.state_at(1.999) is None
+    assert m.state_at(2.0) is not None
+    assert m.state_at(5.0) is not None  # exactly at the end: still there
+    assert m.state_at(5.001) is None
+    state, present = m.states_at([0.0, 3.0, 10.0])
+    assert present.tolist() == [False, True, False]
+    assert np.isnan(state[0]).all() and np.isnan(state[2]).all()
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    # one waypoint only
+    ({"waypoints_xy": [[0.0, 0.0]], "speed_mps": 5.0}, "N ≥ 2"),
+    # two coincident waypoints
+    ({"waypoints_xy": [[0.0, 0.0], [0.0, 0.0], [5.0, 0.0]], "speed_mps": 5.0}, "apart"),
+    # zero cruise speed
+    ({"waypoints_xy": [[0.0, 0.0], [5.0, 0.0]], "speed_mps": 0.0}, "speed_mps"),
+    # negative acceleration bound
+    ({"waypoints_xy": [[0.0, 0.0], [5.0, 0.0]], "speed_mps": 5.0, "accel_mps2": -1.0}, "accel_mps2"),
+])
+def test_bad_motion_is_rejected(kwargs, words):
+    P = kwargs.pop("waypoints_xy")
+    with pytest.raises(MotionError, match=words):
+        PathMotion(P, **kwargs)
