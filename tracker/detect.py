@@ -23,7 +23,11 @@ class DetectorParams:
     Attributes
     ----------
     method : ``"mog2"`` or ``"knn"`` (OpenCV background subtractors)
-    history : frames of history of the background model
+    history : frames of history of the background model (KNN; MOG2 uses ``adapt_time_s``)
+    adapt_time_s : time constant of the background model: learning rate = 1 / (adapt_time_s · fps)
+        from the second frame on (the first frame initialises the model).  A pixel covered by a
+        uniform vehicle is absorbed, and a ghost left by a vehicle present in the first frame
+        fades, after about 0.1 · adapt_time_s (MOG2's background ratio 0.9)
     var_threshold : MOG2 squared Mahalanobis threshold (KNN: squared distance)
     detect_shadows : model shadows (marked 127 by OpenCV) and drop them from the mask
     kernel_m : size (metres on the road) of the opening/closing element at each image band
@@ -35,13 +39,14 @@ class DetectorParams:
 
     method: str = "mog2"
     history: int = 300
+    adapt_time_s: float = 10.0
     var_threshold: float = 25.0
     detect_shadows: bool = True
     kernel_m: float = 0.5
     close_factor: float = 1.5
     n_bands: int = 4
     min_area_m2: float = 1.5
-    warmup_frames: int = 2
+    warmup_frames: int = 1
 
     def __post_init__(self) -> None:
         if self.method not in ("mog2", "knn"):
@@ -49,7 +54,7 @@ class DetectorParams:
         for name in ("history", "n_bands"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"detector {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
-        for name in ("var_threshold", "kernel_m", "close_factor", "min_area_m2"):
+        for name in ("var_threshold", "kernel_m", "close_factor", "min_area_m2", "adapt_time_s"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"detector {name!r}: expected > 0, found {getattr(self, name)!r}")
 
@@ -116,8 +121,9 @@ class BlobDetector:
     (the nearest, largest scale), so the cleaning scales with the distance.
     """
 
-    def __init__(self, camera: Camera, params: DetectorParams = DetectorParams()):
+    def __init__(self, camera: Camera, params: DetectorParams = DetectorParams(), fps: float = 25.0):
         self.camera, self.params = camera, params
+        self._learning_rate = 1.0 / (params.adapt_time_s * fps)
         if params.method == "mog2":
             self._bg = cv2.createBackgroundSubtractorMOG2(params.history, params.var_threshold, params.detect_shadows)
         else:
@@ -144,7 +150,9 @@ class BlobDetector:
 
     def foreground(self, frame_bgr: np.ndarray) -> np.ndarray:
         """Update the background model with the frame; return the cleaned mask (uint8, 255 = moving)."""
-        raw = self._bg.apply(frame_bgr)
+        # the first frame initialises the model (rate 1), then a fixed rate (not OpenCV's
+        # 1/n schedule, which absorbs uniformly coloured vehicles within a few frames)
+        raw = self._bg.apply(frame_bgr, learningRate=1.0 if self._n_seen == 0 else self._learning_rate)
         # shadows are 127 in OpenCV's masks: keep only the confident foreground (255)
         fg = np.where(raw > 200, np.uint8(255), np.uint8(0))
         out = np.zeros_like(fg)

@@ -105,7 +105,7 @@ class Kalman2D(Method):
 
     def __init__(self, camera: Camera, fps: float, params: Kalman2DParams | None = None):
         super().__init__(camera, fps, params)
-        self.detector = BlobDetector(camera, self.params.detector)
+        self.detector = BlobDetector(camera, self.params.detector, self.fps)
         self._ids = IdCounter()
         self._tracks: list[_Track] = []
         self._f = np.array([camera.K[0, 0], camera.K[1, 1]])
@@ -144,6 +144,11 @@ class Kalman2D(Method):
         cand_u = np.stack([u_l, u_r], axis=-1)
         best_u = np.take_along_axis(cand_u, np.abs(cand_u - u_pred[..., None]).argmin(-1)[..., None], -1)[..., 0]
         u = np.where(small_w, best_u, u_c)
+        # a blob cut by the image border: its inner edge anchors it (when the prediction is wider)
+        W = self.camera.width
+        wider = (d[..., 2] - d[..., 0]) < pw
+        u = np.where((d[..., 0] <= 0) & wider, u_r, u)
+        u = np.where((d[..., 2] >= W) & wider, u_l, u)
         # v candidates: bottom edge, top edge + h (predicted height)
         v_b = d[..., 3] - 1
         v_t = d[..., 1] + ph - 1
@@ -221,10 +226,12 @@ class Kalman2D(Method):
                 pw, ph = pred_box[ti, 2] - pred_box[ti, 0], pred_box[ti, 3] - pred_box[ti, 1]
                 dw, dh = dbox[0, 2] - dbox[0, 0], dbox[0, 3] - dbox[0, 1]
                 consistent = (dw >= P.anchor_ratio * pw and dh >= P.anchor_ratio * ph) or tr.life.hits < P.life.n_init + 2
-                if consistent:
-                    s_new = self._metric_size(dbox, feet[a, b][None])[0]
-                    if np.all(np.isfinite(s_new)):
-                        tr.size_m = (1 - P.size_smoothing) * tr.size_m + P.size_smoothing * s_new
+                at_border = dbox[0, 0] <= 0 or dbox[0, 2] >= self.camera.width
+                s_new = self._metric_size(dbox, feet[a, b][None])[0]
+                if at_border:  # a cut blob only ever shows part of the width
+                    s_new[0] = max(s_new[0], tr.size_m[0])
+                if consistent and np.all(np.isfinite(s_new)):
+                    tr.size_m = (1 - P.size_smoothing) * tr.size_m + P.size_smoothing * s_new
                 tr.life.hit(self._ids)
         matched_t = {ti for ti, _ in matches}
         matched_d = {di for _, di in matches}
@@ -258,11 +265,11 @@ class Kalman2D(Method):
     def _update_grouped(self, tr: _Track, pred_box: np.ndarray, group_box: np.ndarray) -> None:
         """Pseudo-measurement: the predicted box pushed inside the group's blob."""
         b = pred_box.copy()
-        w, h = b[2] - b[0], b[3] - b[1]
+        w = b[2] - b[0]
         # shift (not shrink) the box so that it lies inside the blob where it fits
+        # sideways only: an occluder hiding the blob's bottom must not lift the vehicle
         dx = max(group_box[0] - b[0], 0.0) + min(group_box[2] - b[2], 0.0) if w <= group_box[2] - group_box[0] else 0.0
-        dy = min(group_box[3] - b[3], 0.0) if h <= group_box[3] - group_box[1] else 0.0
-        foot = foot_of_box(b + np.array([dx, dy, dx, dy]))
+        foot = foot_of_box(b + np.array([dx, 0.0, dx, 0.0]))
         g = self.camera.ground_point(foot)[0, :2]
         if np.all(np.isfinite(g)):
             R = measurement_noise(self.camera, foot, self.params.motion)[0] * self.params.group_noise_factor ** 2

@@ -50,6 +50,9 @@ class KLTParams:
     fb_max_px : largest forward–backward error of a surviving point
     max_points : feature points per track
     min_points : points a track needs in a blob to own it
+    min_flow_points : points a track needs for its median flow to set its motion (else it keeps its motion)
+    outlier_px : a point whose motion differs from its track's median by more than this (or half
+        the median's length) is dropped
     own_fraction : … or this fraction of its points on the foreground, whichever is larger
     min_distance_px, quality : Shi–Tomasi spacing and quality level
     reseed_every : frames between re-seeding features
@@ -67,6 +70,8 @@ class KLTParams:
     fb_max_px: float = 1.0
     max_points: int = 40
     min_points: int = 3
+    min_flow_points: int = 5
+    outlier_px: float = 2.0
     own_fraction: float = 0.2
     min_distance_px: int = 3
     quality: float = 0.01
@@ -77,10 +82,10 @@ class KLTParams:
     output_coast: int = 2
 
     def __post_init__(self) -> None:
-        for name in ("win_px", "max_points", "min_points", "min_distance_px", "reseed_every"):
+        for name in ("win_px", "max_points", "min_points", "min_flow_points", "min_distance_px", "reseed_every"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"klt {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
-        for name in ("fb_max_px", "quality", "own_fraction", "reacquire_iou", "claim_overlap"):
+        for name in ("fb_max_px", "quality", "own_fraction", "reacquire_iou", "claim_overlap", "outlier_px"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"klt {name!r}: expected > 0, found {getattr(self, name)!r}")
 
@@ -94,9 +99,10 @@ class _Track:
 
 
 def _push_inside(box: np.ndarray, outer: np.ndarray) -> np.ndarray:
-    """Shift ``box`` (not resize it) so that it lies inside ``outer`` where it fits."""
+    """Shift ``box`` (not resize it) sideways so that it lies inside ``outer`` where it fits.
+    (Not vertically: an occluder hiding the blob's bottom would lift the box.)"""
     b = box.copy()
-    for lo, hi in ((0, 2), (1, 3)):
+    for lo, hi in ((0, 2),):
         if b[hi] - b[lo] <= outer[hi] - outer[lo]:
             d = max(outer[lo] - b[lo], 0.0) + min(outer[hi] - b[hi], 0.0)
             b[lo] += d
@@ -111,7 +117,7 @@ class KLT(Method):
 
     def __init__(self, camera: Camera, fps: float, params: KLTParams | None = None):
         super().__init__(camera, fps, params)
-        self.detector = BlobDetector(camera, self.params.detector)
+        self.detector = BlobDetector(camera, self.params.detector, self.fps)
         self._ids = IdCounter()
         self._uids = IdCounter()
         self._tracks: dict[int, _Track] = {}
@@ -187,12 +193,19 @@ class KLT(Method):
         # predicted box of each track: median flow of its points, else its last motion
         uids = list(self._tracks)
         pred = {}
+        outlier = np.zeros(len(self._pts), dtype=bool)
         for uid in uids:
             tr = self._tracks[uid]
-            sel = self._owner == uid
-            if np.count_nonzero(sel) >= P.min_points:
-                tr.vel_px = np.median(disp[sel], axis=0)
+            sel = np.nonzero(self._owner == uid)[0]
+            if sel.size >= P.min_flow_points:
+                med = np.median(disp[sel], axis=0)
+                # points moving unlike their vehicle slide along an occluding edge: drop them
+                dev = np.linalg.norm(disp[sel] - med, axis=1)
+                outlier[sel[dev > max(P.outlier_px, 0.5 * float(np.linalg.norm(med)))]] = True
+                tr.vel_px = med
             pred[uid] = tr.bbox + np.tile(tr.vel_px, 2)
+        self._keep_points(~outlier)
+        disp, lab = disp[~outlier], lab[~outlier]
 
         # ownership: (tracks × blobs) point counts
         n_blob = len(det)
@@ -219,14 +232,14 @@ class KLT(Method):
             if not blobs.size:
                 continue
             shared = blobs[n_owners[blobs] >= 2]
-            if shared.size:  # merged blob: own flow, kept inside the blob
-                b = pred[uid]
-                new = _push_inside(b, det.bbox_px[shared[0]])
+            few_points = np.count_nonzero(self._owner == uid) < P.min_flow_points
+            if shared.size:  # merged blob: own flow (or constant motion), kept inside the blob
+                new = _push_inside(pred[uid], det.bbox_px[shared[0]])
             else:
                 bb = det.bbox_px[blobs]
                 new = np.array([bb[:, 0].min(), bb[:, 1].min(), bb[:, 2].max(), bb[:, 3].max()])
-            tr.vel_px = 0.5 * tr.vel_px + 0.5 * ((new[:2] + new[2:]) / 2 - (tr.bbox[:2] + tr.bbox[2:]) / 2) \
-                if np.count_nonzero(self._owner == uid) < P.min_points else tr.vel_px
+                if few_points:  # no flow to measure the motion: the box's own motion
+                    tr.vel_px = 0.5 * tr.vel_px + 0.5 * ((new[:2] + new[2:]) / 2 - (tr.bbox[:2] + tr.bbox[2:]) / 2)
             tr.bbox = new
             hit.add(uid)
 

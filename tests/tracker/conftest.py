@@ -1,0 +1,29 @@
+"""Shared fixtures: small synthetic run directories drawn once per session."""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _synthetic_run import SynthVehicle, Wall, make_run  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def passing_run(tmp_path_factory) -> Path:
+    """Two vehicles in opposite directions on two lanes; their blobs merge while they pass,
+    and the near one goes partly behind a low wall."""
+    return make_run(tmp_path_factory.mktemp("passing"), [
+        SynthVehicle(1, -25.0, -2.0, 0.0, 10.0, color_bgr=(40, 40, 200)),
+        SynthVehicle(2, 20.0, 2.0, math.pi, 8.0, color_bgr=(200, 60, 30)),
+    ], n_frames=40, walls=(Wall(-3.0, -6.0, 3.0, -6.0, 2.5),))
+
+
+@pytest.fixture(scope="session")
+def hidden_run(tmp_path_factory) -> Path:
+    """One vehicle that drives behind a tall wall (total occlusion) and out again."""
+    return make_run(tmp_path_factory.mktemp("hidden"), [
+        SynthVehicle(1, -22.0, -2.0, 0.0, 10.0, color_bgr=(40, 160, 40)),
+    ], n_frames=45, walls=(Wall(-4.0, -6.0, 4.0, -6.0, 6.0),))

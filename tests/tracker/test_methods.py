@@ -1,0 +1,97 @@
+"""The method registry and the two baseline methods on synthetic runs."""
+import json
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from tracker.eval import evaluate_frames, read_ground_truth
+from tracker.io import Sequence, TrackFrame
+from tracker.methods import ParamError, create_method, get_method, method_names
+from tracker.methods.kalman2d import Kalman2DParams
+
+
+def run(method, run_dir, **overrides):
+    seq = Sequence(run_dir)
+    m = create_method(method, seq.camera, seq.fps, overrides)
+    return [TrackFrame(k, tuple(m.update(f))) for k, f in seq]
+
+
+def ids_per_vehicle(run_dir, frames):
+    """GT id → Counter of the track ids matched to it (IoU ≥ 0.5)."""
+    from tracker.eval.matching import match_frames
+    gt = read_ground_truth(run_dir)
+    out = {}
+    for g, tf, fm in zip(gt.frames, frames, match_frames(gt.frames, frames)):
+        for row, ti in fm.pairs.items():
+            out.setdefault(int(g.ids[row]), Counter())[tf.tracks[ti].id] += 1
+    return out
+
+
+def test_registry_lists_only_working_methods():
+    assert method_names() == ["kalman2d", "klt"]
+    with pytest.raises(ParamError, match="unknown method 'kcmk3d'"):
+        get_method("kcmk3d")
+
+
+@pytest.mark.parametrize("overrides, message", [
+    ({"nope": "1"}, "unknown parameter 'nope'"),
+    ({"gate_chi2": "abc"}, "expected a float"),
+    ({"gate_chi2": "-1"}, "gate_chi2"),
+    ({"detector": "1"}, "is a group"),
+    ({"detector.method": "sift"}, "expected 'mog2' or 'knn'"),
+])
+def test_bad_parameters(passing_run, overrides, message):
+    seq = Sequence(passing_run)
+    with pytest.raises(ParamError, match=message):
+        create_method("kalman2d", seq.camera, seq.fps, overrides)
+
+
+def test_dotted_parameters_reach_the_group(passing_run):
+    seq = Sequence(passing_run)
+    m = create_method("kalman2d", seq.camera, seq.fps, {"detector.var_threshold": "30", "life.n_init": "2"})
+    assert isinstance(m.params, Kalman2DParams)
+    assert m.params.detector.var_threshold == 30.0 and m.params.life.n_init == 2
+
+
+@pytest.mark.parametrize("method", ["kalman2d", "klt"])
+def test_passing_vehicles_keep_one_id_each(passing_run, method):
+    frames = run(method, passing_run)
+    ids = ids_per_vehicle(passing_run, frames)
+    assert set(ids) == {1, 2}
+    for vid, counter in ids.items():
+        assert len(counter) == 1, f"vehicle {vid} got ids {dict(counter)}"
+    assert len({c.most_common(1)[0][0] for c in ids.values()}) == 2
+    m = evaluate_frames(read_ground_truth(passing_run), frames)["overall"]
+    assert m["IDSW"] == 0 and m["recall"] > 0.7 and m["precision"] > 0.85
+
+
+@pytest.mark.parametrize("method", ["kalman2d", "klt"])
+def test_every_frame_is_answered_and_ids_are_unique(passing_run, method):
+    frames = run(method, passing_run)
+    assert len(frames) == 40
+    for tf in frames:
+        ids = [t.id for t in tf.tracks]
+        assert len(ids) == len(set(ids))
+
+
+def test_ids_come_from_the_instance(passing_run):
+    a = run("kalman2d", passing_run)
+    b = run("kalman2d", passing_run)
+    first = lambda frames: min(t.id for tf in frames for t in tf.tracks)
+    assert first(a) == first(b) == 1
+
+
+def test_kalman2d_reports_ground_position_and_velocity(passing_run):
+    frames = run("kalman2d", passing_run)
+    gt = [json.loads(l) for l in (passing_run / "ground_truth.jsonl").read_text().splitlines()]
+    tf = frames[21]
+    by_x = sorted(tf.tracks, key=lambda t: t.ground_xy_m[0])
+    # GT: vehicle 1 drives +x at 10 m/s, vehicle 2 drives −x at 8 m/s
+    speeds = {round(t.velocity_mps[0]) for t in by_x}
+    v1 = [t for t in tf.tracks if t.velocity_mps[0] > 0][0]
+    v2 = [t for t in tf.tracks if t.velocity_mps[0] < 0][0]
+    assert v1.velocity_mps[0] == pytest.approx(10.0, abs=1.5)
+    assert v2.velocity_mps[0] == pytest.approx(-8.0, abs=1.5)
+    x1 = [v["pose"]["x"] for v in gt[21]["vehicles"] if v["id"] == 1][0]
+    assert v1.ground_xy_m[0] == pytest.approx(x1, abs=1.5)
