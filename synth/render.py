@@ -252,8 +252,14 @@ class SceneRenderer:
                               metallicFactor=float(mat.metallic), roughnessFactor=float(mat.roughness),
                               doubleSided=bool(mat.double_sided))
                 if mat.texture is not None:
-                    tex = np.ascontiguousarray(mat.texture, dtype=np.uint8)
-                    kwargs["baseColorTexture"] = pr.Texture(source=tex, source_channels="RGB")
+                    # RGBA: 4 bytes a pixel keeps every row 4-byte aligned.  pyrender uploads
+                    # with GL's default GL_UNPACK_ALIGNMENT = 4, so an RGB texture whose row
+                    # is not a multiple of 4 bytes (a 605-px plate) is read sheared.
+                    rgb = np.asarray(mat.texture, dtype=np.uint8)
+                    tex = np.empty(rgb.shape[:2] + (4,), dtype=np.uint8)
+                    tex[..., :3] = rgb[..., :3]
+                    tex[..., 3] = 255
+                    kwargs["baseColorTexture"] = pr.Texture(source=tex, source_channels="RGBA")
                     kwargs["baseColorFactor"] = [1.0, 1.0, 1.0, 1.0]
                 materials[key] = (mat, pr.MetallicRoughnessMaterial(**kwargs))  # mat kept alive: its id stays unique
             material = materials[key][1]
@@ -305,6 +311,8 @@ class SceneRenderer:
             mesh = self._mesh(group, materials)
             self._scene.add_node(pr.Node(name=f"{name}/colour/{group[0].name}", mesh=mesh), parent_node=parent)
             colour_meshes.append(mesh)
+        if not parts:
+            return colour_meshes, seg_meshes, seg_nodes
         mesh = self._seg_mesh(parts)
         node = pr.Node(name=f"{name}/seg", mesh=mesh)
         self._scene.add_node(node, parent_node=parent)

@@ -1,0 +1,212 @@
+"""The renderer against the analytic model: silhouettes, depth, occlusion, plates.
+
+Small images (320×240, 160×120) keep this short.  Skipped, with what to install,
+where no GL platform works.
+"""
+import cv2
+import numpy as np
+import pytest
+
+from synth.assets import PartCode, occluder_parts, road_parts, vehicle_parts
+from synth.camera import Camera
+from synth.scenario import Lighting, Occluder, Road
+from synth.plates import plate_texture
+from synth.vehicle import BOTTOM_FACE, KERNELS, Pose, plate_corners_vehicle, preset
+
+pytestmark = pytest.mark.gl
+
+W, H = 320, 240
+SS = 8  # supersampling of the analytic silhouette
+SHAPE = preset("sedan")
+POSE = Pose(0.3, -0.2, 0.4)
+COLOR = (0.1, 0.3, 0.8)
+
+
+def _camera(position, target, width=W, height=H):
+    # an off-centre principal point: a half-pixel error would not cancel out
+    f = 300.0
+    K = np.array([[f, 0.0, 0.43 * width + 0.3], [0.0, f * 1.02, 0.47 * height + 0.2], [0.0, 0.0, 1.0]])
+    return Camera.look_at(np.array(position, float), np.array(target, float), width, height, K=K)
+
+
+CAMERA = _camera((7.5, -6.0, 4.5), (0.3, -0.2, 0.7))
+
+
+def _renderer(camera, static=(), platform=None):
+    from synth.render import SceneRenderer
+
+    r = SceneRenderer(camera, static, Lighting(), platform=platform)
+    r.add_vehicle(1, vehicle_parts(SHAPE, COLOR, "AB-1234", "eu"))
+    return r
+
+
+@pytest.fixture(scope="module")
+def scene(gl_platform):
+    """One renderer on the road, and its frame of the vehicle unoccluded."""
+    r = _renderer(CAMERA, road_parts(Road()), gl_platform)
+    T = POSE.T_world_from_vehicle()
+    buf = r.render({1: T})
+    yield r, buf, T
+    r.close()
+
+
+def _analytic_coverage(camera, T):
+    """(H, W) float: the fraction of each pixel inside the projected model hull
+    (all 12 faces filled at SS× supersampling)."""
+    V = SHAPE.vertices() @ T[:3, :3].T + T[:3, 3]
+    uv, _ = camera.project(V, distort=False)
+    # supersampled pixel (I, J) has its centre at ((I + ½)/SS − ½, …) in image pixels
+    uv_ss = (uv + 0.5) * SS - 0.5
+    canvas = np.zeros((camera.height * SS, camera.width * SS), np.uint8)
+    polys = [np.round(uv_ss[list(f)] * 16).astype(np.int32) for f in (*KERNELS, BOTTOM_FACE)]
+    for poly in polys:  # one at a time: fillPoly XORs overlapping contours
+        cv2.fillPoly(canvas, [poly], 1, lineType=cv2.LINE_8, shift=4)
+    return canvas.reshape(camera.height, SS, camera.width, SS).mean(axis=(1, 3))
+
+
+def _centroid(weights):
+    jj, ii = np.mgrid[: weights.shape[0], : weights.shape[1]]
+    w = weights.astype(np.float64)
+    return np.array([(ii * w).sum() / w.sum(), (jj * w).sum() / w.sum()])
+
+
+def test_vehicle_mask_matches_the_projected_hull(scene):
+    r, buf, T = scene
+    # the body (wheels show only below it: extra geometry, outside the model)
+    mask = (buf.vehicle_id == 1) & (buf.part != PartCode.WHEEL)
+    cover = _analytic_coverage(CAMERA, T)
+    ref = cover >= 0.5
+    iou = (mask & ref).sum() / (mask | ref).sum()
+    assert mask.sum() > 3000
+    assert iou > 0.98, iou
+    # a systematic shift of the boundary moves the centroid: signed, both axes
+    offset = _centroid(mask) - _centroid(cover)
+    assert np.all(np.abs(offset) < 0.1), offset
+    # and the area agrees (no dilation/erosion by half a pixel)
+    perimeter = cv2.arcLength(max(cv2.findContours(ref.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                                   cv2.CHAIN_APPROX_NONE)[0], key=len).astype(np.float32), True)
+    assert abs(mask.sum() - cover.sum()) < 0.1 * perimeter
+
+
+def test_labels(scene):
+    r, buf, T = scene
+    assert buf.vehicle_id.dtype == np.uint16 and buf.part.dtype == np.uint8
+    assert buf.color.dtype == np.uint8 and buf.color.shape == (H, W, 3)
+    assert buf.depth_m.dtype == np.float32 and buf.depth_m.shape == (H, W)
+    seen = set(np.unique(buf.part[buf.vehicle_id == 1]).tolist())
+    assert {1, 2, 3, 4, 9, 11, PartCode.PLATE_FRONT} <= seen  # front, bonnet, screen, roof, right side/window
+    assert not seen & {7, 8, 10}  # rear, left side and left window face away
+    static = set(np.unique(buf.part[buf.vehicle_id == 0]).tolist())
+    assert {PartCode.ROAD, PartCode.MARKING} <= static
+    # sky: no depth, no label
+    sky = buf.part == PartCode.NONE
+    assert np.all(buf.depth_m[sky] == 0) and np.all(buf.vehicle_id[sky] == 0)
+
+
+@pytest.mark.parametrize("kernel", [1, 2, 4, 9])
+def test_depth_equals_the_face_plane(scene, kernel):
+    r, buf, T = scene
+    V = SHAPE.vertices() @ T[:3, :3].T + T[:3, 3]
+    P = CAMERA.world_to_camera(V[list(KERNELS[kernel - 1])])
+    # plane n·X = c through the face (camera frame);  X = z K⁻¹(u, v, 1)  ⇒  z = c / (n·K⁻¹(u, v, 1))
+    n = np.cross(P[1] - P[0], P[2] - P[0])
+    c = n @ P[0]
+    inside = cv2.erode(((buf.part == kernel) & (buf.vehicle_id == 1)).astype(np.uint8), np.ones((3, 3))) > 0
+    assert inside.sum() > 20
+    jj, ii = np.nonzero(inside)
+    rays = np.linalg.solve(CAMERA.K, np.stack([ii, jj, np.ones_like(ii)]).astype(np.float64))
+    z = c / (n @ rays)
+    np.testing.assert_allclose(buf.depth_m[jj, ii], z, rtol=1e-3)
+
+
+def test_road_depth_is_the_ground_plane(scene):
+    r, buf, T = scene
+    road = cv2.erode((buf.part == PartCode.ROAD).astype(np.uint8), np.ones((3, 3))) > 0
+    jj, ii = np.nonzero(road)
+    pts = CAMERA.ground_point(np.stack([ii, jj], axis=-1).astype(np.float64))
+    _, z = CAMERA.project(pts, distort=False)
+    np.testing.assert_allclose(buf.depth_m[jj, ii], z, rtol=1e-3)
+
+
+def test_wall_hides_the_vehicle_and_render_alone_does_not(scene, gl_platform):
+    r, buf, T = scene
+    # a wall between the camera and the vehicle, across the line of sight
+    C, target = CAMERA.center_world, T[:3, 3]
+    mid = C + 0.5 * (target - C)
+    yaw = np.arctan2(target[1] - C[1], target[0] - C[0]) + np.pi / 2
+    wall = Occluder(kind="wall", x_m=float(mid[0]), y_m=float(mid[1]), yaw_rad=float(yaw), width_m=12.0,
+                    depth_m=0.3, height_m=8.0)
+    r2 = _renderer(CAMERA, road_parts(Road()) + occluder_parts(wall), gl_platform)
+    try:
+        hidden = r2.render({1: T})
+        assert not np.any(hidden.vehicle_id == 1)
+        assert np.any(hidden.part == PartCode.OCCLUDER)
+        alone = r2.render_alone(1)
+        full = buf.vehicle_id == 1
+        assert alone.dtype == bool and alone.shape == (H, W)
+        assert (alone & full).sum() / (alone | full).sum() > 0.999
+        np.testing.assert_array_equal(r.render_alone(1), alone)
+        # hidden vehicles: not drawn, and render_alone empty
+        empty = r2.render({})
+        assert not np.any(empty.vehicle_id)
+        assert not np.any(r2.render_alone(1))
+    finally:
+        r2.close()
+
+
+@pytest.mark.parametrize("end, position, target", [
+    ("front", (3.7, -0.3, 0.7), (2.35, 0.0, 0.31)),
+    ("rear", (-3.7, 0.3, 0.7), (-2.35, 0.0, 0.31)),
+])
+def test_plate_is_visible_and_reads_left_to_right(gl_platform, end, position, target):
+    cam = _camera(position, target)
+    r = _renderer(cam, (), gl_platform)
+    try:
+        buf = r.render({1: np.eye(4)})
+    finally:
+        r.close()
+    code = PartCode.PLATE_FRONT if end == "front" else PartCode.PLATE_REAR
+    plate = buf.part == code
+    assert plate.sum() > 200
+    face = (buf.part == (1 if end == "front" else 7)) & ~plate
+    colour = buf.color.astype(np.float64)
+    body_mean = colour[face].mean(axis=0)
+    assert np.abs(colour[plate].mean(axis=0) - body_mean).max() > 40  # the plate differs from the paint
+    assert colour[plate].mean(axis=1).std() > 20  # characters on it
+    # rectify the rendered plate through its projected corners (TL, TR, BR, BL): it must
+    # match the texture, not its mirror image (UVs upright, not mirrored)
+    corners = plate_corners_vehicle(SHAPE)[end]
+    uv, _ = cam.project(corners, distort=False)
+    w, h = 104, 22
+    dst = np.float32([[-0.5, -0.5], [w - 0.5, -0.5], [w - 0.5, h - 0.5], [-0.5, h - 0.5]])
+    Hm = cv2.getPerspectiveTransform(np.float32(uv), dst)
+    seen = cv2.warpPerspective(cv2.cvtColor(buf.color, cv2.COLOR_RGB2GRAY), Hm, (w, h), flags=cv2.INTER_LINEAR)
+    tex = cv2.resize(cv2.cvtColor(plate_texture("AB-1234", "eu"), cv2.COLOR_RGB2GRAY), (w, h),
+                     interpolation=cv2.INTER_AREA)
+
+    def ncc(a, b):
+        a, b = a[3:-3, 12:-4].astype(np.float64), b[3:-3, 12:-4].astype(np.float64)  # the characters
+        a, b = a - a.mean(), b - b.mean()
+        return (a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum())
+
+    assert ncc(seen, tex) > 0.9
+    assert ncc(seen, tex) > ncc(seen, tex[:, ::-1]) + 0.3
+    assert ncc(seen, tex) > ncc(seen, tex[::-1, :]) + 0.15  # upside down
+
+
+def test_two_renders_are_identical(scene):
+    r, buf, T = scene
+    again = r.render({1: T})
+    for name in ("color", "depth_m", "vehicle_id", "part"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(buf, name), err_msg=name)
+
+
+def test_bad_input_raises(scene):
+    r, buf, T = scene
+    with pytest.raises(KeyError, match="never added"):
+        r.render({99: T})
+    with pytest.raises(ValueError, match="4, 4"):
+        r.render({1: np.eye(3)})
+    with pytest.raises(ValueError, match="already added"):
+        r.add_vehicle(1, vehicle_parts(SHAPE, COLOR, "AB-1234", "eu"))
+    r.render({1: T})  # leave it posed for the other tests
