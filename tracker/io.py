@@ -26,7 +26,7 @@ from .track import Track, TrackFormatError
 
 __all__ = [
     "InputError", "Sequence", "TrackFrame", "atomic_output_dir", "write_tracks", "read_tracks",
-    "VIDEO_NAME", "CAMERA_NAME", "TRACKS_JSONL", "TRACKS_MOT", "RUN_JSON",
+    "VideoWriter", "VIDEO_NAME", "CAMERA_NAME", "TRACKS_JSONL", "TRACKS_MOT", "RUN_JSON",
 ]
 
 VIDEO_NAME = "video.mp4"
@@ -211,3 +211,35 @@ def read_tracks(path: str | os.PathLike[str]) -> list[TrackFrame]:
     if not frames:
         raise InputError(f"{path}: no frames")
     return frames
+
+
+class VideoWriter:
+    """H.264 mp4 writer (PyAV / libx264, yuv420p) for overlay videos; BGR frames in."""
+
+    def __init__(self, path: str | os.PathLike[str], fps: float, width: int, height: int):
+        import av
+
+        self._container = av.open(str(path), "w")
+        self._stream = self._container.add_stream("libx264", rate=max(1, int(round(fps))))
+        # yuv420p needs even sizes
+        self._stream.width, self._stream.height = width - width % 2, height - height % 2
+        self._stream.pix_fmt = "yuv420p"
+        self._stream.options = {"crf": "23", "preset": "veryfast"}
+        self._av = av
+
+    def write(self, frame_bgr: np.ndarray) -> None:
+        h, w = self._stream.height, self._stream.width
+        frame = self._av.VideoFrame.from_ndarray(np.ascontiguousarray(frame_bgr[:h, :w]), format="bgr24")
+        for packet in self._stream.encode(frame):
+            self._container.mux(packet)
+
+    def close(self) -> None:
+        for packet in self._stream.encode():
+            self._container.mux(packet)
+        self._container.close()
+
+    def __enter__(self) -> "VideoWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,35 @@
+"""The bench on an already-rendered (synthetic) run directory."""
+import json
+import shutil
+
+import pytest
+
+from tracker.bench import BenchError, ensure_rendered, run_bench
+
+
+def test_bench_report(passing_run, tmp_path):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    shutil.copytree(passing_run, runs / "syn")
+    index = run_bench(["syn"], ["kalman2d", "klt"], runs, tmp_path / "report", scenario_dir=tmp_path)
+    report = index.parent
+    assert index.is_file() and (report / "index.md").is_file()
+    assert (report / "plots" / "syn.png").stat().st_size > 1000
+    for m in ("kalman2d", "klt"):
+        assert (report / "overlays" / f"syn__{m}.mp4").stat().st_size > 1000
+        assert (report / "tracks" / "syn" / m / "metrics.json").is_file()
+    rows = json.loads((report / "bench.json").read_text())
+    assert [(r["scenario"], r["method"]) for r in rows] == [("syn", "kalman2d"), ("syn", "klt")]
+    assert all(r["fps"] > 0 for r in rows)
+    assert "| syn" in (report / "index.md").read_text()
+
+
+def test_missing_scenario_is_a_clear_error(tmp_path):
+    with pytest.raises(BenchError, match=r"nope\.yaml: scenario file not found"):
+        ensure_rendered(tmp_path / "nope.yaml", tmp_path / "runs" / "nope")
+
+
+def test_failed_bench_leaves_no_report(tmp_path):
+    with pytest.raises(BenchError):
+        run_bench(["nope"], None, tmp_path / "runs", tmp_path / "report", scenario_dir=tmp_path)
+    assert not (tmp_path / "report").exists()
