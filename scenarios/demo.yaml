@@ -15,7 +15,7 @@ camera:
 road:
   kind: straight
   lanes_per_direction: 2
-  lane_width_m: 3.0
+  lane_width_m: 3.5
   length_m: 200.0
   shoulder_m: 2.0
 occluders:

@@ -434,19 +434,23 @@ def _turn_waypoints(road, came_from, turn, lane, to_lane, radius_m, turn_speed, 
     if stop_s > 0:
         last = _turn_stop_lambda(road, lam_t1)
         out.append((*(a * r_in + last * d_in), None, float(stop_s)))
-    if lam_t1 - 4.0 > last + 0.5:
-        out.append((*(a * r_in + (lam_t1 - 4.0) * d_in), None, 0.0))
+    # guard points on the straights, spaced like the arc's points, keep the spline
+    # from overshooting where the straights meet the arc
+    for g in (8.0, 4.0, 2.0, 1.0, 0.5):
+        if lam_t1 - g > last + 0.5:
+            out.append((*(a * r_in + (lam_t1 - g) * d_in), None, 0.0))
     # fillet: T₁ = X − r d_in, T₂ = X + r d_out, centre C = X − r d_in + r d_out;
     # p(θ) = C + r (−d_out cos θ + d_in sin θ), θ ∈ [0, π/2]
     C = X - r * d_in + r * d_out
-    thetas = np.linspace(0.0, math.pi / 2, max(3, int(math.ceil(r * math.pi / 2 / 1.5))) + 1)
+    thetas = np.linspace(0.0, math.pi / 2, max(4, int(math.ceil(r * math.pi / 2 / 0.5))) + 1)
     for k, th in enumerate(thetas):
         p = C + r * (-d_out * math.cos(th) + d_in * math.sin(th))
         # the turn speed holds from T₁; the cruise speed comes back from T₂
         speed = turn_speed if k == 0 else (cruise if k == len(thetas) - 1 else None)
         out.append((p[0], p[1], speed, 0.0))
-    if mu_t2 + 4.0 < exit_m - 0.5:
-        out.append((*(b * r_out + (mu_t2 + 4.0) * d_out), None, 0.0))
+    for g in (0.5, 1.0, 2.0, 4.0, 8.0):
+        if mu_t2 + g < exit_m - 0.5:
+            out.append((*(b * r_out + (mu_t2 + g) * d_out), None, 0.0))
     out.append((*(b * r_out + exit_m * d_out), None, 0.0))
     return [(float(x), float(y), v, s) for x, y, v, s in out]
 
@@ -509,14 +513,30 @@ def scenario_from_dict(data: Any, source: str = "<memory>", seed: int | None = N
         r.fail("vehicles", "a list of vehicles", _found(veh_in))
     vehicles, vehicles_out = _parse_vehicles(r, veh_in, seed, road)
 
-    resolved = {
+    resolved = _plain({
         "name": name, "description": description, "seed": seed, "fps": fps, "duration_s": duration_s,
         "resolution": [width, height], "camera": camera_out, "road": road_out, "lighting": lighting_out,
         "occluders": [o for _, o in occ_parsed], "vehicles": vehicles_out,
-    }
+    })
     return Scenario(name=name, seed=seed, fps=fps, duration_s=duration_s, width=width, height=height,
                     camera=camera, road=road, lighting=lighting, occluders=tuple(o for o, _ in occ_parsed),
                     vehicles=tuple(vehicles), description=description, source=source, resolved=resolved)
+
+
+def _plain(value: Any) -> Any:
+    """Plain Python data (dict, list, str, int, float, bool, None): numpy scalars
+    become floats and ints, so the resolved dict dumps as JSON and as safe YAML."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    return value
 
 
 def _parse_road(r: _Reader, data: Any, path: str) -> tuple[Road, dict]:

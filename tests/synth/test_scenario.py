@@ -348,6 +348,17 @@ def test_resolved_round_trip(name):
     assert again.resolved == sc.resolved
     for v in sc.resolved["vehicles"]:
         assert set(v["shape"]) == set(SHAPE_PARAMETERS)
+    # plain Python types only: safe YAML can write it, and it reads back equal
+    text = yaml.safe_dump(sc.resolved, sort_keys=False)
+    assert scenario_from_dict(yaml.safe_load(text)) == sc
+
+    def types(node):
+        if isinstance(node, dict):
+            return set().union({str}, *map(types, node.values()))
+        if isinstance(node, list):
+            return set().union(*map(types, node)) if node else set()
+        return {type(node)}
+    assert types(sc.resolved) <= {dict, list, str, int, float, bool, type(None)}
 
 
 def test_resolved_writes_defaults_out():
