@@ -121,12 +121,14 @@ class LifeCycle:
     def confirmed(self) -> bool:
         return self.id > 0
 
-    def hit(self, ids: IdCounter) -> None:
-        """The track was matched this frame."""
+    def hit(self, ids: IdCounter, may_confirm: bool = True) -> None:
+        """The track was matched this frame.  ``may_confirm=False`` holds a tentative
+        track back even after ``n_init`` hits (e.g. a blob that has not moved yet may be
+        the ghost of a vehicle that was in the first frame)."""
         self.hits += 1
         self.misses = 0
         self.age += 1
-        if not self.confirmed and self.hits >= self.params.n_init:
+        if not self.confirmed and self.hits >= self.params.n_init and may_confirm:
             self.id = ids.next()
 
     def miss(self) -> None:
@@ -142,8 +144,3 @@ class LifeCycle:
         if not self.confirmed:
             return self.misses > 0
         return self.misses > self.params.max_age
-
-    def confirm_now_if_ready(self, ids: IdCounter) -> None:
-        """Confirm at birth when ``n_init`` is 1."""
-        if not self.confirmed and self.hits >= self.params.n_init:
-            self.id = ids.next()

@@ -34,6 +34,7 @@ class DetectorParams:
     close_factor : the closing element is this multiple of the opening element
     n_bands : horizontal image bands, each with its own element size
     min_area_m2 : smallest blob kept, in square metres of road at the blob's foot
+    merge_gap_m : blobs nearer than this (metres of road at their foot) are one blob
     warmup_frames : frames during which the model only learns (no detections)
     """
 
@@ -46,6 +47,7 @@ class DetectorParams:
     close_factor: float = 1.5
     n_bands: int = 4
     min_area_m2: float = 1.5
+    merge_gap_m: float = 0.6
     warmup_frames: int = 1
 
     def __post_init__(self) -> None:
@@ -69,7 +71,8 @@ class Detections:
     foot_px : (N, 2) float64, bottom centre of the box: the ground-contact point in the image
     ground_xy_m : (N, 2) float64 world metres of ``foot_px`` on the road plane (NaN above the horizon)
     area_px : (N,) int64 foreground pixels of each blob
-    labels : (H, W) int32 label image: blob i has label i + 1, background 0
+    labels : (H, W) int32 label image: blob i has label i + 1, background 0 (merged
+        fragments share a label)
     mask : (H, W) uint8 cleaned foreground mask (255 foreground)
     """
 
@@ -143,6 +146,32 @@ class BlobDetector:
                                 cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_close, k_close)), max(k_open, k_close)))
         self._n_seen = 0
 
+    def _merge_groups(self, bbox: np.ndarray) -> np.ndarray:
+        """Group index of each box: boxes closer than ``merge_gap_m`` (at their foot's scale) join."""
+        n = bbox.shape[0]
+        if n == 0:
+            return np.zeros(0, np.int64)
+        rows = np.clip(bbox[:, 3].astype(int) - 1, 0, len(self._ppm_row) - 1)
+        gap = np.maximum(1.0, self.params.merge_gap_m * self._ppm_row[rows])
+        e = bbox + np.stack([-gap, -gap, gap, gap], axis=1) / 2
+        touch = ((e[:, None, 0] < e[None, :, 2]) & (e[None, :, 0] < e[:, None, 2])
+                 & (e[:, None, 1] < e[None, :, 3]) & (e[None, :, 1] < e[:, None, 3]))
+        parent = np.arange(n)
+
+        def find(i: int) -> int:
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        for i, j in zip(*np.nonzero(np.triu(touch, 1))):
+            ri, rj = find(int(i)), find(int(j))
+            if ri != rj:
+                parent[max(ri, rj)] = min(ri, rj)
+        roots = np.array([find(i) for i in range(n)])
+        _, group = np.unique(roots, return_inverse=True)
+        return group
+
     @property
     def element_sizes_px(self) -> list[tuple[int, int]]:
         """(opening, closing) element sizes of each band, top to bottom."""
@@ -174,13 +203,27 @@ class BlobDetector:
         stats = stats[1:]
         x, y, w, h, area = (stats[:, i].astype(np.int64) for i in range(5))
         bbox = np.stack([x, y, x + w, y + h], axis=1).astype(np.float64)
-        foot = np.stack([x + (w - 1) / 2.0, y + h - 1.0], axis=1).astype(np.float64)
+        # fragments of one vehicle (glass and body, split by a thin occluder) lie within
+        # merge_gap_m of each other: merge their boxes (union-find over expanded boxes)
+        group = self._merge_groups(bbox)
+        n_g = int(group.max()) + 1 if group.size else 0
+        gbox = np.zeros((n_g, 4))
+        gbox[:, :2], gbox[:, 2:] = np.inf, -np.inf
+        np.minimum.at(gbox[:, 0], group, bbox[:, 0])
+        np.minimum.at(gbox[:, 1], group, bbox[:, 1])
+        np.maximum.at(gbox[:, 2], group, bbox[:, 2])
+        np.maximum.at(gbox[:, 3], group, bbox[:, 3])
+        garea = np.bincount(group, weights=area, minlength=n_g).astype(np.int64)
+        foot = np.stack([(gbox[:, 0] + gbox[:, 2] - 1) / 2.0, gbox[:, 3] - 1.0], axis=1)
         # area threshold: min_area_m2 · (pixels per metre at the foot's row)²
-        ppm = self._ppm_row[np.clip(foot[:, 1].astype(int), 0, mask.shape[0] - 1)] if n > 1 else np.zeros(0)
-        keep = np.nonzero(area >= self.params.min_area_m2 * ppm ** 2)[0]
-        ground = self.camera.ground_point(foot)[:, :2] if n > 1 else np.zeros((0, 2))
+        ppm = self._ppm_row[np.clip(foot[:, 1].astype(int), 0, mask.shape[0] - 1)]
+        keep = np.nonzero(garea >= self.params.min_area_m2 * ppm ** 2)[0]
+        ground = self.camera.ground_point(foot)[:, :2] if n_g else np.zeros((0, 2))
+        lut_g = np.zeros(n_g, np.int32)
+        lut_g[keep] = np.arange(1, keep.size + 1, dtype=np.int32)
         lut = np.zeros(n, np.int32)
-        lut[keep + 1] = np.arange(1, keep.size + 1, dtype=np.int32)
+        lut[1:] = lut_g[group] if n_g else 0
         labels = lut[labels]
         mask = np.where(labels > 0, mask, np.uint8(0))
+        bbox, area = gbox, garea
         return Detections(bbox[keep], foot[keep], ground[keep], area[keep], labels, mask)

@@ -85,13 +85,19 @@ def ground_jacobian(camera: Camera, uv_px: np.ndarray, h_px: float = 0.5) -> np.
     return J
 
 
-def measurement_noise(camera: Camera, uv_px: np.ndarray, params: MotionParams = MotionParams()) -> np.ndarray:
+def measurement_noise(camera: Camera, uv_px: np.ndarray, params: MotionParams = MotionParams(),
+                      pixel_scale: np.ndarray | None = None) -> np.ndarray:
     """R (N, 2, 2) of ground-contact measurements at pixels ``uv_px`` (N, 2).
 
-    R = σ_px² J Jᵀ + σ_min² I   (first-order propagation of the pixel noise)
+    R = J Σ_px Jᵀ + σ_min² I,  Σ_px = σ_px² diag(s_u², s_v²)   (first-order propagation of the pixel noise)
+
+    ``pixel_scale`` (N, 2) = (s_u, s_v) inflates an axis the pixel does not
+    measure (a blob cut by the image border); default 1.
     """
     J = ground_jacobian(camera, uv_px)
-    R = params.pixel_std_px ** 2 * np.einsum("nij,nkj->nik", J, J)
+    s = np.ones((J.shape[0], 2)) if pixel_scale is None else np.asarray(pixel_scale, dtype=float).reshape(-1, 2)
+    Js = J * (params.pixel_std_px * s)[:, None, :]  # J · diag(σ s)
+    R = np.einsum("nij,nkj->nik", Js, Js)
     R += params.min_measurement_std_m ** 2 * np.eye(2)
     # above the horizon the Jacobian is NaN: make such a measurement useless, not fatal
     bad = ~np.all(np.isfinite(R), axis=(1, 2))

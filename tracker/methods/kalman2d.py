@@ -17,7 +17,8 @@ Per frame (top to bottom, SORT-like):
    hidden), the visible edge nearest the prediction fixes the foot;
 6. update matched tracks; misses coast; birth tentative tracks from the
    remaining blobs; confirm after ``n_init`` hits; delete after ``max_age``
-   misses or on leaving the image.
+   misses or on leaving the image; a blob must have moved before its track is
+   confirmed (ghosts of vehicles in the first frame do not move).
 
 The box of a track is drawn from its state: the foot is the projection of
 (x, y, 0) and the size is the track's *metric* size s = size_px · z / f
@@ -55,6 +56,10 @@ class Kalman2DParams:
     anchor_ratio : a blob smaller than this fraction of the predicted size (w or h) is anchored
     size_smoothing : weight of a new measurement in the metric box size (exponential smoothing)
     output_coast : confirmed tracks are reported for up to this many frames without a detection
+    border_noise_factor : pixel-noise multiplier of a foot coordinate whose blob edge is cut by the image border
+    min_confirm_motion_px : a tentative track is confirmed only once its blob's foot has moved this far
+        from where it was born (the ghost a vehicle of the first frame leaves in the background
+        model never moves)
     """
 
     detector: DetectorParams = field(default_factory=DetectorParams)
@@ -66,9 +71,11 @@ class Kalman2DParams:
     anchor_ratio: float = 0.8
     size_smoothing: float = 0.3
     output_coast: int = 2
+    border_noise_factor: float = 8.0
+    min_confirm_motion_px: float = 3.0
 
     def __post_init__(self) -> None:
-        for name in ("gate_chi2", "group_overlap", "group_noise_factor", "anchor_ratio", "size_smoothing"):
+        for name in ("gate_chi2", "group_overlap", "group_noise_factor", "anchor_ratio", "size_smoothing", "border_noise_factor"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"kalman2d {name!r}: expected > 0, found {getattr(self, name)!r}")
         if int(self.output_coast) < 0:
@@ -95,6 +102,7 @@ class _Track:
     kf: object
     life: LifeCycle
     size_m: np.ndarray  # (w, h) · z / f, metres at unit depth
+    birth_foot_px: np.ndarray  # where it was born (confirmation needs motion)
     grouped: bool = False
 
 
@@ -127,6 +135,15 @@ class Kalman2D(Method):
         z = self.camera.world_to_camera(g)[..., 2]
         wh = np.column_stack([bbox[:, 2] - bbox[:, 0], bbox[:, 3] - bbox[:, 1]])
         return wh * z[:, None] / self._f
+
+    def _cut_scale(self, det_box: np.ndarray) -> np.ndarray:
+        """(D, 2) pixel-noise scale (s_u, s_v) of each blob's foot: ``border_noise_factor``
+        on an axis whose edge is cut by the image border (left/right: u; bottom: v)."""
+        W, H = self.camera.width, self.camera.height
+        f = self.params.border_noise_factor
+        su = np.where((det_box[:, 0] <= 0) | (det_box[:, 2] >= W), f, 1.0)
+        sv = np.where(det_box[:, 3] >= H, f, 1.0)
+        return np.stack([su, sv], axis=1)
 
     def _anchored_feet(self, pred_box: np.ndarray, det_box: np.ndarray) -> np.ndarray:
         """(T, D, 2) measured feet per pair: the blob's own foot unless the blob is
@@ -206,7 +223,8 @@ class Kalman2D(Method):
             feet = self._anchored_feet(pred_box[free_t], det_box[free_d])  # (T, D, 2)
             flat = feet.reshape(-1, 2)
             g = self.camera.ground_point(flat)[:, :2]
-            R = measurement_noise(self.camera, flat, P.motion)
+            scale = np.broadcast_to(self._cut_scale(det_box[free_d])[None], (len(free_t), free_d.size, 2))
+            R = measurement_noise(self.camera, flat, P.motion, scale.reshape(-1, 2))
             x_pred = np.array([self._tracks[i].kf.x[:, 0] for i in free_t])
             P_pred = np.array([self._tracks[i].kf.P for i in free_t])
             Tn, Dn = len(free_t), free_d.size
@@ -226,15 +244,18 @@ class Kalman2D(Method):
                 pw, ph = pred_box[ti, 2] - pred_box[ti, 0], pred_box[ti, 3] - pred_box[ti, 1]
                 dw, dh = dbox[0, 2] - dbox[0, 0], dbox[0, 3] - dbox[0, 1]
                 consistent = (dw >= P.anchor_ratio * pw and dh >= P.anchor_ratio * ph) or tr.life.hits < P.life.n_init + 2
-                at_border = dbox[0, 0] <= 0 or dbox[0, 2] >= self.camera.width
                 s_new = self._metric_size(dbox, feet[a, b][None])[0]
-                if at_border:  # a cut blob only ever shows part of the width
-                    s_new[0] = max(s_new[0], tr.size_m[0])
+                cut = self._cut_scale(dbox)[0] > 1
+                # a blob cut by the border shows only part of the vehicle: the size may only grow
+                s_new = np.where(cut, np.maximum(s_new, tr.size_m), s_new)
                 if consistent and np.all(np.isfinite(s_new)):
                     tr.size_m = (1 - P.size_smoothing) * tr.size_m + P.size_smoothing * s_new
-                tr.life.hit(self._ids)
         matched_t = {ti for ti, _ in matches}
         matched_d = {di for _, di in matches}
+        for ti, di in matches:
+            t = self._tracks[ti]
+            moved = np.linalg.norm(foot_of_box(det_box[di:di + 1])[0] - t.birth_foot_px) >= P.min_confirm_motion_px
+            t.life.hit(self._ids, may_confirm=bool(moved))
         for i, t in enumerate(self._tracks):
             if t.grouped:
                 t.life.hit(self._ids)
@@ -281,11 +302,10 @@ class Kalman2D(Method):
         g = self.camera.ground_point(foot)[0, :2]
         if not np.all(np.isfinite(g)):
             return
-        R = measurement_noise(self.camera, foot, self.params.motion)[0]
+        R = measurement_noise(self.camera, foot, self.params.motion, self._cut_scale(bbox[None]))[0]
         size = self._metric_size(bbox[None], foot)[0]
         life = LifeCycle(self.params.life)
-        life.confirm_now_if_ready(self._ids)
-        self._tracks.append(_Track(make_filter(g, R, self.dt, self.params.motion), life, size))
+        self._tracks.append(_Track(make_filter(g, R, self.dt, self.params.motion), life, size, foot[0]))
 
     def _output(self) -> list[Track]:
         boxes, _, _ = self._predicted_boxes()

@@ -61,6 +61,8 @@ class KLTParams:
     claim_overlap : a confirmed track without points in any blob claims a blob holding this
         fraction of its predicted box
     output_coast : confirmed tracks are reported for up to this many frames without a blob
+    min_confirm_motion_px : a tentative track is confirmed only once its box centre has moved this
+        far from where it was born (ghosts of vehicles in the first frame never move)
     """
 
     detector: DetectorParams = field(default_factory=DetectorParams)
@@ -80,6 +82,7 @@ class KLTParams:
     reacquire_iou: float = 0.2
     claim_overlap: float = 0.5
     output_coast: int = 2
+    min_confirm_motion_px: float = 3.0
 
     def __post_init__(self) -> None:
         for name in ("win_px", "max_points", "min_points", "min_flow_points", "min_distance_px", "reseed_every"):
@@ -95,6 +98,7 @@ class _Track:
     uid: int  # internal key (points refer to it); the public id is life.id
     life: LifeCycle
     bbox: np.ndarray  # (4,)
+    birth_centre_px: np.ndarray  # confirmation needs motion from here
     vel_px: np.ndarray = field(default_factory=lambda: np.zeros(2))  # box motion, px per frame
 
 
@@ -259,15 +263,15 @@ class KLT(Method):
         for uid in uids:
             tr = self._tracks[uid]
             if uid in hit:
-                tr.life.hit(self._ids)
+                moved = np.linalg.norm((tr.bbox[:2] + tr.bbox[2:]) / 2 - tr.birth_centre_px) >= P.min_confirm_motion_px
+                tr.life.hit(self._ids, may_confirm=bool(moved))
             else:
                 tr.life.miss()
                 tr.bbox = pred[uid]
         for blob in free_b:
             uid = self._uids.next()
-            life = LifeCycle(P.life)
-            life.confirm_now_if_ready(self._ids)
-            self._tracks[uid] = _Track(uid, life, det.bbox_px[blob].copy())
+            b = det.bbox_px[blob].copy()
+            self._tracks[uid] = _Track(uid, LifeCycle(P.life), b, (b[:2] + b[2:]) / 2)
             self._seed(grey, det, blob, uid)
 
         # re-seed singly-owned blobs

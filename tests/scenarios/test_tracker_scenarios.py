@@ -1,0 +1,50 @@
+"""What each method claims on the canonical occlusion / turning / passing scenarios,
+checked on short low-resolution renders (see conftest.py)."""
+import pytest
+
+from tracker.eval import evaluate_frames, read_ground_truth
+from tracker.eval.matching import reid_after_total_occlusion, match_frames
+
+pytestmark = [pytest.mark.gl, pytest.mark.slow]
+
+METHODS = ["kalman2d", "klt"]
+NO_REID = "re-identification after total occlusion needs the plate/shape matching of the `plates` method (not yet built)"
+
+
+def assert_one_id_each(runs, scenario, method, vehicles):
+    ids = runs.ids_per_vehicle(scenario, method)
+    for vid in vehicles:
+        assert vid in ids, f"{scenario}/{method}: vehicle {vid} was never tracked"
+        assert len(ids[vid]) == 1, f"{scenario}/{method}: vehicle {vid} got track ids {dict(ids[vid])}"
+    owners = [ids[v].most_common(1)[0][0] for v in vehicles]
+    assert len(set(owners)) == len(owners), f"{scenario}/{method}: vehicles share a track: {owners}"
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_passing_vehicles_keep_one_id_each(scenario_runs, method):
+    assert_one_id_each(scenario_runs, "passing", method, [1, 2])
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_turning_vehicles_keep_one_id_each(scenario_runs, method):
+    assert_one_id_each(scenario_runs, "turning", method, [1, 2])
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_partial_occlusion_has_no_id_switch(scenario_runs, method):
+    run = scenario_runs.run_dir("partial_occlusion")
+    res = evaluate_frames(read_ground_truth(run), scenario_runs.tracks("partial_occlusion", method))
+    assert res["overall"]["IDSW"] == 0
+    assert res["by_occlusion"]["partial"]["gt_dets"] > 0, "the render has no partially occluded frame"
+    assert res["by_occlusion"]["partial"]["IDSW"] == 0
+
+
+@pytest.mark.parametrize("method", [pytest.param(m, marks=pytest.mark.xfail(strict=True, reason=NO_REID))
+                                    for m in METHODS])
+def test_total_occlusion_gets_the_id_back(scenario_runs, method):
+    run = scenario_runs.run_dir("total_occlusion")
+    gt = read_ground_truth(run)
+    frames = scenario_runs.tracks("total_occlusion", method)
+    r = reid_after_total_occlusion(gt.frames, frames, match_frames(gt.frames, frames))
+    assert r["scored"] >= 1, f"no scored total-occlusion episode: {r['details']}"
+    assert r["reidentified"] == r["scored"], r["details"]
