@@ -17,6 +17,7 @@ import numpy as np
 import yaml
 
 from .camera import Camera, CameraError, intrinsics_from_fov
+from .motion import MotionError, PathMotion
 from .plates import PLATE_STYLES, random_plate_text
 from .vehicle import SHAPE_PARAMETERS, VEHICLE_TYPES, ShapeError, VehicleShape, preset, sample_shape
 
@@ -762,6 +763,11 @@ def _parse_trajectory(r: _Reader, data: Any, path: str, road: Road) -> tuple[Tra
             r.fail(_join(wp_path, k), "a point at least 0.05 m from the previous waypoint",
                    [points[k][0], points[k][1]])
     waypoints = tuple(Waypoint(x_m=x, y_m=y, speed_mps=v, stop_s=s) for x, y, v, s in points)
+    try:  # the motion must build; the checks above make this a safety net
+        PathMotion(np.array([p[:2] for p in points]), speed_mps=speed, start_s=start, accel_mps2=accel,
+                   waypoint_speeds_mps=[p[2] for p in points], stop_s=[p[3] for p in points])
+    except MotionError as exc:  # pragma: no cover
+        r.fail(wp_path, "waypoints a vehicle can follow", _Text(str(exc)))
     out = {"waypoints": [{"x": x, "y": y, "speed_mps": v, "stop_s": s} for x, y, v, s in points],
            "speed_mps": speed, "start_s": start, "accel_mps2": accel}
     return Trajectory(waypoints=waypoints, speed_mps=speed, start_s=start, accel_mps2=accel), out

@@ -436,3 +436,11 @@ def test_turn_routes_end_in_the_right_lane(turn, came_from, end_heading):
     from synth.scenario import Road
     expected = lane_point(Road(kind="intersection"), heading_out, 0, x1 if heading_out in ("east", "west") else y1)
     assert (x1, y1) == pytest.approx(expected)
+
+
+def test_the_documented_example_loads():
+    import re
+    text = (SCENARIOS.parent / "docs" / "scenarios.md").read_text()
+    example = re.search(r"## Example\n\n```yaml\n(.*?)```", text, re.S).group(1)
+    sc = scenario_from_dict(yaml.safe_load(example), source="docs/scenarios.md")
+    assert sc.vehicles[1].shape.roof_height == 2.1 and sc.vehicles[0].plate_text == "AB-1234"
