@@ -191,9 +191,13 @@ def _patch_osmesa_current_context() -> None:
     fn = lib["OSMesaGetCurrentContext"]  # a new function object: the shared one keeps its restype
     fn.restype = ctypes.c_void_p
     fn.argtypes = []
-    # lazy_property caches in the instance's __dict__: overriding the attribute wins
+    # lazy_property caches in the instance's __dict__: overriding the attribute wins;
+    # PLATFORM.install() also copied the function into OpenGL.platform's namespace,
+    # which is what OpenGL.contextdata.getContext() calls: patch both.
     glp.PLATFORM.GetCurrentContext = fn
     glp.PLATFORM.CurrentContextIsValid = fn
+    glp.GetCurrentContext = fn
+    glp.CurrentContextIsValid = fn
 
 
 def _patch_egl_delete_context() -> None:

@@ -210,3 +210,15 @@ def test_bad_input_raises(scene):
     with pytest.raises(ValueError, match="already added"):
         r.add_vehicle(1, vehicle_parts(SHAPE, COLOR, "AB-1234", "eu"))
     r.render({1: T})  # leave it posed for the other tests
+
+
+def test_shader_programs_are_cached_across_frames(scene):
+    # the OSMesa current-context patch: without it pyrender compiles new programs every frame
+    r, buf, T = scene
+    cache = r._renderer._renderer._program_cache._program_cache
+    r.render({1: T})
+    n = len(cache)
+    for _ in range(3):
+        r.render({1: T})
+        r.render_alone(1)
+    assert len(cache) == n
