@@ -116,6 +116,7 @@ class LifeCycle:
     misses: int = 0
     age: int = 1
     id: int = 0
+    held: int = 0
 
     @property
     def confirmed(self) -> bool:
@@ -127,9 +128,17 @@ class LifeCycle:
         the ghost of a vehicle that was in the first frame)."""
         self.hits += 1
         self.misses = 0
+        self.held = 0
         self.age += 1
         if not self.confirmed and self.hits >= self.params.n_init and may_confirm:
             self.id = ids.next()
+
+    def hold(self) -> None:
+        """A confirmed track found no detection but is believed to be standing still
+        (a stopped vehicle fades into the background model): it neither ages towards
+        deletion nor is it a miss.  The method bounds how long it holds."""
+        self.age += 1
+        self.held += 1
 
     def miss(self) -> None:
         """The track found no detection this frame."""

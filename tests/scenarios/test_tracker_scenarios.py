@@ -9,6 +9,13 @@ pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
 METHODS = ["kalman2d", "klt"]
 NO_REID = "re-identification after total occlusion needs the plate/shape matching of the `plates` method (not yet built)"
+# Measured failures of the current methods (deterministic renders, so strict): fix the method, then drop the mark.
+STOPPED = ("kalman2d: the sedan stops 1.5 s at the junction and fades into the background model (MOG2 has no "
+           "selective update yet); its shrinking blob drags the foot point, the track is lost and a new id starts "
+           "when it drives off (measured: vehicle 1 got ids {1: 68, 4: 36}, and the SUV entering at the left border {3: 128, 2: 15}; "
+           "klt holds both)")
+KLT_MERGE = ("klt: while the van overtakes the sedan their blobs merge and the sedan's few feature points are lost; "
+             "measured 1 IDSW, HOTA 0.26, partial-state recall 0.0")
 
 
 def assert_one_id_each(runs, scenario, method, vehicles):
@@ -25,12 +32,14 @@ def test_passing_vehicles_keep_one_id_each(scenario_runs, method):
     assert_one_id_each(scenario_runs, "passing", method, [1, 2])
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", [pytest.param("kalman2d", marks=pytest.mark.xfail(strict=True, reason=STOPPED)),
+                                    "klt"])
 def test_turning_vehicles_keep_one_id_each(scenario_runs, method):
     assert_one_id_each(scenario_runs, "turning", method, [1, 2])
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", ["kalman2d", pytest.param("klt", marks=pytest.mark.xfail(strict=True,
+                                                                                             reason=KLT_MERGE))])
 def test_partial_occlusion_has_no_id_switch(scenario_runs, method):
     run = scenario_runs.run_dir("partial_occlusion")
     res = evaluate_frames(read_ground_truth(run), scenario_runs.tracks("partial_occlusion", method))

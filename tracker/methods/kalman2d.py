@@ -60,6 +60,9 @@ class Kalman2DParams:
     min_confirm_motion_px : a tentative track is confirmed only once its blob's foot has moved this far
         from where it was born (the ghost a vehicle of the first frame leaves in the background
         model never moves)
+    stopped_speed_mps, stopped_hold_s : a confirmed track slower than this that loses its blob is
+        a stopped vehicle absorbed by the background model: it is held in place and reported
+        for up to ``stopped_hold_s`` (then deleted) instead of coasting to deletion
     """
 
     detector: DetectorParams = field(default_factory=DetectorParams)
@@ -73,6 +76,8 @@ class Kalman2DParams:
     output_coast: int = 2
     border_noise_factor: float = 8.0
     min_confirm_motion_px: float = 3.0
+    stopped_speed_mps: float = 1.0
+    stopped_hold_s: float = 20.0
 
     def __post_init__(self) -> None:
         for name in ("gate_chi2", "group_overlap", "group_noise_factor", "anchor_ratio", "size_smoothing", "border_noise_factor"):
@@ -256,11 +261,17 @@ class Kalman2D(Method):
             t = self._tracks[ti]
             moved = np.linalg.norm(foot_of_box(det_box[di:di + 1])[0] - t.birth_foot_px) >= P.min_confirm_motion_px
             t.life.hit(self._ids, may_confirm=bool(moved))
+        max_hold = int(round(P.stopped_hold_s * self.fps))
         for i, t in enumerate(self._tracks):
             if t.grouped:
                 t.life.hit(self._ids)
             elif i not in matched_t:
-                t.life.miss()
+                speed = float(np.hypot(t.kf.x[2, 0], t.kf.x[3, 0]))
+                if t.life.confirmed and t.life.misses == 0 and speed < P.stopped_speed_mps and t.life.held < max_hold:
+                    t.life.hold()  # stopped: fading into the background, not gone
+                    t.kf.x[2:, 0] = 0.0
+                else:
+                    t.life.miss()
 
         # 6. births from blobs no confirmed track claims
         births = [di for di in np.nonzero(alive & ~grouped_det)[0] if di not in matched_d]

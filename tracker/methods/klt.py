@@ -63,6 +63,9 @@ class KLTParams:
     output_coast : confirmed tracks are reported for up to this many frames without a blob
     min_confirm_motion_px : a tentative track is confirmed only once its box centre has moved this
         far from where it was born (ghosts of vehicles in the first frame never move)
+    stopped_px_per_frame, stopped_hold_s : a confirmed track moving slower than this that loses its
+        blob is a stopped vehicle absorbed by the background: held in place and reported for up
+        to ``stopped_hold_s``
     """
 
     detector: DetectorParams = field(default_factory=DetectorParams)
@@ -83,6 +86,8 @@ class KLTParams:
     claim_overlap: float = 0.5
     output_coast: int = 2
     min_confirm_motion_px: float = 3.0
+    stopped_px_per_frame: float = 0.3
+    stopped_hold_s: float = 20.0
 
     def __post_init__(self) -> None:
         for name in ("win_px", "max_points", "min_points", "min_flow_points", "min_distance_px", "reseed_every"):
@@ -260,14 +265,20 @@ class KLT(Method):
                 self._seed(grey, det, blob, uid)
             taken = {free_b[b] for _, b in m}
             free_b = [b for b in free_b if b not in taken]
+        max_hold = int(round(P.stopped_hold_s * self.fps))
         for uid in uids:
             tr = self._tracks[uid]
             if uid in hit:
                 moved = np.linalg.norm((tr.bbox[:2] + tr.bbox[2:]) / 2 - tr.birth_centre_px) >= P.min_confirm_motion_px
                 tr.life.hit(self._ids, may_confirm=bool(moved))
             else:
-                tr.life.miss()
-                tr.bbox = pred[uid]
+                stopped = float(np.linalg.norm(tr.vel_px)) < P.stopped_px_per_frame
+                if tr.life.confirmed and tr.life.misses == 0 and stopped and tr.life.held < max_hold:
+                    tr.life.hold()  # a stopped vehicle fading into the background: hold it in place
+                    tr.vel_px = np.zeros(2)
+                else:
+                    tr.life.miss()
+                    tr.bbox = pred[uid]
         for blob in free_b:
             uid = self._uids.next()
             b = det.bbox_px[blob].copy()
