@@ -10,12 +10,14 @@ pytestmark = [pytest.mark.gl, pytest.mark.slow]
 METHODS = ["kalman2d", "klt"]
 NO_REID = "re-identification after total occlusion needs the plate/shape matching of the `plates` method (not yet built)"
 # Measured failures of the current methods (deterministic renders, so strict): fix the method, then drop the mark.
+# raises=AssertionError: only the method's failure is expected; a failed render still fails the test.
 STOPPED = ("kalman2d: the sedan stops 1.5 s at the junction and fades into the background model (MOG2 has no "
            "selective update yet); its shrinking blob drags the foot point, the track is lost and a new id starts "
            "when it drives off (measured: vehicle 1 got ids {1: 68, 4: 36}, and the SUV entering at the left border {3: 128, 2: 15}; "
            "klt holds both)")
-KLT_MERGE = ("klt: while the van overtakes the sedan their blobs merge and the sedan's few feature points are lost; "
-             "measured 1 IDSW, HOTA 0.26, partial-state recall 0.0")
+PARTIAL = ("the van and the sedan it overtakes form one blob; the track on it takes the van's box and the partly "
+           "hidden sedan is matched by none (measured partial-state recall 0.000 for both; klt also 1 IDSW, "
+           "HOTA 0.26; kalman2d HOTA 0.28, and a confirmed ghost of the van from frame 0)")
 
 
 def assert_one_id_each(runs, scenario, method, vehicles):
@@ -32,23 +34,25 @@ def test_passing_vehicles_keep_one_id_each(scenario_runs, method):
     assert_one_id_each(scenario_runs, "passing", method, [1, 2])
 
 
-@pytest.mark.parametrize("method", [pytest.param("kalman2d", marks=pytest.mark.xfail(strict=True, reason=STOPPED)),
+@pytest.mark.parametrize("method", [pytest.param("kalman2d", marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=STOPPED)),
                                     "klt"])
 def test_turning_vehicles_keep_one_id_each(scenario_runs, method):
     assert_one_id_each(scenario_runs, "turning", method, [1, 2])
 
 
-@pytest.mark.parametrize("method", ["kalman2d", pytest.param("klt", marks=pytest.mark.xfail(strict=True,
-                                                                                             reason=KLT_MERGE))])
+@pytest.mark.parametrize("method", [pytest.param(m, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=PARTIAL))
+                                    for m in METHODS])
 def test_partial_occlusion_has_no_id_switch(scenario_runs, method):
     run = scenario_runs.run_dir("partial_occlusion")
     res = evaluate_frames(read_ground_truth(run), scenario_runs.tracks("partial_occlusion", method))
     assert res["overall"]["IDSW"] == 0
     assert res["by_occlusion"]["partial"]["gt_dets"] > 0, "the render has no partially occluded frame"
     assert res["by_occlusion"]["partial"]["IDSW"] == 0
+    # not vacuous: the partly hidden vehicle must actually be tracked while partly hidden
+    assert res["by_occlusion"]["partial"]["recall"] > 0.3
 
 
-@pytest.mark.parametrize("method", [pytest.param(m, marks=pytest.mark.xfail(strict=True, reason=NO_REID))
+@pytest.mark.parametrize("method", [pytest.param(m, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=NO_REID))
                                     for m in METHODS])
 def test_total_occlusion_gets_the_id_back(scenario_runs, method):
     run = scenario_runs.run_dir("total_occlusion")
