@@ -75,6 +75,7 @@ class FrameOutput:
     color: np.ndarray  # (H, W, 3) uint8 RGB
     vehicle_id: np.ndarray  # (H, W) uint16
     depth_m: np.ndarray  # (H, W) float32 camera z, 0 where nothing
+    part: np.ndarray  # (H, W) uint8 part code (synth.assets.PartCode)
     ground_truth: dict  # FrameGT.to_json_dict()
 
 
@@ -109,9 +110,15 @@ class ScenePipeline:
     def platform(self) -> str:
         return self.renderer.platform
 
-    def _amodal(self, vehicle_id: int) -> np.ndarray:
-        m = self.renderer.render_alone(vehicle_id)
-        return self._remap.labels(m) if self._remap is not None else m
+    def _render_ids(self, vehicle_ids) -> np.ndarray:
+        """(H, W) uint16 ids of only these vehicles drawn (output image, distortion applied)."""
+        if hasattr(self.renderer, "render_ids"):
+            ids_img = self.renderer.render_ids(vehicle_ids)
+        else:  # TODO(render_ids): until the renderer draws groups in one pass
+            ids_img = np.zeros((self.renderer.height, self.renderer.width), np.uint16)
+            for i in vehicle_ids:
+                ids_img[self.renderer.render_alone(i)] = i
+        return self._remap.labels(ids_img) if self._remap is not None else ids_img
 
     def frame(self, world) -> FrameOutput:
         """Render one ``WorldState`` and compute its ground truth."""
@@ -122,8 +129,8 @@ class ScenePipeline:
             color, vid, part = self._remap.color(color), self._remap.labels(vid), self._remap.labels(part)
             depth = self._remap.labels(depth)
         fgt = frame_ground_truth(world.frame, world.time_s, world.vehicles, self._tris_local, self._static_objects,
-                                 self.camera, vid, part, self._amodal)
-        return FrameOutput(color, vid, depth, fgt.to_json_dict())
+                                 self.camera, vid, part, self._render_ids)
+        return FrameOutput(color, vid, depth, part, fgt.to_json_dict())
 
     def close(self) -> None:
         self.renderer.close()
@@ -154,7 +161,9 @@ def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOpti
             (tmp / "frames").mkdir()
         write_json(tmp / "camera.json", camera.to_json_dict(fps=scenario.fps))
         (tmp / "scenario.resolved.yaml").write_text(
-            yaml.safe_dump({**scenario.resolved, "synth_version": __version__}, sort_keys=False))
+            f"# resolved by synth {__version__} from {scenario.source} (seed {scenario.seed}):\n"
+            "# every default and random choice written out; rendering this file gives the same run\n"
+            + yaml.safe_dump(scenario.resolved, sort_keys=False))
         with ScenePipeline(scenario, options.platform, renderer_factory) as pipeline:
             video = VideoWriter(tmp / "video.mp4", camera.width, camera.height, scenario.fps, crf=options.crf)
             preview = VideoWriter(tmp / "preview.mp4", camera.width, camera.height, scenario.fps) \

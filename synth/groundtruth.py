@@ -10,8 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
+import cv2
 import numpy as np
 
+from .assets import PartCode
 from .camera import Camera
 from .raycast import segments_blocked
 from .vehicle import KERNELS, N_KERNELS, Pose, VehicleShape, face_normals_vehicle, plate_corners_vehicle, \
@@ -166,16 +168,58 @@ class _Projected:
     box_px: np.ndarray  # [u0, v0, u1, v1]; the whole plane when it reaches behind the camera
     z_min_m: float
     z_max_m: float
+    triangles_uv: np.ndarray | None = None  # (M, 3, 2) px, when all in front of the camera
 
 
 def _project_object(camera: Camera, owner_id: int, triangles_world: np.ndarray) -> _Projected:
     pts = triangles_world.reshape(-1, 3)
     uv, z = camera.project(pts)
     if np.any(z <= 1e-6):
-        box = np.array([-np.inf, -np.inf, np.inf, np.inf])
-    else:
-        box = _box_of(uv)
-    return _Projected(owner_id, triangles_world, box, float(z.min()), float(z.max()))
+        return _Projected(owner_id, triangles_world, np.array([-np.inf, -np.inf, np.inf, np.inf]),
+                          float(z.min()), float(z.max()))
+    return _Projected(owner_id, triangles_world, _box_of(uv), float(z.min()), float(z.max()),
+                      uv.reshape(-1, 3, 2))
+
+
+def _crop_of(box: np.ndarray, W: int, H: int, pad: float = _BOX_PAD_PX) -> tuple[int, int, int, int] | None:
+    """Integer pixel window [x0, x1) × [y0, y1) holding a padded box, clipped to the image."""
+    b = np.clip(np.asarray(box, dtype=np.float64), -1e6, 1e6)  # a box reaching behind the camera is infinite
+    x0 = max(0, int(np.floor(b[0] - pad)))
+    y0 = max(0, int(np.floor(b[1] - pad)))
+    x1 = min(W, int(np.ceil(b[2] + pad)) + 1)
+    y1 = min(H, int(np.ceil(b[3] + pad)) + 1)
+    if x0 >= x1 or y0 >= y1:
+        return None
+    return x0, y0, x1, y1
+
+
+def _silhouette_superset(obj: _Projected, crop: tuple[int, int, int, int], dilate_px: int = 2) -> np.ndarray:
+    """A mask holding every pixel the object can cover, in ``crop``: its projected
+    triangles filled by cv2 and dilated (cv2's fill rule and lens curvature differ
+    from the GPU's by well under a pixel).  The whole crop when the object reaches
+    behind the camera."""
+    x0, y0, x1, y1 = crop
+    if obj.triangles_uv is None:
+        return np.ones((y1 - y0, x1 - x0), dtype=bool)
+    mask = np.zeros((y1 - y0, x1 - x0), dtype=np.uint8)
+    polys = np.round((obj.triangles_uv - [x0, y0]) * 16).astype(np.int32)
+    cv2.fillPoly(mask, list(polys), 1, lineType=cv2.LINE_8, shift=4)
+    k = 2 * dilate_px + 1
+    return cv2.dilate(mask, np.ones((k, k), np.uint8)).astype(bool)
+
+
+def _disjoint_groups(ids: list[int], boxes: Mapping[int, np.ndarray]) -> list[list[int]]:
+    """Greedy partition of vehicles into groups whose padded image boxes do not
+    overlap: one render of a group gives each member's silhouette alone."""
+    groups: list[list[int]] = []
+    for i in ids:
+        for g in groups:
+            if not any(_boxes_overlap(boxes[i], boxes[j]) for j in g):
+                g.append(i)
+                break
+        else:
+            groups.append([i])
+    return groups
 
 
 def frame_ground_truth(
@@ -187,7 +231,7 @@ def frame_ground_truth(
     camera: Camera,
     vehicle_id_px: np.ndarray,
     part_px: np.ndarray,
-    amodal_mask: Callable[[int], np.ndarray],
+    render_ids: Callable[[Sequence[int]], np.ndarray],
 ) -> FrameGT:
     """Ground truth of one frame.
 
@@ -199,9 +243,10 @@ def frame_ground_truth(
     static_objects : :func:`project_static` of the static occluders (once per run)
     camera : the output camera (distortion included)
     vehicle_id_px : (H, W) uint16 rendered vehicle ids (0 = none), in the output image
-    part_px : (H, W) uint8 rendered part codes (kernel k+1, plates 12/13 …)
-    amodal_mask : id → (H, W) bool, that vehicle's silhouette rendered alone; called
-        only for vehicles that something may hide
+    part_px : (H, W) uint8 rendered part codes (kernel k+1, plates 12/13, occluder 30 …)
+    render_ids : ids → (H, W) uint16 id image of those vehicles drawn with nothing
+        else; called with groups whose image boxes do not overlap, and only for
+        vehicles that something may really hide
 
     Returns
     -------
@@ -212,8 +257,7 @@ def frame_ground_truth(
     # Counts of (vehicle id, part) pixels: one bincount for the whole frame
     n_parts = 32
     key = vehicle_id_px.astype(np.int64) * n_parts + part_px.astype(np.int64)
-    counts_flat = np.bincount(key.ravel(), minlength=(int(vehicle_id_px.max()) + 1) * n_parts)
-    counts = counts_flat.reshape(-1, n_parts)
+    counts = np.bincount(key.ravel(), minlength=(int(vehicle_id_px.max()) + 1) * n_parts).reshape(-1, n_parts)
 
     def count(vid: int, part: int | None = None) -> int:
         if vid >= counts.shape[0]:
@@ -230,31 +274,59 @@ def frame_ground_truth(
     image_box = np.array([-0.5, -0.5, W - 0.5, H - 0.5])
     others_all = list(projected.values()) + list(static_objects)
 
-    out: list[VehicleGT] = []
+    # Pass 1: which vehicles are in view, and which may be hidden by something.
+    in_view: list = []
+    crops: dict[int, tuple[int, int, int, int]] = {}
+    candidates: dict[int, list[_Projected]] = {}
+    needs_amodal: list[int] = []
     for v in vehicles:
         me = projected[v.id]
-        if me.z_max_m <= 1e-6 or not _boxes_overlap(me.box_px, image_box, pad=0.0):
+        crop = _crop_of(me.box_px, W, H) if me.z_max_m > 1e-6 and _boxes_overlap(me.box_px, image_box, 0.0) else None
+        if crop is None:
             continue
-        # Potential occluders: another object whose box overlaps ours and reaches nearer
-        occluders = [o for o in others_all if o is not me and o.z_min_m < me.z_max_m
-                     and _boxes_overlap(o.box_px, me.box_px)]
-        visible_mask_full = None
+        in_view.append(v)
+        crops[v.id] = crop
+        occ = [o for o in others_all if o is not me and o.z_min_m < me.z_max_m and _boxes_overlap(o.box_px, me.box_px)]
+        candidates[v.id] = occ
+        if count(v.id) == 0:
+            needs_amodal.append(v.id)
+            continue
+        if not occ:
+            continue  # nothing can be in front: the visible silhouette is the amodal one
+        # Hidden somewhere only if a nearer candidate shows pixels where this vehicle can be.
+        x0, y0, x1, y1 = crop
+        vid_c = vehicle_id_px[y0:y1, x0:x1]
+        near_ids = [o.owner_id for o in occ if o.owner_id > 0]
+        shown = np.isin(vid_c, near_ids) if near_ids else np.zeros(vid_c.shape, bool)
+        if any(o.owner_id == 0 for o in occ):
+            shown |= part_px[y0:y1, x0:x1] == PartCode.OCCLUDER
+        if shown.any() and (shown & _silhouette_superset(me, crop)).any():
+            needs_amodal.append(v.id)
+
+    # Pass 2: amodal silhouettes, several vehicles per render where their boxes are apart.
+    amodal_masks: dict[int, np.ndarray] = {}
+    for group in _disjoint_groups(needs_amodal, {i: projected[i].box_px for i in needs_amodal}):
+        ids_img = render_ids(group)
+        for i in group:
+            x0, y0, x1, y1 = crops[i]
+            amodal_masks[i] = ids_img[y0:y1, x0:x1] == i
+
+    # Pass 3: every field of every vehicle in view.
+    out: list[VehicleGT] = []
+    for v in in_view:
+        me = projected[v.id]
+        x0, y0, x1, y1 = crops[v.id]
+        visible = vehicle_id_px[y0:y1, x0:x1] == v.id
         visible_px = count(v.id)
-        if occluders or visible_px == 0:
-            amodal = amodal_mask(v.id)
-            amodal_px = int(np.count_nonzero(amodal))
-        else:
-            amodal = None
-            amodal_px = visible_px  # nothing can be in front: the amodal silhouette is the visible one
+        amodal = amodal_masks.get(v.id)
+        amodal_px = int(np.count_nonzero(amodal)) if amodal is not None else visible_px
         if amodal_px == 0:
             continue
-        visible_mask_full = vehicle_id_px == v.id
         occluded_by: tuple[int, ...] = ()
         if amodal is not None and visible_px < amodal_px:
-            hidden = amodal & ~visible_mask_full
-            by_vehicle = np.unique(vehicle_id_px[hidden])
-            ids = {int(i) for i in by_vehicle if i != 0}
-            if np.any(vehicle_id_px[hidden] == 0):
+            hidden = amodal & ~visible
+            ids = {int(i) for i in np.unique(vehicle_id_px[y0:y1, x0:x1][hidden]) if i != 0}
+            if np.any(vehicle_id_px[y0:y1, x0:x1][hidden] == 0):
                 ids.add(0)  # hidden by something static
             occluded_by = tuple(sorted(ids))
 
@@ -270,7 +342,7 @@ def frame_ground_truth(
         idx = np.flatnonzero(in_image)
         if idx.size:
             blockers = [me.triangles_world]
-            for o in occluders:
+            for o in candidates[v.id]:
                 if o.z_min_m < z[idx].max() and np.any(
                         (uv[idx, 0] >= o.box_px[0] - _BOX_PAD_PX) & (uv[idx, 0] <= o.box_px[2] + _BOX_PAD_PX)
                         & (uv[idx, 1] >= o.box_px[1] - _BOX_PAD_PX) & (uv[idx, 1] <= o.box_px[3] + _BOX_PAD_PX)):
@@ -304,12 +376,16 @@ def frame_ground_truth(
                     frac = min(1.0, count(v.id, code) / area)
             plate_vf[side] = frac
 
+        def box(mask: np.ndarray) -> tuple[float, float, float, float] | None:
+            b = _mask_box(mask)
+            return None if b is None else (b[0] + x0, b[1] + y0, b[2] + x0, b[3] + y0)
+
         out.append(VehicleGT(
             id=v.id, vehicle_type=v.vehicle_type, plate=v.plate_text, shape=shape, pose=v.pose,
             speed_mps=float(v.speed_mps), vertices_world=V_w, vertices_image=uv, vertex_depth_m=z,
             vertex_visible=vertex_visible, kernel_visible_fraction=kvf,
-            bbox_visible=_mask_box(visible_mask_full) if visible_px else None,
-            bbox_amodal=_mask_box(amodal) if amodal is not None else _mask_box(visible_mask_full),
+            bbox_visible=box(visible) if visible_px else None,
+            bbox_amodal=box(amodal) if amodal is not None else box(visible),
             visible_px=visible_px, amodal_px=amodal_px, occlusion=occlusion_state(visible_px, amodal_px),
             occluded_by=occluded_by, plate_corners_image=plate_uv, plate_visible_fraction=plate_vf,
         ))

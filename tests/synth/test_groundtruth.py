@@ -50,6 +50,11 @@ def _rasterise(camera, vehicle, triangles_local):
     return vid, part
 
 
+def _only(alone_ids):
+    """A render_ids stand-in: the given vehicles' pixels of an unoccluded id image."""
+    return lambda ids: np.where(np.isin(alone_ids, list(ids)), alone_ids, 0).astype(np.uint16)
+
+
 def _vehicle(vid=1, pose=Pose(0.0, 0.0, 0.0)):
     return SimpleNamespace(id=vid, vehicle_type="sedan", shape=preset("sedan"), pose=pose, speed_mps=10.0,
                            plate_text="AB-1234", plate_style="eu")
@@ -75,7 +80,7 @@ def test_unoccluded_vehicle_self_occlusion_and_kernels():
     tris = {1: _body_triangles(v.shape)}
     vid, part = _rasterise(cam, v, tris[1])
     called = []
-    gt = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid, part, lambda i: called.append(i))
+    gt = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid, part, lambda ids: called.append(ids))
     (g,) = gt.vehicles
     assert not called  # nothing can hide it: no render-alone needed
     assert g.occlusion == "normal" and g.visible_fraction == 1.0 and g.occluded_by == ()
@@ -112,12 +117,12 @@ def test_wall_in_front_hides_vertices_and_asks_for_the_amodal_mask():
     cv2.fillPoly(wall_mask, [np.round(cv2.convexHull(uvw.astype(np.float32))[:, 0]).astype(np.int32)], 1)
     vid = np.where(wall_mask > 0, 0, vid_full).astype(np.uint16)
     part = np.where(wall_mask > 0, 30, part_full).astype(np.uint8)
-    gt = frame_ground_truth(0, 0.0, [v], tris, static, cam, vid, part, lambda i: vid_full == i)
+    gt = frame_ground_truth(0, 0.0, [v], tris, static, cam, vid, part, _only(vid_full))
     (g,) = gt.vehicles
     assert g.amodal_px == int(np.count_nonzero(vid_full == 1))
     assert 0 < g.visible_px < g.amodal_px and g.occluded_by == (0,)
     # Without the wall: self-occlusion only
-    (g0,) = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid_full, part_full, lambda i: vid_full == i).vehicles
+    (g0,) = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid_full, part_full, _only(vid_full)).vehicles
     hull = cv2.convexHull(uvw.astype(np.float32))
     hidden_by_wall = 0
     for i in range(16):
@@ -137,9 +142,43 @@ def test_totally_hidden_and_out_of_view():
     tris = {1: _body_triangles(v.shape), 2: _body_triangles(far.shape)}
     vid_alone, _ = _rasterise(cam, v, tris[1])
     empty = np.zeros((H, W), np.uint16)
-    gt = frame_ground_truth(3, 0.1, [v, far], tris, [], cam, empty, empty.astype(np.uint8), lambda i: vid_alone == i)
+    gt = frame_ground_truth(3, 0.1, [v, far], tris, [], cam, empty, empty.astype(np.uint8), _only(vid_alone))
     assert [g.id for g in gt.vehicles] == [1]
     (g,) = gt.vehicles
     assert g.occlusion == "total" and g.bbox_visible is None and g.bbox_amodal is not None
     d = gt.to_json_dict()
     assert d["frame"] == 3 and d["vehicles"][0]["visible_fraction"] == 0.0
+
+
+def test_amodal_passes_only_for_really_hidden_vehicles_grouped():
+    cam = _camera()
+    a, b, c = _vehicle(1, Pose(0.0, 0.0, 0.0)), _vehicle(2, Pose(2.0, -3.0, 0.0)), _vehicle(3, Pose(-3.0, 3.5, 0.0))
+    tris = {i: _body_triangles(a.shape) for i in (1, 2, 3)}
+    bufs = {v.id: _rasterise(cam, v, tris[v.id]) for v in (a, b, c)}
+    # Compose by depth: nearer vehicles painted last (c is nearest the camera at (-12, 10, 8))
+    order = sorted((a, b, c), key=lambda v: -np.linalg.norm(cam.center_world - [v.pose.x, v.pose.y, 0.8]))
+    vid = np.zeros((H, W), np.uint16)
+    part = np.zeros((H, W), np.uint8)
+    for v in order:
+        m = bufs[v.id][0] > 0
+        vid[m], part[m] = v.id, bufs[v.id][1][m]
+    alone = {i: bufs[i][0] for i in bufs}
+    calls = []
+
+    def render_ids(ids):
+        calls.append(sorted(ids))
+        out = np.zeros((H, W), np.uint16)
+        for i in ids:
+            out[alone[i] > 0] = i
+        return out
+
+    gt = {g.id: g for g in frame_ground_truth(0, 0.0, [a, b, c], tris, [], cam, vid, part, render_ids).vehicles}
+    hidden = [i for i in (1, 2, 3) if (alone[i] > 0).sum() > (vid == i).sum()]
+    assert hidden, "the scene must hide something"
+    # every hidden vehicle was rendered alone; the nearest one (nothing in front) was not
+    rendered = {i for c_ in calls for i in c_}
+    assert set(hidden) <= rendered and 3 not in rendered
+    for i in (1, 2, 3):
+        assert gt[i].amodal_px == (alone[i] > 0).sum()
+        assert gt[i].visible_px == (vid == i).sum()
+    assert gt[3].occluded_by == () and gt[3].occlusion == "normal"
