@@ -35,6 +35,8 @@ class DetectorParams:
     n_bands : horizontal image bands, each with its own element size
     min_area_m2 : smallest blob kept, in square metres of road at the blob's foot
     merge_gap_m : blobs nearer than this (metres of road at their foot) are one blob
+    work_width_px : background subtraction and morphology run on the frame scaled down to this
+        width (never up); boxes come back in full-resolution pixels
     warmup_frames : frames during which the model only learns (no detections)
     """
 
@@ -48,12 +50,13 @@ class DetectorParams:
     n_bands: int = 4
     min_area_m2: float = 1.5
     merge_gap_m: float = 0.6
+    work_width_px: int = 320
     warmup_frames: int = 1
 
     def __post_init__(self) -> None:
         if self.method not in ("mog2", "knn"):
             raise ValueError(f"detector 'method': expected 'mog2' or 'knn', found {self.method!r}")
-        for name in ("history", "n_bands"):
+        for name in ("history", "n_bands", "work_width_px"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"detector {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
         for name in ("var_threshold", "kernel_m", "close_factor", "min_area_m2", "adapt_time_s"):
@@ -131,15 +134,21 @@ class BlobDetector:
             self._bg = cv2.createBackgroundSubtractorMOG2(params.history, params.var_threshold, params.detect_shadows)
         else:
             self._bg = cv2.createBackgroundSubtractorKNN(params.history, params.var_threshold, params.detect_shadows)
-        H = camera.height
-        edges = np.linspace(0, H, params.n_bands + 1).round().astype(int)
+        H, W = camera.height, camera.width
+        # background subtraction and morphology run on a frame scaled to work_width_px
+        self._scale = min(1.0, params.work_width_px / W)
+        self._small_size = (max(1, int(round(W * self._scale))), max(1, int(round(H * self._scale))))
+        Hs = self._small_size[1]
         ppm = pixels_per_metre(camera, np.arange(H, dtype=float))
         finite = np.isfinite(ppm) & (ppm > 0)
         ppm_min = float(ppm[finite].min()) if finite.any() else 1.0
         self._ppm_row = np.where(finite, ppm, ppm_min)  # above the horizon: the farthest scale
+        rows_full = np.clip((np.arange(Hs) / self._scale).astype(int), 0, H - 1)
+        ppm_small = self._ppm_row[rows_full] * self._scale
+        edges = np.linspace(0, Hs, params.n_bands + 1).round().astype(int)
         self._bands = []
         for a, b in zip(edges[:-1], edges[1:]):
-            s = float(self._ppm_row[b - 1])
+            s = float(ppm_small[b - 1])
             k_open = int(np.clip(round(params.kernel_m * s), 1, 41))
             k_close = int(np.clip(round(params.kernel_m * params.close_factor * s), 1, 61))
             self._bands.append((a, b, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_open, k_open)),
@@ -174,11 +183,14 @@ class BlobDetector:
 
     @property
     def element_sizes_px(self) -> list[tuple[int, int]]:
-        """(opening, closing) element sizes of each band, top to bottom."""
+        """(opening, closing) element sizes of each band, top to bottom (working-scale pixels)."""
         return [(o.shape[0], c.shape[0]) for _, _, o, c, _ in self._bands]
 
     def foreground(self, frame_bgr: np.ndarray) -> np.ndarray:
-        """Update the background model with the frame; return the cleaned mask (uint8, 255 = moving)."""
+        """Update the background model with the frame; return the cleaned mask (uint8, 255 = moving)
+        at the working scale (``work_width_px`` wide)."""
+        if self._scale < 1.0:
+            frame_bgr = cv2.resize(frame_bgr, self._small_size, interpolation=cv2.INTER_AREA)
         # the first frame initialises the model (rate 1), then a fixed rate (not OpenCV's
         # 1/n schedule, which absorbs uniformly coloured vehicles within a few frames)
         raw = self._bg.apply(frame_bgr, learningRate=1.0 if self._n_seen == 0 else self._learning_rate)
@@ -201,8 +213,12 @@ class BlobDetector:
             mask[:] = 0
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_32S)
         stats = stats[1:]
-        x, y, w, h, area = (stats[:, i].astype(np.int64) for i in range(5))
-        bbox = np.stack([x, y, x + w, y + h], axis=1).astype(np.float64)
+        x, y, w, h, area = (stats[:, i].astype(np.float64) for i in range(5))
+        # back to full-resolution pixels
+        k = 1.0 / self._scale
+        bbox = np.stack([x * k, y * k, (x + w) * k, (y + h) * k], axis=1)
+        bbox = np.minimum(bbox, [self.camera.width, self.camera.height] * 2)
+        area = np.round(area * k * k).astype(np.int64)
         # fragments of one vehicle (glass and body, split by a thin occluder) lie within
         # merge_gap_m of each other: merge their boxes (union-find over expanded boxes)
         group = self._merge_groups(bbox)
@@ -224,6 +240,8 @@ class BlobDetector:
         lut = np.zeros(n, np.int32)
         lut[1:] = lut_g[group] if n_g else 0
         labels = lut[labels]
-        mask = np.where(labels > 0, mask, np.uint8(0))
+        if self._scale < 1.0:
+            labels = cv2.resize(labels, (self.camera.width, self.camera.height), interpolation=cv2.INTER_NEAREST)
+        mask = np.where(labels > 0, np.uint8(255), np.uint8(0))
         bbox, area = gbox, garea
         return Detections(bbox[keep], foot[keep], ground[keep], area[keep], labels, mask)

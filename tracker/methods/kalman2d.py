@@ -211,13 +211,15 @@ class Kalman2D(Method):
             cover = box_overlap_fraction(pred_box, det_box) >= P.group_overlap  # (T, D)
             cover[~confirmed] = False
             cover[:, ~alive] = False
+            pairs = []
             for di in np.nonzero(cover.sum(0) >= 2)[0]:
                 grouped_det[di] = True
-                members = np.nonzero(cover[:, di])[0]
-                for ti in members:
-                    if self._tracks[ti].grouped:
-                        continue
-                    self._update_grouped(self._tracks[ti], pred_box[ti], det_box[di])
+                for ti in np.nonzero(cover[:, di])[0]:
+                    if ti not in {p[0] for p in pairs}:
+                        pairs.append((int(ti), int(di)))
+            if pairs:
+                self._update_grouped([self._tracks[ti] for ti, _ in pairs], pred_box[[ti for ti, _ in pairs]],
+                                     det_box[[di for _, di in pairs]])
 
         # 5. assignment of the other blobs to the other tracks
         free_t = [i for i, t in enumerate(self._tracks) if not t.grouped]
@@ -283,30 +285,29 @@ class Kalman2D(Method):
 
         # deaths: too many misses, or the prediction has left the image
         W, H = self.camera.width, self.camera.height
-        keep = []
-        for t in self._tracks:
-            if t.life.dead:
-                continue
-            uv, z = self.camera.project(np.array([t.kf.x[0, 0], t.kf.x[1, 0], 0.0]))
-            if t.life.misses and (not np.isfinite(uv).all() or z <= 0 or uv[0] < -20 or uv[0] > W + 20 or uv[1] > H + 20):
-                continue
-            keep.append(t)
-        self._tracks = keep
+        if self._tracks:
+            xy = np.array([t.kf.x[:2, 0] for t in self._tracks])
+            uv, z = self.camera.project(np.column_stack([xy, np.zeros(len(xy))]))
+            with np.errstate(invalid="ignore"):
+                outside = ~np.all(np.isfinite(uv), axis=1) | (z <= 0) | (uv[:, 0] < -20) | (uv[:, 0] > W + 20) \
+                    | (uv[:, 1] > H + 20)
+            self._tracks = [t for t, out in zip(self._tracks, outside) if not t.life.dead and not (t.life.misses and out)]
         return self._output()
 
-    def _update_grouped(self, tr: _Track, pred_box: np.ndarray, group_box: np.ndarray) -> None:
-        """Pseudo-measurement: the predicted box pushed inside the group's blob."""
-        b = pred_box.copy()
-        w = b[2] - b[0]
-        # shift (not shrink) the box so that it lies inside the blob where it fits
+    def _update_grouped(self, tracks: list[_Track], pred_box: np.ndarray, group_box: np.ndarray) -> None:
+        """Pseudo-measurements (one per track): its predicted box pushed sideways inside its group's blob."""
+        w = pred_box[:, 2] - pred_box[:, 0]
+        fits = w <= group_box[:, 2] - group_box[:, 0]
         # sideways only: an occluder hiding the blob's bottom must not lift the vehicle
-        dx = max(group_box[0] - b[0], 0.0) + min(group_box[2] - b[2], 0.0) if w <= group_box[2] - group_box[0] else 0.0
-        foot = foot_of_box(b + np.array([dx, 0.0, dx, 0.0]))
-        g = self.camera.ground_point(foot)[0, :2]
-        if np.all(np.isfinite(g)):
-            R = measurement_noise(self.camera, foot, self.params.motion)[0] * self.params.group_noise_factor ** 2
-            tr.kf.update(g.reshape(2, 1), R=R)
-        tr.grouped = True
+        dx = np.where(fits, np.maximum(group_box[:, 0] - pred_box[:, 0], 0.0)
+                      + np.minimum(group_box[:, 2] - pred_box[:, 2], 0.0), 0.0)
+        foot = foot_of_box(pred_box + np.stack([dx, np.zeros_like(dx), dx, np.zeros_like(dx)], axis=1))
+        g = self.camera.ground_point(foot)[:, :2]
+        R = measurement_noise(self.camera, foot, self.params.motion) * self.params.group_noise_factor ** 2
+        for tr, gi, Ri in zip(tracks, g, R):
+            if np.all(np.isfinite(gi)):
+                tr.kf.update(gi.reshape(2, 1), R=Ri)
+            tr.grouped = True
 
     def _birth(self, det: Detections, bbox: np.ndarray, di: int) -> None:
         foot = foot_of_box(bbox)
