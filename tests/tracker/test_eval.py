@@ -136,3 +136,13 @@ def test_frame_count_mismatch_is_an_error():
     gt, tr = toy()
     with pytest.raises(EvalError, match=r"tracks.jsonl: 4 frames, but gt has 5"):
         evaluate_frames(GroundTruth("gt", tuple(gt)), tr[:4], "tracks.jsonl")
+
+
+def test_reid_looks_back_past_unmatched_partial_frames():
+    # matched as id 7 in frame 0, unmatched while fading (partial), hidden, then matched as 7 again
+    states = ["normal", "partial", "partial", "total", "partial", "normal"]
+    gt = [gt_frame(k, [(1, None if s == "total" else A, A, s)]) for k, s in enumerate(states)]
+    tr = frames_of([[(7, A)], [], [], [], [], [(7, A)]])
+    r = reid_after_total_occlusion(gt, tr, match_frames(gt, tr))
+    assert (r["scored"], r["reidentified"]) == (1, 1)
+    assert reid_after_total_occlusion(gt, tr, match_frames(gt, tr), window=1)["scored"] == 0

@@ -25,7 +25,7 @@ STATE_FIELDS = ("gt_dets", "recall", "IDSW", "Frag", "IDR", "DetRe", "AssA")
 
 
 def evaluate_frames(gt: GroundTruth, tracks: list[TrackFrame], tracks_name: str = "tracks",
-                    min_visible_fraction: float = 0.0, reid_window: int = 10) -> dict[str, Any]:
+                    min_visible_fraction: float = 0.0, reid_window: int | None = None) -> dict[str, Any]:
     """All metrics of one sequence (see docs/evaluation.md for each figure)."""
     if len(tracks) != len(gt):
         raise EvalError(f"{tracks_name}: {len(tracks)} frames, but {gt.path} has {len(gt)}: "

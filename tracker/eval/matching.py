@@ -46,7 +46,7 @@ def match_frames(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame
 
 
 def reid_after_total_occlusion(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame],
-                               matches: Sequence[FrameMatch], window: int = 10) -> dict:
+                               matches: Sequence[FrameMatch], window: int | None = None) -> dict:
     """For each GT vehicle that goes totally occluded and reappears: did the same track id come back?
 
     An *episode* is a maximal run of frames in which a vehicle is listed as
@@ -78,8 +78,10 @@ def reid_after_total_occlusion(gt_frames: Sequence[GTFrame], track_frames: Seque
             end = k  # first index after the run
             if start == 0 or end == len(hist):
                 continue  # not seen before, or never seen again
-            before = [h[2] for h in hist[max(0, start - window):start] if h[2] is not None and h[1] != TOTAL]
-            after = [h[2] for h in hist[end:end + window] if h[2] is not None and h[1] != TOTAL]
+            lo = 0 if window is None else max(0, start - window)
+            hi = len(hist) if window is None else end + window
+            before = [h[2] for h in hist[lo:start] if h[2] is not None and h[1] != TOTAL]
+            after = [h[2] for h in hist[end:hi] if h[2] is not None and h[1] != TOTAL]
             id_before = before[-1] if before else None
             id_after = after[0] if after else None
             if id_before is None:
