@@ -6,7 +6,6 @@ into a hidden directory that is moved into place only when complete.
 """
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +25,7 @@ from .vehicle import EDGES
 from .world import simulate
 from .writers import RUN_MARKER, AtomicRunDir, JsonlWriter, VideoWriter, kitti_rows, mot_rows, write_json, write_mask
 
-__all__ = ["RenderOptions", "ScenePipeline", "FrameOutput", "render_scenario", "parts_triangles"]
+__all__ = ["RenderOptions", "ScenePipeline", "FrameOutput", "RunWriter", "render_scenario", "parts_triangles"]
 
 
 @dataclass(frozen=True)
@@ -142,6 +141,56 @@ class ScenePipeline:
         self.close()
 
 
+class RunWriter:
+    """Writes one run's per-frame outputs into a directory (the hidden one of an
+    :class:`~synth.writers.AtomicRunDir`): video, ground truth, masks, MOT and
+    KITTI rows, optional PNG frames and preview.  Streams: memory stays flat."""
+
+    def __init__(self, directory: Path, camera: Camera, fps: float, options: RenderOptions = RenderOptions()):
+        self.dir, self.camera, self.options = directory, camera, options
+        (directory / "masks").mkdir()
+        (directory / "gt").mkdir()
+        (directory / "kitti" / "label_02").mkdir(parents=True)
+        if options.frames_png:
+            (directory / "frames").mkdir()
+        self._files: list = []
+        try:
+            self._video = self._track(VideoWriter(directory / "video.mp4", camera.width, camera.height, fps,
+                                                  crf=options.crf))
+            self._preview = self._track(VideoWriter(directory / "preview.mp4", camera.width, camera.height, fps)) \
+                if options.preview else None
+            self._gt = self._track(JsonlWriter(directory / "ground_truth.jsonl"))
+            self._mot = self._track(open(directory / "gt" / "gt.txt", "w"))
+            self._kitti = self._track(open(directory / "kitti" / "label_02" / "0000.txt", "w"))
+        except BaseException:
+            self.close()
+            raise
+
+    def _track(self, f):
+        self._files.append(f)
+        return f
+
+    def write(self, out: FrameOutput) -> None:
+        fgt = out.ground_truth
+        k = fgt["frame"]
+        self._gt.write(fgt)
+        self._video.write(out.color)
+        write_mask(self.dir / "masks" / f"{k:06d}.png", out.vehicle_id)
+        if self.options.frames_png:
+            cv2.imwrite(str(self.dir / "frames" / f"{k:06d}.png"), cv2.cvtColor(out.color, cv2.COLOR_RGB2BGR))
+        if self._preview is not None:
+            self._preview.write(_draw_preview(out.color, fgt))
+        self._mot.writelines(r + "\n" for r in mot_rows(fgt))
+        cam = self.camera
+        self._kitti.writelines(r + "\n" for r in kitti_rows(fgt, cam.R, cam.t, cam.width, cam.height))
+
+    def close(self) -> None:
+        """Finish every file (flush the encoders); idempotent."""
+        files, self._files = self._files, []
+        for f in files:
+            f.close()
+
+
 def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOptions = RenderOptions(),
                     renderer_factory: Callable | None = None) -> Path:
     """Render ``scenario`` into ``out_dir`` (atomically) and return the path.
@@ -154,47 +203,24 @@ def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOpti
     atomic = AtomicRunDir(out_dir)
     t_start = time.perf_counter()
     with atomic as tmp:
-        (tmp / "masks").mkdir()
-        (tmp / "gt").mkdir()
-        (tmp / "kitti" / "label_02").mkdir(parents=True)
-        if options.frames_png:
-            (tmp / "frames").mkdir()
         write_json(tmp / "camera.json", camera.to_json_dict(fps=scenario.fps))
         (tmp / "scenario.resolved.yaml").write_text(
             f"# resolved by synth {__version__} from {scenario.source} (seed {scenario.seed}):\n"
             "# every default and random choice written out; rendering this file gives the same run\n"
             + yaml.safe_dump(scenario.resolved, sort_keys=False))
         with ScenePipeline(scenario, options.platform, renderer_factory) as pipeline:
-            video = VideoWriter(tmp / "video.mp4", camera.width, camera.height, scenario.fps, crf=options.crf)
-            preview = VideoWriter(tmp / "preview.mp4", camera.width, camera.height, scenario.fps) \
-                if options.preview else None
-            gt_out = JsonlWriter(tmp / "ground_truth.jsonl")
-            mot, kitti = [], []
-            frames_iter = simulate(scenario)
-            if options.progress:
-                from tqdm import tqdm
-                frames_iter = tqdm(frames_iter, total=scenario.n_frames, desc=f"render {scenario.name}",
-                                   unit="frame", disable=None, leave=False)
-            for world in frames_iter:
-                out = pipeline.frame(world)
-                fgt = out.ground_truth
-                gt_out.write(fgt)
-                video.write(out.color)
-                write_mask(tmp / "masks" / f"{world.frame:06d}.png", out.vehicle_id)
-                if options.frames_png:
-                    cv2.imwrite(str(tmp / "frames" / f"{world.frame:06d}.png"),
-                                cv2.cvtColor(out.color, cv2.COLOR_RGB2BGR))
-                if preview is not None:
-                    preview.write(_draw_preview(out.color, fgt))
-                mot.extend(mot_rows(fgt))
-                kitti.extend(kitti_rows(fgt, camera.R, camera.t, camera.width, camera.height))
-            gt_out.close()
-            video.close()
-            if preview is not None:
-                preview.close()
+            writer = RunWriter(tmp, camera, scenario.fps, options)
+            try:
+                frames_iter = simulate(scenario)
+                if options.progress:
+                    from tqdm import tqdm
+                    frames_iter = tqdm(frames_iter, total=scenario.n_frames, desc=f"render {scenario.name}",
+                                       unit="frame", disable=None, leave=False)
+                for world in frames_iter:
+                    writer.write(pipeline.frame(world))
+            finally:
+                writer.close()
             platform = pipeline.platform
-        (tmp / "gt" / "gt.txt").write_text("".join(r + "\n" for r in mot))
-        (tmp / "kitti" / "label_02" / "0000.txt").write_text("".join(r + "\n" for r in kitti))
         write_json(tmp / RUN_MARKER, {
             "synth_version": __version__,
             "scenario": scenario.name,
