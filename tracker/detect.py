@@ -7,11 +7,14 @@ Blobs of touching vehicles merge; that is expected and left to the trackers
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
 
 from synth.camera import Camera
+
+from .ground import GroundPlane
 
 __all__ = ["DetectorParams", "Detections", "BlobDetector", "pixels_per_metre"]
 
@@ -38,6 +41,8 @@ class DetectorParams:
     work_width_px : background subtraction and morphology run on the frame scaled down to this
         width (never up); boxes come back in full-resolution pixels
     warmup_frames : frames during which the model only learns (no detections)
+    motion_threshold : grey-level change (working scale) that counts a pixel as changed since the
+        previous frame, for :attr:`Detections.moving_fraction`
     """
 
     method: str = "mog2"
@@ -52,6 +57,7 @@ class DetectorParams:
     merge_gap_m: float = 0.6
     work_width_px: int = 320
     warmup_frames: int = 1
+    motion_threshold: float = 10.0
 
     def __post_init__(self) -> None:
         if self.method not in ("mog2", "knn"):
@@ -74,28 +80,45 @@ class Detections:
     foot_px : (N, 2) float64, bottom centre of the box: the ground-contact point in the image
     ground_xy_m : (N, 2) float64 world metres of ``foot_px`` on the road plane (NaN above the horizon)
     area_px : (N,) int64 foreground pixels of each blob
-    labels : (H, W) int32 label image: blob i has label i + 1, background 0 (merged
-        fragments share a label)
-    mask : (H, W) uint8 cleaned foreground mask (255 foreground)
+    labels_work : (h, w) int32 label image at the detector's working scale: blob i has label
+        i + 1, background 0 (merged fragments share a label)
+    image_size : (W, H) of the full-resolution frame
+    moving_fraction : (N,) float64 fraction of each blob's pixels that changed since the
+        previous frame (a ghost left in the background model does not change)
     """
 
     bbox_px: np.ndarray
     foot_px: np.ndarray
     ground_xy_m: np.ndarray
     area_px: np.ndarray
-    labels: np.ndarray
-    mask: np.ndarray
+    labels_work: np.ndarray
+    image_size: tuple[int, int]
+    moving_fraction: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.bbox_px.shape[0])
+
+    @cached_property
+    def labels(self) -> np.ndarray:
+        """(H, W) int32 label image at full resolution (made on first use)."""
+        W, H = self.image_size
+        if self.labels_work.shape == (H, W):
+            return self.labels_work
+        return cv2.resize(self.labels_work, (W, H), interpolation=cv2.INTER_NEAREST)
+
+    @cached_property
+    def mask(self) -> np.ndarray:
+        """(H, W) uint8 cleaned foreground mask (255 foreground), full resolution."""
+        return np.where(self.labels > 0, np.uint8(255), np.uint8(0))
 
     def subset(self, keep: np.ndarray) -> "Detections":
         """The detections at indices ``keep`` (labels renumbered to match)."""
         keep = np.asarray(keep, dtype=np.int64)
         lut = np.zeros(len(self) + 1, np.int32)
         lut[keep + 1] = np.arange(1, keep.size + 1, dtype=np.int32)
+        mf = None if self.moving_fraction is None else self.moving_fraction[keep]
         return Detections(self.bbox_px[keep], self.foot_px[keep], self.ground_xy_m[keep], self.area_px[keep],
-                          lut[self.labels], self.mask)
+                          lut[self.labels_work], self.image_size, mf)
 
 
 def pixels_per_metre(camera: Camera, v_px: np.ndarray, u_px: float | None = None) -> np.ndarray:
@@ -154,6 +177,9 @@ class BlobDetector:
             self._bands.append((a, b, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_open, k_open)),
                                 cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_close, k_close)), max(k_open, k_close)))
         self._n_seen = 0
+        self._ground = GroundPlane(camera)
+        self._grey: np.ndarray | None = None
+        self._grey_prev: np.ndarray | None = None
 
     def _merge_groups(self, bbox: np.ndarray) -> np.ndarray:
         """Group index of each box: boxes closer than ``merge_gap_m`` (at their foot's scale) join."""
@@ -186,39 +212,65 @@ class BlobDetector:
         """(opening, closing) element sizes of each band, top to bottom (working-scale pixels)."""
         return [(o.shape[0], c.shape[0]) for _, _, o, c, _ in self._bands]
 
-    def foreground(self, frame_bgr: np.ndarray) -> np.ndarray:
+    def foreground(self, frame_bgr: np.ndarray, freeze_boxes_px: np.ndarray | None = None) -> np.ndarray:
         """Update the background model with the frame; return the cleaned mask (uint8, 255 = moving)
-        at the working scale (``work_width_px`` wide)."""
+        at the working scale (``work_width_px`` wide).
+
+        ``freeze_boxes_px`` (M, 4), full-resolution boxes: *selective update* — the model does not
+        learn what is inside them (a stopped vehicle under a track is not absorbed).  The mask is
+        taken from the frame as it is (learning rate 0), then the model learns from the frame with
+        those boxes replaced by its own background image.
+        """
         if self._scale < 1.0:
             frame_bgr = cv2.resize(frame_bgr, self._small_size, interpolation=cv2.INTER_AREA)
+        self._grey_prev, self._grey = self._grey, cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY)
         # the first frame initialises the model (rate 1), then a fixed rate (not OpenCV's
         # 1/n schedule, which absorbs uniformly coloured vehicles within a few frames)
-        raw = self._bg.apply(frame_bgr, learningRate=1.0 if self._n_seen == 0 else self._learning_rate)
+        rate = 1.0 if self._n_seen == 0 else self._learning_rate
+        boxes = np.zeros((0, 4)) if freeze_boxes_px is None else np.asarray(freeze_boxes_px, float).reshape(-1, 4)
+        if self._n_seen == 0 or not len(boxes):
+            raw = self._bg.apply(frame_bgr, learningRate=rate)
+        else:
+            raw = self._bg.apply(frame_bgr, learningRate=0.0)
+            taught = frame_bgr.copy()
+            bg = self._bg.getBackgroundImage()
+            w, h = self._small_size
+            b = np.round(boxes * self._scale).astype(int)
+            b[:, [0, 2]] = np.clip(b[:, [0, 2]], 0, w)
+            b[:, [1, 3]] = np.clip(b[:, [1, 3]], 0, h)
+            for x1, y1, x2, y2 in b:
+                taught[y1:y2, x1:x2] = bg[y1:y2, x1:x2]
+            self._bg.apply(taught, learningRate=rate)
         # shadows are 127 in OpenCV's masks: keep only the confident foreground (255)
-        fg = np.where(raw > 200, np.uint8(255), np.uint8(0))
-        out = np.zeros_like(fg)
+        _, fg = cv2.threshold(raw, 200, 255, cv2.THRESH_BINARY)
+        out = np.empty_like(fg)
         H = fg.shape[0]
-        for a, b, k_open, k_close, pad in self._bands:
-            a0, b0 = max(0, a - pad), min(H, b + pad)
+        for a, b_, k_open, k_close, pad in self._bands:
+            a0, b0 = max(0, a - pad), min(H, b_ + pad)
             band = cv2.morphologyEx(fg[a0:b0], cv2.MORPH_OPEN, k_open)
             band = cv2.morphologyEx(band, cv2.MORPH_CLOSE, k_close)
-            out[a:b] = band[a - a0:b - a0]
+            out[a:b_] = band[a - a0:b_ - a0]
         return out
 
-    def __call__(self, frame_bgr: np.ndarray) -> Detections:
-        """Detect the moving blobs of this frame."""
-        mask = self.foreground(frame_bgr)
+    def __call__(self, frame_bgr: np.ndarray, freeze_boxes_px: np.ndarray | None = None) -> Detections:
+        """Detect the moving blobs of this frame (``freeze_boxes_px``: see :meth:`foreground`)."""
+        mask = self.foreground(frame_bgr, freeze_boxes_px)
         self._n_seen += 1
         if self._n_seen <= self.params.warmup_frames:
             mask[:] = 0
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_32S)
         stats = stats[1:]
         x, y, w, h, area = (stats[:, i].astype(np.float64) for i in range(5))
+        # pixels that changed since the previous frame, per component
+        if self._grey_prev is not None and n > 1:
+            moving = cv2.absdiff(self._grey, self._grey_prev) > self.params.motion_threshold
+            n_moving = np.bincount(labels[moving], minlength=n)[1:].astype(np.float64)
+        else:
+            n_moving = np.zeros(n - 1)
         # back to full-resolution pixels
         k = 1.0 / self._scale
         bbox = np.stack([x * k, y * k, (x + w) * k, (y + h) * k], axis=1)
         bbox = np.minimum(bbox, [self.camera.width, self.camera.height] * 2)
-        area = np.round(area * k * k).astype(np.int64)
         # fragments of one vehicle (glass and body, split by a thin occluder) lie within
         # merge_gap_m of each other: merge their boxes (union-find over expanded boxes)
         group = self._merge_groups(bbox)
@@ -229,19 +281,19 @@ class BlobDetector:
         np.minimum.at(gbox[:, 1], group, bbox[:, 1])
         np.maximum.at(gbox[:, 2], group, bbox[:, 2])
         np.maximum.at(gbox[:, 3], group, bbox[:, 3])
-        garea = np.bincount(group, weights=area, minlength=n_g).astype(np.int64)
+        garea_work = np.bincount(group, weights=area, minlength=n_g)
+        gmoving = np.bincount(group, weights=n_moving, minlength=n_g)
+        garea = np.round(garea_work * k * k).astype(np.int64)
         foot = np.stack([(gbox[:, 0] + gbox[:, 2] - 1) / 2.0, gbox[:, 3] - 1.0], axis=1)
         # area threshold: min_area_m2 · (pixels per metre at the foot's row)²
-        ppm = self._ppm_row[np.clip(foot[:, 1].astype(int), 0, mask.shape[0] - 1)]
+        ppm = self._ppm_row[np.clip(foot[:, 1].astype(int), 0, self.camera.height - 1)]
         keep = np.nonzero(garea >= self.params.min_area_m2 * ppm ** 2)[0]
-        ground = self.camera.ground_point(foot)[:, :2] if n_g else np.zeros((0, 2))
+        ground = self._ground.point(foot[keep])
         lut_g = np.zeros(n_g, np.int32)
         lut_g[keep] = np.arange(1, keep.size + 1, dtype=np.int32)
         lut = np.zeros(n, np.int32)
         lut[1:] = lut_g[group] if n_g else 0
-        labels = lut[labels]
-        if self._scale < 1.0:
-            labels = cv2.resize(labels, (self.camera.width, self.camera.height), interpolation=cv2.INTER_NEAREST)
-        mask = np.where(labels > 0, np.uint8(255), np.uint8(0))
-        bbox, area = gbox, garea
-        return Detections(bbox[keep], foot[keep], ground[keep], area[keep], labels, mask)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            moving_fraction = np.where(garea_work > 0, gmoving / garea_work, 0.0)
+        return Detections(gbox[keep], foot[keep], ground, garea[keep], lut[labels],
+                          (self.camera.width, self.camera.height), moving_fraction[keep])

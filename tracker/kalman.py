@@ -18,9 +18,11 @@ from filterpy.kalman import KalmanFilter
 
 from synth.camera import Camera
 
+from .ground import GroundPlane
+
 __all__ = [
     "MotionParams", "transition_matrix", "process_noise", "measurement_matrix", "measurement_noise",
-    "ground_jacobian", "make_filter", "mahalanobis_sq",
+    "ground_jacobian", "make_filter", "mahalanobis_sq", "KalmanBank",
 ]
 
 
@@ -73,19 +75,17 @@ def measurement_matrix() -> np.ndarray:
     return np.hstack([np.eye(2), np.zeros((2, 2))])
 
 
-def ground_jacobian(camera: Camera, uv_px: np.ndarray, h_px: float = 0.5) -> np.ndarray:
-    """J = ∂(x, y)_ground / ∂(u, v) at each pixel, (N, 2, 2), by central differences."""
-    uv = np.atleast_2d(np.asarray(uv_px, dtype=np.float64))
-    J = np.empty((uv.shape[0], 2, 2))
-    for j in range(2):
-        d = np.zeros(2)
-        d[j] = h_px
-        # ∂g/∂u_j ≈ (g(uv + h e_j) − g(uv − h e_j)) / 2h
-        J[:, :, j] = (camera.ground_point(uv + d)[:, :2] - camera.ground_point(uv - d)[:, :2]) / (2 * h_px)
-    return J
+def _ground(camera: Camera | GroundPlane) -> GroundPlane:
+    return camera if isinstance(camera, GroundPlane) else GroundPlane(camera)
 
 
-def measurement_noise(camera: Camera, uv_px: np.ndarray, params: MotionParams = MotionParams(),
+def ground_jacobian(camera: Camera | GroundPlane, uv_px: np.ndarray, h_px: float = 0.5) -> np.ndarray:
+    """J = ∂(x, y)_ground / ∂(u, v) at each pixel, (N, 2, 2): closed form for a camera without
+    distortion, central differences of ``h_px`` otherwise (:class:`tracker.ground.GroundPlane`)."""
+    return _ground(camera).jacobian(uv_px, h_px)
+
+
+def measurement_noise(camera: Camera | GroundPlane, uv_px: np.ndarray, params: MotionParams = MotionParams(),
                       pixel_scale: np.ndarray | None = None) -> np.ndarray:
     """R (N, 2, 2) of ground-contact measurements at pixels ``uv_px`` (N, 2).
 
@@ -94,7 +94,7 @@ def measurement_noise(camera: Camera, uv_px: np.ndarray, params: MotionParams = 
     ``pixel_scale`` (N, 2) = (s_u, s_v) inflates an axis the pixel does not
     measure (a blob cut by the image border); default 1.
     """
-    J = ground_jacobian(camera, uv_px)
+    J = _ground(camera).jacobian(uv_px)
     s = np.ones((J.shape[0], 2)) if pixel_scale is None else np.asarray(pixel_scale, dtype=float).reshape(-1, 2)
     Js = J * (params.pixel_std_px * s)[:, None, :]  # J · diag(σ s)
     R = np.einsum("nij,nkj->nik", Js, Js)
@@ -142,3 +142,63 @@ def mahalanobis_sq(x_pred: np.ndarray, P_pred: np.ndarray, z: np.ndarray, R: np.
     S = P_pred[:, None, :2, :2] + R[None, :, :, :]  # S = H P Hᵀ + R
     sol = np.linalg.solve(S, y[..., None])[..., 0]
     return np.einsum("tdi,tdi->td", y, sol)
+
+
+class KalmanBank:
+    """The filters of all tracks of one tracker, batched: row i is track i.
+
+    The same model as :func:`make_filter` (F, Q, H of this module) and the same
+    equations as filterpy's ``KalmanFilter.predict`` / ``update`` (Joseph-form
+    covariance update), applied to every row at once; tests check the two agree.
+
+    Attributes
+    ----------
+    x : (N, 4) states [x, y, vx, vy];  P : (N, 4, 4) covariances
+    """
+
+    def __init__(self, dt: float, params: MotionParams = MotionParams()):
+        self.F = transition_matrix(dt)
+        self.Q = process_noise(dt, params.accel_std_mps2)
+        self.H = measurement_matrix()
+        self.params = params
+        self.x = np.zeros((0, 4))
+        self.P = np.zeros((0, 4, 4))
+
+    def __len__(self) -> int:
+        return int(self.x.shape[0])
+
+    def add(self, xy_m: np.ndarray, R: np.ndarray) -> None:
+        """Append filters started at ground points ``xy_m`` (M, 2) with noise ``R`` (M, 2, 2):
+        x₀ = [x, y, 0, 0]ᵀ;  P₀ = blockdiag(R, σ_v² I)."""
+        xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
+        R = np.asarray(R, dtype=np.float64).reshape(-1, 2, 2)
+        x0 = np.zeros((len(xy), 4))
+        x0[:, :2] = xy
+        P0 = np.zeros((len(xy), 4, 4))
+        P0[:, :2, :2] = R
+        P0[:, 2, 2] = P0[:, 3, 3] = self.params.init_speed_std_mps ** 2
+        self.x = np.concatenate([self.x, x0])
+        self.P = np.concatenate([self.P, P0])
+
+    def keep(self, mask: np.ndarray) -> None:
+        """Keep only the rows where ``mask`` (N,) is true."""
+        self.x, self.P = self.x[mask], self.P[mask]
+
+    def predict(self) -> None:
+        """x⁻ = F x;  P⁻ = F P Fᵀ + Q, every row."""
+        self.x = self.x @ self.F.T
+        self.P = self.F @ self.P @ self.F.T + self.Q
+
+    def update(self, rows: np.ndarray, z: np.ndarray, R: np.ndarray) -> None:
+        """Update rows ``rows`` (M,) with ground points ``z`` (M, 2) of noise ``R`` (M, 2, 2)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        if rows.size == 0:
+            return
+        x, P = self.x[rows], self.P[rows]
+        y = np.asarray(z, dtype=np.float64).reshape(-1, 2) - x[:, :2]  # y = z − H x
+        S = P[:, :2, :2] + R  # S = H P Hᵀ + R
+        K = P[:, :, :2] @ np.linalg.inv(S)  # K = P Hᵀ S⁻¹
+        x = x + np.einsum("nij,nj->ni", K, y)  # x = x⁻ + K y
+        I_KH = np.eye(4) - K @ self.H  # P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ
+        P = I_KH @ P @ I_KH.transpose(0, 2, 1) + K @ R @ K.transpose(0, 2, 1)
+        self.x[rows], self.P[rows] = x, P

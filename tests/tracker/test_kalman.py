@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tracker.kalman import (MotionParams, ground_jacobian, mahalanobis_sq, make_filter, measurement_matrix,
+from tracker.kalman import (KalmanBank, MotionParams, ground_jacobian, mahalanobis_sq, make_filter, measurement_matrix,
                             measurement_noise, process_noise, transition_matrix)
 from _synthetic_run import make_camera
 
@@ -77,3 +77,34 @@ def test_mahalanobis_of_hand_made_case():
 def test_params_reject_bad_values():
     with pytest.raises(ValueError, match="accel_std_mps2"):
         MotionParams(accel_std_mps2=0.0)
+
+
+def test_bank_matches_filterpy_step_for_step():
+    """The batched bank runs filterpy's equations on every row: same states, same covariances."""
+    rng = np.random.default_rng(3)
+    dt, p = 1 / 30, MotionParams()
+    starts = rng.normal(0, 10, (4, 2))
+    Rs = np.array([np.diag(rng.uniform(0.05, 0.5, 2)) for _ in range(4)])
+    kfs = [make_filter(s, R, dt, p) for s, R in zip(starts, Rs)]
+    bank = KalmanBank(dt, p)
+    bank.add(starts, Rs)
+    for k in range(20):
+        for kf in kfs:
+            kf.predict()
+        bank.predict()
+        rows = np.nonzero(rng.random(4) < 0.7)[0]  # some tracks miss
+        z = rng.normal(0, 10, (rows.size, 2))
+        R = np.array([np.diag(rng.uniform(0.05, 0.5, 2)) for _ in rows]).reshape(-1, 2, 2)
+        for r, zi, Ri in zip(rows, z, R):
+            kfs[r].update(zi.reshape(2, 1), R=Ri)
+        bank.update(rows, z, R)
+    np.testing.assert_allclose(bank.x, np.array([kf.x[:, 0] for kf in kfs]), rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(bank.P, np.array([kf.P for kf in kfs]), rtol=1e-10, atol=1e-12)
+
+
+def test_bank_keep_drops_rows():
+    bank = KalmanBank(0.1)
+    bank.add(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]), np.tile(np.eye(2), (3, 1, 1)))
+    bank.keep(np.array([True, False, True]))
+    np.testing.assert_array_equal(bank.x[:, 0], [0.0, 2.0])
+    assert len(bank) == 2 and bank.P.shape == (2, 4, 4)

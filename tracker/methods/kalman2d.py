@@ -34,8 +34,9 @@ from synth.camera import Camera
 
 from ..association import (GATE_CHI2_2DOF_99, IdCounter, LifeCycle, LifeCycleParams, assign,
                            box_overlap_fraction)
-from ..detect import BlobDetector, Detections, DetectorParams
-from ..kalman import MotionParams, make_filter, mahalanobis_sq, measurement_noise
+from ..detect import BlobDetector, DetectorParams
+from ..ground import GroundPlane
+from ..kalman import KalmanBank, MotionParams, measurement_noise
 from ..track import Track
 from . import register
 from .base import Method
@@ -102,15 +103,6 @@ def box_from_foot(foot_px: np.ndarray, size_px: np.ndarray) -> np.ndarray:
     return np.stack([x1, y2 - s[:, 1], x1 + s[:, 0], y2], axis=1)
 
 
-@dataclass
-class _Track:
-    kf: object
-    life: LifeCycle
-    size_m: np.ndarray  # (w, h) · z / f, metres at unit depth
-    birth_foot_px: np.ndarray  # where it was born (confirmation needs motion)
-    grouped: bool = False
-
-
 class Kalman2D(Method):
     name = "kalman2d"
     summary = "background-subtraction blobs + ground-plane constant-velocity Kalman filter, Hungarian on Mahalanobis"
@@ -119,25 +111,25 @@ class Kalman2D(Method):
     def __init__(self, camera: Camera, fps: float, params: Kalman2DParams | None = None):
         super().__init__(camera, fps, params)
         self.detector = BlobDetector(camera, self.params.detector, self.fps)
+        self.ground = GroundPlane(camera)
         self._ids = IdCounter()
-        self._tracks: list[_Track] = []
+        # the tracks, struct of arrays: row i of each is track i
+        self._kf = KalmanBank(self.dt, self.params.motion)  # states and covariances
+        self._life: list[LifeCycle] = []
+        self._size_m = np.zeros((0, 2))  # (w, h) · z / f, metres at unit depth
+        self._birth_foot = np.zeros((0, 2))  # where each was born (confirmation needs motion)
         self._f = np.array([camera.K[0, 0], camera.K[1, 1]])
 
     # -- geometry -------------------------------------------------------------
     def _predicted_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Boxes, feet (px) and depths of the current track states."""
-        if not self._tracks:
-            return np.zeros((0, 4)), np.zeros((0, 2)), np.zeros(0)
-        xy = np.array([t.kf.x[:2, 0] for t in self._tracks])
-        uv, z = self.camera.project(np.column_stack([xy, np.zeros(len(xy))]))
-        size_m = np.array([t.size_m for t in self._tracks])
+        uv, z = self.ground.project(self._kf.x[:, :2])
         with np.errstate(invalid="ignore", divide="ignore"):
-            size_px = size_m * self._f / z[:, None]
+            size_px = self._size_m * self._f / z[:, None]
         return box_from_foot(uv, size_px), uv, z
 
     def _metric_size(self, bbox: np.ndarray, foot_px: np.ndarray) -> np.ndarray:
-        g = self.camera.ground_point(foot_px)
-        z = self.camera.world_to_camera(g)[..., 2]
+        z = self.ground.depth(foot_px)
         wh = np.column_stack([bbox[:, 2] - bbox[:, 0], bbox[:, 3] - bbox[:, 1]])
         return wh * z[:, None] / self._f
 
@@ -184,11 +176,11 @@ class Kalman2D(Method):
         """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks."""
         P = self.params
         det = self.detector(frame_bgr)
-        for t in self._tracks:
-            t.kf.predict()  # x⁻ = F x;  P⁻ = F P Fᵀ + Q
-            t.grouped = False
+        self._kf.predict()  # x⁻ = F x;  P⁻ = F P Fᵀ + Q  (every track)
+        n_tr = len(self._life)
+        grouped = np.zeros(n_tr, dtype=bool)
         pred_box, pred_foot, pred_z = self._predicted_boxes()
-        confirmed = np.array([t.life.confirmed for t in self._tracks], dtype=bool)
+        confirmed = np.array([lc.confirmed for lc in self._life], dtype=bool)
         det_box = det.bbox_px.copy()
         n_det = len(det)
 
@@ -197,13 +189,14 @@ class Kalman2D(Method):
         if n_det and confirmed.any():
             inside = box_overlap_fraction(det_box, pred_box) >= 0.6  # (D, T) blob mostly inside a prediction
             inside[:, ~confirmed] = False
-            for ti in np.nonzero(confirmed)[0]:
-                frag = np.nonzero(inside[:, ti] & (inside.sum(1) == 1) & alive)[0]
-                if frag.size > 1:
-                    keep = frag[0]
-                    det_box[keep] = [det_box[frag, 0].min(), det_box[frag, 1].min(),
-                                     det_box[frag, 2].max(), det_box[frag, 3].max()]
-                    alive[frag[1:]] = False
+            single = inside.sum(1) == 1
+            owner = np.where(single, inside.argmax(1), -1)
+            for ti in np.nonzero(np.bincount(owner[single], minlength=n_tr) > 1)[0]:
+                frag = np.nonzero(owner == ti)[0]
+                keep = frag[0]
+                det_box[keep] = [det_box[frag, 0].min(), det_box[frag, 1].min(),
+                                 det_box[frag, 2].max(), det_box[frag, 3].max()]
+                alive[frag[1:]] = False
 
         # 4. groups: a blob holding ≥ 2 confirmed predictions
         grouped_det = np.zeros(n_det, dtype=bool)
@@ -211,90 +204,102 @@ class Kalman2D(Method):
             cover = box_overlap_fraction(pred_box, det_box) >= P.group_overlap  # (T, D)
             cover[~confirmed] = False
             cover[:, ~alive] = False
-            pairs = []
-            for di in np.nonzero(cover.sum(0) >= 2)[0]:
-                grouped_det[di] = True
-                for ti in np.nonzero(cover[:, di])[0]:
-                    if ti not in {p[0] for p in pairs}:
-                        pairs.append((int(ti), int(di)))
-            if pairs:
-                self._update_grouped([self._tracks[ti] for ti, _ in pairs], pred_box[[ti for ti, _ in pairs]],
-                                     det_box[[di for _, di in pairs]])
+            multi = cover.sum(0) >= 2
+            if multi.any():
+                grouped_det = multi
+                cover[:, ~multi] = False
+                g_t = np.nonzero(cover.any(1))[0]
+                g_d = cover[g_t].argmax(1)  # a track in two groups takes the first
+                self._update_grouped(g_t, pred_box[g_t], det_box[g_d])
+                grouped[g_t] = True
 
         # 5. assignment of the other blobs to the other tracks
-        free_t = [i for i, t in enumerate(self._tracks) if not t.grouped]
+        free_t = np.nonzero(~grouped)[0]
         free_d = np.nonzero(alive & ~grouped_det)[0]
-        matches: list[tuple[int, int]] = []
-        feet = np.zeros((0, 0, 2))
-        if free_t and free_d.size:
+        m_t = m_d = np.zeros(0, np.int64)
+        if free_t.size and free_d.size:
+            Tn, Dn = free_t.size, free_d.size
             feet = self._anchored_feet(pred_box[free_t], det_box[free_d])  # (T, D, 2)
             flat = feet.reshape(-1, 2)
-            g = self.camera.ground_point(flat)[:, :2]
-            scale = np.broadcast_to(self._cut_scale(det_box[free_d])[None], (len(free_t), free_d.size, 2))
-            R = measurement_noise(self.camera, flat, P.motion, scale.reshape(-1, 2))
-            x_pred = np.array([self._tracks[i].kf.x[:, 0] for i in free_t])
-            P_pred = np.array([self._tracks[i].kf.P for i in free_t])
-            Tn, Dn = len(free_t), free_d.size
-            # d²_ij = yᵀ S⁻¹ y, with the pair's own anchored foot
-            cost = np.empty((Tn, Dn))
-            gg, RR = g.reshape(Tn, Dn, 2), R.reshape(Tn, Dn, 2, 2)
-            for a in range(Tn):
-                cost[a] = mahalanobis_sq(x_pred[a:a + 1], P_pred[a:a + 1], gg[a], RR[a])[0]
+            scale = np.broadcast_to(self._cut_scale(det_box[free_d])[None], (Tn, Dn, 2))
+            gg = self.ground.point(flat).reshape(Tn, Dn, 2)
+            RR = measurement_noise(self.ground, flat, P.motion, scale.reshape(-1, 2)).reshape(Tn, Dn, 2, 2)
+            x_pred, P_pred = self._kf.x[free_t], self._kf.P[free_t]
+            # d²_ij = yᵀ S⁻¹ y, y = z_ij − H x_i, S = H P_i Hᵀ + R_ij (the pair's own anchored foot)
+            y = gg - x_pred[:, None, :2]
+            S = P_pred[:, None, :2, :2] + RR
+            with np.errstate(invalid="ignore"):
+                sol = np.linalg.solve(S, np.nan_to_num(y)[..., None])[..., 0]
+            cost = np.einsum("tdi,tdi->td", y, sol)
             cost[~np.isfinite(cost)] = np.inf
             m, _, _ = assign(cost, P.gate_chi2)
-            for a, b in m:
-                ti, di = free_t[a], int(free_d[b])
-                matches.append((ti, di))
-                tr = self._tracks[ti]
-                tr.kf.update(gg[a, b].reshape(2, 1), R=RR[a, b])  # K = P⁻Hᵀ S⁻¹; x = x⁻ + K y; P = (I − K H) P⁻
-                dbox = det_box[di:di + 1]
-                pw, ph = pred_box[ti, 2] - pred_box[ti, 0], pred_box[ti, 3] - pred_box[ti, 1]
-                dw, dh = dbox[0, 2] - dbox[0, 0], dbox[0, 3] - dbox[0, 1]
-                consistent = (dw >= P.anchor_ratio * pw and dh >= P.anchor_ratio * ph) or tr.life.hits < P.life.n_init + 2
-                s_new = self._metric_size(dbox, feet[a, b][None])[0]
-                cut = self._cut_scale(dbox)[0] > 1
-                # a blob cut by the border shows only part of the vehicle: the size may only grow
-                s_new = np.where(cut, np.maximum(s_new, tr.size_m), s_new)
-                if consistent and np.all(np.isfinite(s_new)):
-                    tr.size_m = (1 - P.size_smoothing) * tr.size_m + P.size_smoothing * s_new
-        matched_t = {ti for ti, _ in matches}
-        matched_d = {di for _, di in matches}
-        for ti, di in matches:
-            t = self._tracks[ti]
-            moved = np.linalg.norm(foot_of_box(det_box[di:di + 1])[0] - t.birth_foot_px) >= P.min_confirm_motion_px
-            t.life.hit(self._ids, may_confirm=bool(moved))
+            if m:
+                a_i = np.array([a for a, _ in m])
+                b_i = np.array([b for _, b in m])
+                m_t, m_d = free_t[a_i], free_d[b_i]
+                # K = P⁻Hᵀ S⁻¹;  x = x⁻ + K y;  P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ
+                self._kf.update(m_t, gg[a_i, b_i], RR[a_i, b_i])
+                self._update_sizes(m_t, pred_box[m_t], det_box[m_d], feet[a_i, b_i])
+        matched = np.zeros(n_tr, dtype=bool)
+        matched[m_t] = True
+        if m_t.size:
+            moved = np.linalg.norm(foot_of_box(det_box[m_d]) - self._birth_foot[m_t], axis=1) >= P.min_confirm_motion_px
+            for ti, mv in zip(m_t.tolist(), moved.tolist()):
+                self._life[ti].hit(self._ids, may_confirm=mv)
         max_hold = int(round(P.stopped_hold_s * self.fps))
-        for i, t in enumerate(self._tracks):
-            if t.grouped:
-                t.life.hit(self._ids)
-            elif i not in matched_t:
-                speed = float(np.hypot(t.kf.x[2, 0], t.kf.x[3, 0]))
-                if t.life.confirmed and t.life.misses == 0 and speed < P.stopped_speed_mps and t.life.held < max_hold:
-                    t.life.hold()  # stopped: fading into the background, not gone
-                    t.kf.x[2:, 0] = 0.0
-                else:
-                    t.life.miss()
+        speed = np.hypot(self._kf.x[:, 2], self._kf.x[:, 3])
+        for i in np.nonzero(~matched)[0].tolist():
+            lc = self._life[i]
+            if grouped[i]:
+                lc.hit(self._ids)
+            elif lc.confirmed and lc.misses == 0 and speed[i] < P.stopped_speed_mps and lc.held < max_hold:
+                lc.hold()  # stopped: fading into the background, not gone
+                self._kf.x[i, 2:] = 0.0
+            else:
+                lc.miss()
 
         # 6. births from blobs no confirmed track claims
-        births = [di for di in np.nonzero(alive & ~grouped_det)[0] if di not in matched_d]
-        if births and confirmed.any():
-            claimed = box_overlap_fraction(det_box[births], pred_box[confirmed]).max(axis=1) >= 0.5
-            births = [di for di, c in zip(births, claimed) if not c]
-        for di in births:
-            self._birth(det, det_box[di], di)
+        births = alive & ~grouped_det
+        births[m_d] = False
+        if births.any() and confirmed.any():
+            births[births] = box_overlap_fraction(det_box[births], pred_box[confirmed]).max(axis=1) < 0.5
+        if births.any():
+            self._birth(det_box[births])
 
         # deaths: too many misses, or the prediction has left the image
-        W, H = self.camera.width, self.camera.height
-        if self._tracks:
-            xy = np.array([t.kf.x[:2, 0] for t in self._tracks])
-            uv, z = self.camera.project(np.column_stack([xy, np.zeros(len(xy))]))
+        if self._life:
+            W, H = self.camera.width, self.camera.height
+            uv, z = self.ground.project(self._kf.x[:, :2])
             with np.errstate(invalid="ignore"):
                 outside = ~np.all(np.isfinite(uv), axis=1) | (z <= 0) | (uv[:, 0] < -20) | (uv[:, 0] > W + 20) \
                     | (uv[:, 1] > H + 20)
-            self._tracks = [t for t, out in zip(self._tracks, outside) if not t.life.dead and not (t.life.misses and out)]
+            keep = np.array([not (lc.dead or (lc.misses and out)) for lc, out in zip(self._life, outside.tolist())])
+            if not keep.all():
+                self._keep(keep)
         return self._output()
 
-    def _update_grouped(self, tracks: list[_Track], pred_box: np.ndarray, group_box: np.ndarray) -> None:
+    def _keep(self, keep: np.ndarray) -> None:
+        self._kf.keep(keep)
+        self._life = [lc for lc, k in zip(self._life, keep.tolist()) if k]
+        self._size_m, self._birth_foot = self._size_m[keep], self._birth_foot[keep]
+
+    def _update_sizes(self, rows: np.ndarray, pred_box: np.ndarray, det_box: np.ndarray, feet: np.ndarray) -> None:
+        """Smooth the metric sizes of matched tracks ``rows`` towards their blobs' (when the blob
+        shows the whole vehicle: not much smaller than predicted, or a young track)."""
+        P = self.params
+        pw, ph = pred_box[:, 2] - pred_box[:, 0], pred_box[:, 3] - pred_box[:, 1]
+        dw, dh = det_box[:, 2] - det_box[:, 0], det_box[:, 3] - det_box[:, 1]
+        young = np.array([self._life[i].hits < P.life.n_init + 2 for i in rows.tolist()], dtype=bool)
+        consistent = ((dw >= P.anchor_ratio * pw) & (dh >= P.anchor_ratio * ph)) | young
+        s_old = self._size_m[rows]
+        s_new = self._metric_size(det_box, feet)
+        # a blob cut by the border shows only part of the vehicle: the size may only grow
+        s_new = np.where(self._cut_scale(det_box) > 1, np.maximum(s_new, s_old), s_new)
+        ok = consistent & np.all(np.isfinite(s_new), axis=1)
+        # s = (1 − a) s + a s_new
+        self._size_m[rows[ok]] = (1 - P.size_smoothing) * s_old[ok] + P.size_smoothing * s_new[ok]
+
+    def _update_grouped(self, rows: np.ndarray, pred_box: np.ndarray, group_box: np.ndarray) -> None:
         """Pseudo-measurements (one per track): its predicted box pushed sideways inside its group's blob."""
         w = pred_box[:, 2] - pred_box[:, 0]
         fits = w <= group_box[:, 2] - group_box[:, 0]
@@ -302,35 +307,39 @@ class Kalman2D(Method):
         dx = np.where(fits, np.maximum(group_box[:, 0] - pred_box[:, 0], 0.0)
                       + np.minimum(group_box[:, 2] - pred_box[:, 2], 0.0), 0.0)
         foot = foot_of_box(pred_box + np.stack([dx, np.zeros_like(dx), dx, np.zeros_like(dx)], axis=1))
-        g = self.camera.ground_point(foot)[:, :2]
-        R = measurement_noise(self.camera, foot, self.params.motion) * self.params.group_noise_factor ** 2
-        for tr, gi, Ri in zip(tracks, g, R):
-            if np.all(np.isfinite(gi)):
-                tr.kf.update(gi.reshape(2, 1), R=Ri)
-            tr.grouped = True
+        g = self.ground.point(foot)
+        R = measurement_noise(self.ground, foot, self.params.motion) * self.params.group_noise_factor ** 2
+        ok = np.all(np.isfinite(g), axis=1)
+        self._kf.update(rows[ok], g[ok], R[ok])
 
-    def _birth(self, det: Detections, bbox: np.ndarray, di: int) -> None:
+    def _birth(self, bbox: np.ndarray) -> None:
+        """Tentative tracks from blobs ``bbox`` (M, 4)."""
         foot = foot_of_box(bbox)
-        g = self.camera.ground_point(foot)[0, :2]
-        if not np.all(np.isfinite(g)):
+        g = self.ground.point(foot)
+        ok = np.all(np.isfinite(g), axis=1)
+        if not ok.any():
             return
-        R = measurement_noise(self.camera, foot, self.params.motion, self._cut_scale(bbox[None]))[0]
-        size = self._metric_size(bbox[None], foot)[0]
-        life = LifeCycle(self.params.life)
-        self._tracks.append(_Track(make_filter(g, R, self.dt, self.params.motion), life, size, foot[0]))
+        bbox, foot, g = bbox[ok], foot[ok], g[ok]
+        R = measurement_noise(self.ground, foot, self.params.motion, self._cut_scale(bbox))
+        self._kf.add(g, R)
+        self._size_m = np.concatenate([self._size_m, self._metric_size(bbox, foot)])
+        self._birth_foot = np.concatenate([self._birth_foot, foot])
+        self._life += [LifeCycle(self.params.life) for _ in range(len(g))]
 
     def _output(self) -> list[Track]:
         boxes, _, _ = self._predicted_boxes()
-        out = []
         W, H = self.camera.width, self.camera.height
-        for t, b in zip(self._tracks, boxes):
-            if not t.life.confirmed or t.life.misses > self.params.output_coast or not np.all(np.isfinite(b)):
+        boxes = np.column_stack([np.maximum(boxes[:, 0], 0.0), np.maximum(boxes[:, 1], 0.0),
+                                 np.minimum(boxes[:, 2], W), np.minimum(boxes[:, 3], H)])
+        with np.errstate(invalid="ignore"):
+            show = np.all(np.isfinite(boxes), axis=1) & (boxes[:, 2] - boxes[:, 0] >= 1) & (boxes[:, 3] - boxes[:, 1] >= 1)
+        out = []
+        for i in np.nonzero(show)[0].tolist():
+            lc = self._life[i]
+            if not lc.confirmed or lc.misses > self.params.output_coast:
                 continue
-            b = np.array([max(b[0], 0.0), max(b[1], 0.0), min(b[2], W), min(b[3], H)])
-            if b[2] - b[0] < 1 or b[3] - b[1] < 1:
-                continue
-            x = t.kf.x[:, 0]
-            out.append(Track(id=t.life.id, bbox=tuple(b), ground_xy_m=(x[0], x[1]), velocity_mps=(x[2], x[3])))
+            x = self._kf.x[i]
+            out.append(Track(id=lc.id, bbox=tuple(boxes[i].tolist()), ground_xy_m=(x[0], x[1]), velocity_mps=(x[2], x[3])))
         return out
 
 
