@@ -43,6 +43,20 @@ class DetectorParams:
     warmup_frames : frames during which the model only learns (no detections)
     motion_threshold : grey-level change (working scale) that counts a pixel as changed since the
         previous frame, for :attr:`Detections.moving_fraction`
+    ghost_window_s, ghost_static_s, ghost_min_px, heal_rate : *ghost healing*.  The first frame
+        initialises the model, so a vehicle standing there leaves a ghost (road taken for
+        foreground) once it drives off.  Off by default (``ghost_window_s = 0``): measured on the
+        640×480 runs it lifts partial_occlusion (kalman2d HOTA 0.18 → 0.42, no IDSW) but eats parts
+        of vehicles whose colour matches the road-and-lane-mark mean beside them (passing 0.63 →
+        0.44, turning 0.80 → 0.73; docs/results.md).  During the first ``ghost_window_s`` a foreground pixel
+        that has not changed for ``ghost_static_s`` and differs from the first frame is a ghost
+        pixel if it also looks like the background around it (every channel within
+        ``ghost_colour_tol`` of the mean of the background pixels in a ``ghost_context_px``
+        square, working scale: revealed road matches it, a vehicle does not) and lies outside
+        the frozen boxes; when there are at least ``ghost_min_px`` (working scale) they are
+        taken out of this frame's mask and taught to the model at ``heal_rate``.  With
+        ``ghost_spare_tracks`` the colour test spares the boxes the tracker passes (confirmed tracks).  A changed
+        foreground pixel unchanged for ``ghost_still_s`` is a ghost pixel whatever its colour
     """
 
     method: str = "mog2"
@@ -58,6 +72,14 @@ class DetectorParams:
     work_width_px: int = 320
     warmup_frames: int = 1
     motion_threshold: float = 10.0
+    ghost_window_s: float = 0.0
+    ghost_static_s: float = 0.15
+    ghost_context_px: int = 15
+    ghost_still_s: float = 0.6
+    ghost_colour_tol: float = 15.0
+    ghost_min_px: int = 20
+    heal_rate: float = 0.5
+    ghost_spare_tracks: bool = True
 
     def __post_init__(self) -> None:
         if self.method not in ("mog2", "knn"):
@@ -180,6 +202,7 @@ class BlobDetector:
         self._ground = GroundPlane(camera)
         self._grey: np.ndarray | None = None
         self._grey_prev: np.ndarray | None = None
+        self._fps = float(fps)
 
     def _merge_groups(self, bbox: np.ndarray) -> np.ndarray:
         """Group index of each box: boxes closer than ``merge_gap_m`` (at their foot's scale) join."""
@@ -212,35 +235,94 @@ class BlobDetector:
         """(opening, closing) element sizes of each band, top to bottom (working-scale pixels)."""
         return [(o.shape[0], c.shape[0]) for _, _, o, c, _ in self._bands]
 
-    def foreground(self, frame_bgr: np.ndarray, freeze_boxes_px: np.ndarray | None = None) -> np.ndarray:
+    def foreground(self, frame_bgr: np.ndarray, freeze_boxes_px: np.ndarray | None = None,
+                   track_boxes_px: np.ndarray | None = None) -> np.ndarray:
         """Update the background model with the frame; return the cleaned mask (uint8, 255 = moving)
         at the working scale (``work_width_px`` wide).
 
         ``freeze_boxes_px`` (M, 4), full-resolution boxes: *selective update* — the model does not
         learn what is inside them (a stopped vehicle under a track is not absorbed).  The mask is
         taken from the frame as it is (learning rate 0), then the model learns from the frame with
-        those boxes replaced by its own background image.
+        those boxes replaced by its own background image.  ``track_boxes_px`` (the boxes of
+        confirmed vehicles) are spared by the colour test of ghost healing when
+        ``params.ghost_spare_tracks``.
         """
         if self._scale < 1.0:
             frame_bgr = cv2.resize(frame_bgr, self._small_size, interpolation=cv2.INTER_AREA)
         self._grey_prev, self._grey = self._grey, cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY)
-        # the first frame initialises the model (rate 1), then a fixed rate (not OpenCV's
-        # 1/n schedule, which absorbs uniformly coloured vehicles within a few frames)
-        rate = 1.0 if self._n_seen == 0 else self._learning_rate
+        P = self.params
+        if self._n_seen == 0:
+            # the first frame initialises the model (rate 1)
+            raw = self._bg.apply(frame_bgr, learningRate=1.0)
+            self._grey0 = self._anchor = self._grey
+            self._frame0 = frame_bgr.copy()
+            self._static = np.zeros(self._grey.shape, np.uint16)
+            return self._clean(raw)
+        # then a fixed rate (not OpenCV's 1/n schedule, which absorbs uniformly coloured
+        # vehicles within a few frames)
+        rate = self._learning_rate
         boxes = np.zeros((0, 4)) if freeze_boxes_px is None else np.asarray(freeze_boxes_px, float).reshape(-1, 4)
-        if self._n_seen == 0 or not len(boxes):
-            raw = self._bg.apply(frame_bgr, learningRate=rate)
-        else:
+        frozen = None
+        bg = None
+        if len(boxes):
             raw = self._bg.apply(frame_bgr, learningRate=0.0)
-            taught = frame_bgr.copy()
             bg = self._bg.getBackgroundImage()
-            w, h = self._small_size
-            b = np.round(boxes * self._scale).astype(int)
-            b[:, [0, 2]] = np.clip(b[:, [0, 2]], 0, w)
-            b[:, [1, 3]] = np.clip(b[:, [1, 3]], 0, h)
-            for x1, y1, x2, y2 in b:
-                taught[y1:y2, x1:x2] = bg[y1:y2, x1:x2]
-            self._bg.apply(taught, learningRate=rate)
+            frozen = self._box_mask(boxes)
+            # the model learns the frame with the frozen boxes replaced by its own background
+            self._bg.apply(np.where(frozen[..., None], bg, frame_bgr), learningRate=rate)
+        else:
+            raw = self._bg.apply(frame_bgr, learningRate=rate)
+        if self._n_seen < P.ghost_window_s * self._fps:
+            # static counter: frames since each pixel last moved more than motion_threshold away
+            # from its value then (anchored, so that slow sub-pixel motion is not "still")
+            moved = cv2.absdiff(self._grey, self._anchor) > P.motion_threshold
+            self._anchor = np.where(moved, self._grey, self._anchor)
+            self._static = np.where(moved, 0, self._static + 1).astype(np.uint16)
+            changed = (raw == 255) & (cv2.absdiff(self._grey, self._grey0) > P.motion_threshold)
+            ghost = changed & (self._static >= P.ghost_static_s * self._fps)
+            if P.ghost_spare_tracks and track_boxes_px is not None and len(track_boxes_px):
+                ghost &= ~self._box_mask(track_boxes_px)
+            if np.count_nonzero(ghost) >= P.ghost_min_px:
+                # … and looks like the background around it: mean of the nearby background pixels,
+                # m = box(I · b) / box(b), b = not foreground (the revealed road matches it, a vehicle does not)
+                b = (raw == 0).astype(np.float32)
+                k = (P.ghost_context_px, P.ghost_context_px)
+                den = cv2.boxFilter(b, -1, k, normalize=False)
+                num = cv2.boxFilter(frame_bgr.astype(np.float32) * b[..., None], -1, k, normalize=False)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    dev = np.abs(frame_bgr - num / den[..., None]).max(axis=2)
+                # … and differs from the first frame far more than from its surroundings (a vehicle
+                # close to the road's colour is not taken for revealed road)
+                d0 = cv2.absdiff(frame_bgr, self._frame0).max(axis=2)
+                ghost &= (den > 0) & (dev < P.ghost_colour_tol) & (d0 > 2 * P.ghost_colour_tol)
+            # … or, outside the frozen boxes, has not changed for a long time (what the colour
+            # test misses: revealed lane marks, ghosts inside a track's box; a stopped vehicle
+            # under a track is not a ghost)
+            still = changed & (self._static >= P.ghost_still_s * self._fps)
+            ghost |= still if frozen is None else still & ~frozen
+            if np.count_nonzero(ghost) >= P.ghost_min_px:
+                if bg is None:
+                    bg = self._bg.getBackgroundImage()
+                # teach the ghost pixels fast; elsewhere the frame, its foreground replaced by the background
+                teach = np.where(ghost[..., None], frame_bgr, np.where((raw > 0)[..., None], bg, frame_bgr))
+                self._bg.apply(teach, learningRate=P.heal_rate)
+                raw = np.where(ghost, np.uint8(0), raw)
+        return self._clean(raw)
+
+    def _box_mask(self, boxes_px: np.ndarray) -> np.ndarray:
+        """(h, w) bool working-scale mask of full-resolution boxes (M, 4)."""
+        m = np.zeros(self._grey.shape, bool)
+        w, h = self._small_size
+        b = np.round(np.asarray(boxes_px, float).reshape(-1, 4) * self._scale)
+        b = np.nan_to_num(b, nan=0.0)
+        b[:, [0, 2]] = np.clip(b[:, [0, 2]], 0, w)
+        b[:, [1, 3]] = np.clip(b[:, [1, 3]], 0, h)
+        for x1, y1, x2, y2 in b.astype(int).tolist():
+            m[y1:y2, x1:x2] = True
+        return m
+
+    def _clean(self, raw: np.ndarray) -> np.ndarray:
+        """Confident foreground of a raw MOG2/KNN mask, opened and closed band by band."""
         # shadows are 127 in OpenCV's masks: keep only the confident foreground (255)
         _, fg = cv2.threshold(raw, 200, 255, cv2.THRESH_BINARY)
         out = np.empty_like(fg)
@@ -252,9 +334,10 @@ class BlobDetector:
             out[a:b_] = band[a - a0:b_ - a0]
         return out
 
-    def __call__(self, frame_bgr: np.ndarray, freeze_boxes_px: np.ndarray | None = None) -> Detections:
-        """Detect the moving blobs of this frame (``freeze_boxes_px``: see :meth:`foreground`)."""
-        mask = self.foreground(frame_bgr, freeze_boxes_px)
+    def __call__(self, frame_bgr: np.ndarray, freeze_boxes_px: np.ndarray | None = None,
+                 track_boxes_px: np.ndarray | None = None) -> Detections:
+        """Detect the moving blobs of this frame (the boxes: see :meth:`foreground`)."""
+        mask = self.foreground(frame_bgr, freeze_boxes_px, track_boxes_px)
         self._n_seen += 1
         if self._n_seen <= self.params.warmup_frames:
             mask[:] = 0

@@ -2,6 +2,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from tracker.association import box_iou
 from tracker.detect import BlobDetector
@@ -30,3 +31,28 @@ def test_merged_blob_is_reported_as_one(passing_run):
     det = BlobDetector(seq.camera)
     counts = {k: len(det(frame)) for k, frame in seq}
     assert counts[25] == 1  # the passing vehicles touch: one blob, left to the trackers
+
+
+def _still_square_frames(n=75):
+    """A textured road, then from frame 1 a uniform square that never moves again (a stopped vehicle)."""
+    rng = np.random.default_rng(0)
+    bg = np.clip(rng.normal(100, 6, (240, 320, 3)), 0, 255).astype(np.uint8)
+    frames = [bg]
+    for _ in range(n - 1):
+        f = bg.copy()
+        f[180:220, 140:200] = (30, 30, 200)
+        frames.append(f)
+    return frames
+
+
+@pytest.mark.parametrize("freeze, still_detected", [
+    (False, False),  # the plain model absorbs a still vehicle within ~0.1 · adapt_time_s
+    (True, True),  # selective update: a box the tracker freezes is not learnt
+])
+def test_selective_update_keeps_a_stopped_vehicle(freeze, still_detected):
+    from _synthetic_run import make_camera
+    det = BlobDetector(make_camera(320, 240), fps=30.0)
+    box = np.array([[135.0, 175.0, 205.0, 225.0]])
+    for f in _still_square_frames():
+        d = det(f, box if freeze else None)
+    assert (len(d) == 1) is still_detected

@@ -63,7 +63,16 @@ class Kalman2DParams:
         model never moves)
     stopped_speed_mps, stopped_hold_s : a confirmed track slower than this that loses its blob is
         a stopped vehicle absorbed by the background model: it is held in place and reported
-        for up to ``stopped_hold_s`` (then deleted) instead of coasting to deletion
+        for up to ``stopped_hold_s`` (then deleted) instead of coasting to deletion.  Short by
+        default: with the selective update (``freeze_speed_mps``) a stopped vehicle keeps its blob,
+        so a slow track without one for long is on nothing
+    size_free_s : during a track's first seconds its size follows its blob both ways (the first
+        blobs of a vehicle may include a ghost or a merged neighbour); later a blob much smaller
+        than the prediction is taken as partly hidden and leaves the size alone
+    freeze_speed_mps : *selective background update*: the predicted boxes of confirmed tracks
+        slower than this are not learnt into the background model (it absorbs a pixel covered
+        for about 0.1 · adapt_time_s = 1 s; a vehicle faster than ~6 m/s uncovers the pixels of
+        its longest uniform face, ~5 m, sooner)
     """
 
     detector: DetectorParams = field(default_factory=DetectorParams)
@@ -78,7 +87,9 @@ class Kalman2DParams:
     border_noise_factor: float = 8.0
     min_confirm_motion_px: float = 3.0
     stopped_speed_mps: float = 1.0
-    stopped_hold_s: float = 20.0
+    stopped_hold_s: float = 0.5
+    size_free_s: float = 1.0
+    freeze_speed_mps: float = 6.0
 
     def __post_init__(self) -> None:
         for name in ("gate_chi2", "group_overlap", "group_noise_factor", "anchor_ratio", "size_smoothing", "border_noise_factor"):
@@ -118,6 +129,8 @@ class Kalman2D(Method):
         self._life: list[LifeCycle] = []
         self._size_m = np.zeros((0, 2))  # (w, h) · z / f, metres at unit depth
         self._birth_foot = np.zeros((0, 2))  # where each was born (confirmation needs motion)
+        self._birth_frame = np.zeros(0, np.int64)  # the frame of each birth
+        self._frame = 0
         self._f = np.array([camera.K[0, 0], camera.K[1, 1]])
 
     # -- geometry -------------------------------------------------------------
@@ -175,12 +188,19 @@ class Kalman2D(Method):
     def update(self, frame_bgr: np.ndarray) -> list[Track]:
         """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks."""
         P = self.params
-        det = self.detector(frame_bgr)
         self._kf.predict()  # x⁻ = F x;  P⁻ = F P Fᵀ + Q  (every track)
         n_tr = len(self._life)
         grouped = np.zeros(n_tr, dtype=bool)
         pred_box, pred_foot, pred_z = self._predicted_boxes()
         confirmed = np.array([lc.confirmed for lc in self._life], dtype=bool)
+        # 1. detect; selective update: slow confirmed vehicles are not learnt into the background
+        slow = confirmed & (np.hypot(self._kf.x[:, 2], self._kf.x[:, 3]) < P.freeze_speed_mps)
+        slow &= np.all(np.isfinite(pred_box), axis=1)
+        # ghost healing spares confirmed vehicles, except those born on the first frames, whose
+        # blobs carry their own ghost (where they stood in the frame that initialised the model)
+        spare = confirmed & (self._birth_frame > P.detector.warmup_frames + 1)
+        det = self.detector(frame_bgr, pred_box[slow] if slow.any() else None, pred_box[spare])
+        self._frame += 1
         det_box = det.bbox_px.copy()
         n_det = len(det)
 
@@ -282,6 +302,7 @@ class Kalman2D(Method):
         self._kf.keep(keep)
         self._life = [lc for lc, k in zip(self._life, keep.tolist()) if k]
         self._size_m, self._birth_foot = self._size_m[keep], self._birth_foot[keep]
+        self._birth_frame = self._birth_frame[keep]
 
     def _update_sizes(self, rows: np.ndarray, pred_box: np.ndarray, det_box: np.ndarray, feet: np.ndarray) -> None:
         """Smooth the metric sizes of matched tracks ``rows`` towards their blobs' (when the blob
@@ -289,7 +310,7 @@ class Kalman2D(Method):
         P = self.params
         pw, ph = pred_box[:, 2] - pred_box[:, 0], pred_box[:, 3] - pred_box[:, 1]
         dw, dh = det_box[:, 2] - det_box[:, 0], det_box[:, 3] - det_box[:, 1]
-        young = np.array([self._life[i].hits < P.life.n_init + 2 for i in rows.tolist()], dtype=bool)
+        young = np.array([self._life[i].age < P.size_free_s * self.fps for i in rows.tolist()], dtype=bool)
         consistent = ((dw >= P.anchor_ratio * pw) & (dh >= P.anchor_ratio * ph)) | young
         s_old = self._size_m[rows]
         s_new = self._metric_size(det_box, feet)
@@ -324,6 +345,7 @@ class Kalman2D(Method):
         self._kf.add(g, R)
         self._size_m = np.concatenate([self._size_m, self._metric_size(bbox, foot)])
         self._birth_foot = np.concatenate([self._birth_foot, foot])
+        self._birth_frame = np.concatenate([self._birth_frame, np.full(len(g), self._frame - 1)])
         self._life += [LifeCycle(self.params.life) for _ in range(len(g))]
 
     def _output(self) -> list[Track]:
