@@ -222,3 +222,50 @@ def test_shader_programs_are_cached_across_frames(scene):
         r.render({1: T})
         r.render_alone(1)
     assert len(cache) == n
+
+
+def test_render_ids_draws_only_the_group(gl_platform):
+    # vehicle V2 to the right of vehicle 1 in the image (boxes apart), a pole in front
+    # of it; an id above 255 checks both bytes of the 16-bit encoding
+    V2 = 0x1234
+    T1, T2 = POSE.T_world_from_vehicle(), Pose(4.0, 6.0, 0.0).T_world_from_vehicle()
+    C = CAMERA.center_world
+    mid = C + 0.5 * (T2[:3, 3] - C)
+    pole = Occluder(kind="pole", x_m=float(mid[0]), y_m=float(mid[1]), yaw_rad=0.0, width_m=1.0, height_m=8.0)
+    r = _renderer(CAMERA, road_parts(Road()) + occluder_parts(pole), gl_platform)
+    try:
+        r.add_vehicle(V2, vehicle_parts(SHAPE, (0.8, 0.2, 0.1), "XY-987", "eu"))
+        r.add_vehicle(3, vehicle_parts(SHAPE, COLOR, "ZZ-1", "eu"))  # never posed
+        buf = r.render({1: T1, V2: T2})
+        ids = r.render_ids([1, V2])
+        assert ids.dtype == np.uint16 and ids.shape == (H, W)
+        assert set(np.unique(ids).tolist()) == {0, 1, V2}
+        # one pass of the group == each vehicle alone
+        np.testing.assert_array_equal(ids == 1, r.render_alone(1))
+        np.testing.assert_array_equal(ids == V2, r.render_alone(V2))
+        np.testing.assert_array_equal(r.render_ids([V2, 1, V2]), ids)  # order and repeats do not matter
+        np.testing.assert_array_equal(r.render_ids([1]), np.where(ids == 1, ids, 0))
+        # nothing static is drawn: the pole hides part of vehicle V2 in render(), not here
+        visible2 = buf.vehicle_id == V2
+        assert np.all(ids[visible2] == V2)
+        hidden = (ids == V2) & ~visible2
+        assert hidden.sum() > 200 and np.all(buf.part[hidden] == PartCode.OCCLUDER)
+        assert not np.any(ids[(buf.vehicle_id == 0) & (ids != V2)])  # no road, no pole
+        # vehicle 1 drawn alone is its unoccluded view
+        np.testing.assert_array_equal(ids == 1, buf.vehicle_id == 1)
+        # not posed by the last render: not drawn; never added: an error
+        assert not np.any(r.render_ids([3]))
+        assert not np.any(r.render_ids([]))
+        with pytest.raises(KeyError, match="never added"):
+            r.render_ids([1, 99])
+    finally:
+        r.close()
+
+
+def test_labels_and_depth_come_from_one_exact_pass(scene):
+    # the label pass is single-sampled: the depth of a label is the depth of its own
+    # surface at the pixel centre (no multisample resolve), so every labelled pixel
+    # has a depth and every sky pixel none
+    r, buf, T = scene
+    assert np.all((buf.depth_m > 0) == (buf.part != PartCode.NONE))
+    assert np.all(buf.depth_m[buf.vehicle_id == 1] < buf.depth_m[buf.part == PartCode.ROAD].max())
