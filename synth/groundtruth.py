@@ -7,6 +7,7 @@ defines each field, its frame and unit, and the occlusion rule.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
@@ -17,7 +18,7 @@ from .assets import PartCode
 from .camera import Camera
 from .raycast import segments_blocked
 from .vehicle import KERNELS, N_KERNELS, Pose, VehicleShape, face_normals_vehicle, plate_corners_vehicle, \
-    transform_points, vertices_vehicle
+    vertices_vehicle
 
 __all__ = [
     "OCCLUSION_STATES", "NORMAL_MIN_VISIBLE_FRACTION", "occlusion_state", "SceneObject",
@@ -86,7 +87,10 @@ class VehicleGT:
 
     def to_json_dict(self) -> dict:
         def pts(a: np.ndarray, nd: int) -> list:
-            return [[None if not np.isfinite(x) else round(float(x), nd) for x in row] for row in a]
+            rows = np.round(a, nd).tolist()
+            if np.all(np.isfinite(a)):
+                return rows
+            return [[x if np.isfinite(x) else None for x in row] for row in rows]  # behind the camera
 
         return {
             "id": self.id,
@@ -98,7 +102,7 @@ class VehicleGT:
             "vertices_world": pts(self.vertices_world, 6),
             "vertices_image": pts(self.vertices_image, 4),
             "vertex_visible": [bool(b) for b in self.vertex_visible],
-            "kernel_visible_fraction": [round(float(f), 6) for f in self.kernel_visible_fraction],
+            "kernel_visible_fraction": np.round(self.kernel_visible_fraction, 6).tolist(),
             "bbox_visible": None if self.bbox_visible is None else list(self.bbox_visible),
             "bbox_amodal": None if self.bbox_amodal is None else list(self.bbox_amodal),
             "visible_px": self.visible_px,
@@ -125,21 +129,58 @@ class FrameGT:
                 "vehicles": [v.to_json_dict() for v in self.vehicles]}
 
 
-def polygon_area_px(camera: Camera, polygon_world: np.ndarray, samples_per_edge: int = 8) -> float:
-    """Area (px²) of a planar world polygon's image, distortion included.
+@dataclass(frozen=True)
+class _ModelGeometry:
+    """What the ground truth needs of one shape, in the vehicle frame (computed once per shape)."""
 
-    The boundary is sampled densely (distortion bends straight edges), projected,
-    and the shoelace formula A = ½ |Σ (u_i v_{i+1} − u_{i+1} v_i)| applied.
+    vertices: np.ndarray  # (16, 3)
+    normals: np.ndarray  # (11, 3) outward kernel normals
+    plates: np.ndarray  # (2, 4, 3) front, rear plate corners
+
+
+@functools.lru_cache(maxsize=1024)
+def _model_geometry(shape: VehicleShape) -> _ModelGeometry:
+    plates = plate_corners_vehicle(shape)
+    return _ModelGeometry(vertices_vehicle(shape), face_normals_vehicle(shape),
+                          np.stack([plates["front"], plates["rear"]]))
+
+
+def _padded_faces(faces: Sequence[Sequence[int]], width: int) -> np.ndarray:
+    """Faces as an (F, width) index array, short ones padded by repeating their last
+    vertex (a repeated vertex adds nothing to a shoelace sum)."""
+    return np.array([list(f) + [f[-1]] * (width - len(f)) for f in faces])
+
+
+_KERNEL_INDEX = _padded_faces(KERNELS, 6)  # (11, 6)
+_KERNEL_CENTROID = np.zeros((N_KERNELS, 16))  # centroid_k = Σ_i A_ki V_i
+for _k, _face in enumerate(KERNELS):
+    _KERNEL_CENTROID[_k, list(_face)] = 1.0 / len(_face)
+
+
+def polygons_area_px(camera: Camera, polygons_world: np.ndarray, samples_per_edge: int = 8) -> np.ndarray:
+    """Areas (px²) of the images of planar world polygons, distortion included.
+
+    Parameters
+    ----------
+    polygons_world : (F, n, 3) corners in order (repeat the last corner to pad)
+
+    The boundary is sampled densely when the lens distorts (it bends straight
+    edges), projected, and the shoelace formula A = ½ |Σ (u_i v_{i+1} − u_{i+1} v_i)|
+    applied.  0 for a polygon reaching behind the camera.
     """
-    P = np.asarray(polygon_world, dtype=np.float64)
+    P = np.asarray(polygons_world, dtype=np.float64)
     if camera.has_distortion:
-        s = np.linspace(0.0, 1.0, samples_per_edge, endpoint=False)[None, :, None]
-        P = (P[:, None, :] + s * (np.roll(P, -1, axis=0) - P)[:, None, :]).reshape(-1, 3)
+        s = np.linspace(0.0, 1.0, samples_per_edge, endpoint=False)[None, None, :, None]
+        P = (P[:, :, None, :] + s * (np.roll(P, -1, axis=1) - P)[:, :, None, :]).reshape(P.shape[0], -1, 3)
     uv, z = camera.project(P)
-    if np.any(z <= 1e-6):
-        return 0.0
-    u, v = uv[:, 0], uv[:, 1]
-    return 0.5 * abs(float(np.dot(u, np.roll(v, -1)) - np.dot(np.roll(u, -1), v)))
+    u, v = uv[..., 0], uv[..., 1]
+    area = 0.5 * np.abs(np.sum(u * np.roll(v, -1, axis=1) - np.roll(u, -1, axis=1) * v, axis=1))
+    return np.where(np.all(z > 1e-6, axis=1), area, 0.0)
+
+
+def polygon_area_px(camera: Camera, polygon_world: np.ndarray, samples_per_edge: int = 8) -> float:
+    """Area (px²) of one planar world polygon's image (see :func:`polygons_area_px`)."""
+    return float(polygons_area_px(camera, np.asarray(polygon_world)[None], samples_per_edge)[0])
 
 
 def _box_of(uv: np.ndarray) -> np.ndarray:
@@ -169,16 +210,31 @@ class _Projected:
     z_min_m: float
     z_max_m: float
     triangles_uv: np.ndarray | None = None  # (M, 3, 2) px, when all in front of the camera
+    triangle_boxes_uv: np.ndarray | None = None  # (M, 4) px; infinite for triangles reaching behind
 
 
-def _project_object(camera: Camera, owner_id: int, triangles_world: np.ndarray) -> _Projected:
-    pts = triangles_world.reshape(-1, 3)
-    uv, z = camera.project(pts)
-    if np.any(z <= 1e-6):
+def _project_object(camera: Camera, owner_id: int, triangles_world: np.ndarray,
+                    projection: tuple[np.ndarray, np.ndarray] | None = None) -> _Projected:
+    uv, z = projection if projection is not None else camera.project(triangles_world.reshape(-1, 3))
+    tri_uv = uv.reshape(-1, 3, 2)
+    tri_z = z.reshape(-1, 3)
+    boxes = np.concatenate([tri_uv.min(axis=1), tri_uv.max(axis=1)], axis=1)
+    # A triangle wholly behind the camera can hide nothing (empty box); one that
+    # straddles the camera plane may cover any pixel (infinite box).
+    behind = np.all(tri_z <= 1e-6, axis=1)
+    straddles = np.any(tri_z <= 1e-6, axis=1) & ~behind
+    boxes[behind] = [np.inf, np.inf, -np.inf, -np.inf]
+    boxes[straddles] = [-np.inf, -np.inf, np.inf, np.inf]
+    z_min, z_max = float(z.min()), float(z.max())
+    if np.any(straddles):
         return _Projected(owner_id, triangles_world, np.array([-np.inf, -np.inf, np.inf, np.inf]),
-                          float(z.min()), float(z.max()))
-    return _Projected(owner_id, triangles_world, _box_of(uv), float(z.min()), float(z.max()),
-                      uv.reshape(-1, 3, 2))
+                          z_min, z_max, None, boxes)
+    if np.all(behind):
+        return _Projected(owner_id, triangles_world, np.array([np.inf, np.inf, -np.inf, -np.inf]),
+                          z_min, z_max, None, boxes)
+    front = ~behind
+    box = np.concatenate([tri_uv[front].reshape(-1, 2).min(axis=0), tri_uv[front].reshape(-1, 2).max(axis=0)])
+    return _Projected(owner_id, triangles_world, box, z_min, z_max, tri_uv if not np.any(behind) else None, boxes)
 
 
 def _crop_of(box: np.ndarray, W: int, H: int, pad: float = _BOX_PAD_PX) -> tuple[int, int, int, int] | None:
@@ -264,15 +320,23 @@ def frame_ground_truth(
             return 0
         return int(counts[vid].sum() if part is None else counts[vid, part])
 
-    # Project every vehicle (all its drawn geometry) for culling.
-    projected: dict[int, _Projected] = {}
+    # Project every vehicle (all its drawn geometry) for culling: one projection for all.
+    tri_world = []
     for v in vehicles:
         T = v.pose.T_world_from_vehicle()
         tri = vehicle_triangles_local[v.id]
-        tri_w = (tri.reshape(-1, 3) @ T[:3, :3].T + T[:3, 3]).reshape(tri.shape)
-        projected[v.id] = _project_object(camera, v.id, tri_w)
+        tri_world.append((tri.reshape(-1, 3) @ T[:3, :3].T + T[:3, 3]).reshape(tri.shape))
+    projected: dict[int, _Projected] = {}
+    if vehicles:
+        uv_all, z_all = camera.project(np.concatenate(tri_world).reshape(-1, 3))
+        start = 0
+        for v, tri_w in zip(vehicles, tri_world):
+            n = tri_w.shape[0] * 3
+            projected[v.id] = _project_object(camera, v.id, tri_w, (uv_all[start:start + n], z_all[start:start + n]))
+            start += n
     image_box = np.array([-0.5, -0.5, W - 0.5, H - 0.5])
-    others_all = list(projected.values()) + list(static_objects)
+    # what can hide something: objects reaching in front of the camera
+    others_all = [o for o in list(projected.values()) + list(static_objects) if o.z_max_m > 1e-6]
 
     # Pass 1: which vehicles are in view, and which may be hidden by something.
     in_view: list = []
@@ -331,9 +395,13 @@ def frame_ground_truth(
             occluded_by = tuple(sorted(ids))
 
         shape = v.shape
+        geo = _model_geometry(shape)
         T = v.pose.T_world_from_vehicle()
-        V_w = transform_points(T, vertices_vehicle(shape))
-        uv, z = camera.project(V_w)
+        R_wv, t_wv = T[:3, :3], T[:3, 3]
+        V_w = geo.vertices @ R_wv.T + t_wv
+        plates_w = geo.plates @ R_wv.T + t_wv  # (2, 4, 3)
+        uv_all, z_all = camera.project(np.concatenate([V_w, plates_w.reshape(-1, 3)]))
+        uv, z = uv_all[:16], z_all[:16]
         in_image = (z > 1e-6) & (uv[:, 0] >= -0.5) & (uv[:, 0] < W - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] < H - 0.5)
         in_image &= np.all(np.isfinite(uv), axis=1)
         # Exact visibility: the segment camera → vertex must cross no triangle of this
@@ -341,39 +409,35 @@ def frame_ground_truth(
         vertex_visible = np.zeros(16, dtype=bool)
         idx = np.flatnonzero(in_image)
         if idx.size:
-            blockers = [me.triangles_world]
+            blockers = [me]
             for o in candidates[v.id]:
                 if o.z_min_m < z[idx].max() and np.any(
                         (uv[idx, 0] >= o.box_px[0] - _BOX_PAD_PX) & (uv[idx, 0] <= o.box_px[2] + _BOX_PAD_PX)
                         & (uv[idx, 1] >= o.box_px[1] - _BOX_PAD_PX) & (uv[idx, 1] <= o.box_px[3] + _BOX_PAD_PX)):
-                    blockers.append(o.triangles_world)
-            tris = np.concatenate(blockers, axis=0)
-            vertex_visible[idx] = ~segments_blocked(C_world, V_w[idx], tris)
+                    blockers.append(o)
+            tris = np.concatenate([o.triangles_world for o in blockers], axis=0)
+            boxes = np.concatenate([o.triangle_boxes_uv for o in blockers], axis=0)
+            vertex_visible[idx] = ~segments_blocked(C_world, V_w[idx], tris, targets_uv=uv[idx],
+                                                    triangle_boxes_uv=boxes, pad_px=_BOX_PAD_PX)
 
         # Kernel visibility: visible pixels of face k / area of its image (0 if it faces away)
-        R_wv = T[:3, :3]
-        normals_w = face_normals_vehicle(shape) @ R_wv.T
-        kvf = np.zeros(N_KERNELS)
-        for k, face in enumerate(KERNELS):
-            P = V_w[list(face)]
-            if np.dot(normals_w[k], C_world - P.mean(axis=0)) <= 0:
-                continue
-            area = polygon_area_px(camera, P)
-            if area > 0:
-                kvf[k] = min(1.0, count(v.id, k + 1) / area)
+        normals_w = geo.normals @ R_wv.T
+        facing = np.einsum("kj,kj->k", normals_w, C_world - _KERNEL_CENTROID @ V_w) > 0
+        areas = polygons_area_px(camera, V_w[_KERNEL_INDEX])
+        kernel_px = counts[v.id, 1:N_KERNELS + 1] if v.id < counts.shape[0] else np.zeros(N_KERNELS)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kvf = np.where(facing & (areas > 0), np.minimum(1.0, kernel_px / areas), 0.0)
 
-        plates_w = {s: transform_points(T, c) for s, c in plate_corners_vehicle(shape).items()}
+        # Plates: the front one faces +x of the vehicle, the rear one −x
+        plate_facing = np.einsum("j,kj->k", R_wv[:, 0], C_world - plates_w.mean(axis=1)) * np.array([1.0, -1.0]) > 0
+        plate_areas = polygons_area_px(camera, plates_w)
         plate_uv: dict[str, np.ndarray] = {}
         plate_vf: dict[str, float] = {}
-        for side, code, sign in (("front", PART_PLATE_FRONT, 1.0), ("rear", PART_PLATE_REAR, -1.0)):
-            Pp = plates_w[side]
-            plate_uv[side] = camera.project(Pp)[0]
-            n_w = R_wv[:, 0] * sign
+        for j, (side, code) in enumerate((("front", PART_PLATE_FRONT), ("rear", PART_PLATE_REAR))):
+            plate_uv[side] = uv_all[16 + 4 * j:20 + 4 * j]
             frac = 0.0
-            if np.dot(n_w, C_world - Pp.mean(axis=0)) > 0:
-                area = polygon_area_px(camera, Pp)
-                if area > 0:
-                    frac = min(1.0, count(v.id, code) / area)
+            if plate_facing[j] and plate_areas[j] > 0:
+                frac = min(1.0, count(v.id, code) / plate_areas[j])
             plate_vf[side] = frac
 
         def box(mask: np.ndarray) -> tuple[float, float, float, float] | None:

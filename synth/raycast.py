@@ -7,7 +7,8 @@ __all__ = ["segments_blocked"]
 
 
 def segments_blocked(origin: np.ndarray, targets: np.ndarray, triangles: np.ndarray,
-                     end_tolerance_m: float = 1e-4) -> np.ndarray:
+                     end_tolerance_m: float = 1e-4, targets_uv: np.ndarray | None = None,
+                     triangle_boxes_uv: np.ndarray | None = None, pad_px: float = 2.0) -> np.ndarray:
     """Which segments ``origin → target`` pass through a triangle before their end.
 
     Parameters
@@ -17,6 +18,11 @@ def segments_blocked(origin: np.ndarray, targets: np.ndarray, triangles: np.ndar
     triangles : (M, 3, 3) triangle corners, metres
     end_tolerance_m : hits within this distance of the target do not count (the
         target's own faces meet the segment exactly at its end)
+    targets_uv, triangle_boxes_uv : optional (N, 2) image points of the targets and
+        (M, 4) image boxes ``[u0, v0, u1, v1]`` of the triangles (infinite for a
+        triangle reaching behind the camera).  A segment from the camera centre
+        projects to its end's image point, so only triangles whose box holds that
+        point (± ``pad_px``) can block it: the exact test runs on those pairs only.
 
     Returns
     -------
@@ -24,27 +30,38 @@ def segments_blocked(origin: np.ndarray, targets: np.ndarray, triangles: np.ndar
     """
     targets = np.asarray(targets, dtype=np.float64)
     n = targets.shape[0]
+    blocked = np.zeros(n, dtype=bool)
     if n == 0 or len(triangles) == 0:
-        return np.zeros(n, dtype=bool)
+        return blocked
     tri = np.asarray(triangles, dtype=np.float64)
+    if targets_uv is not None and triangle_boxes_uv is not None:
+        u, v = targets_uv[:, 0:1], targets_uv[:, 1:2]
+        b = triangle_boxes_uv
+        cand = (u >= b[:, 0] - pad_px) & (u <= b[:, 2] + pad_px) & (v >= b[:, 1] - pad_px) & (v <= b[:, 3] + pad_px)
+        ti, mi = np.nonzero(cand)
+    else:
+        ti, mi = np.divmod(np.arange(n * len(tri)), len(tri))
+    if ti.size == 0:
+        return blocked
     # Segment p(s) = O + s D, D = target − O, s ∈ [0, 1]
-    D = targets - origin  # (N, 3)
+    D = targets[ti] - origin  # (K, 3), one row per (target, triangle) pair
     length = np.linalg.norm(D, axis=1)
     s_max = 1.0 - end_tolerance_m / np.maximum(length, 1e-12)
-    A = tri[:, 0]
-    E1 = tri[:, 1] - A  # (M, 3)
-    E2 = tri[:, 2] - A
+    A = tri[mi, 0]
+    E1 = tri[mi, 1] - A
+    E2 = tri[mi, 2] - A
     # P = D × E2;  det = E1 · P
-    P = np.cross(D[:, None, :], E2[None, :, :])  # (N, M, 3)
-    det = np.einsum("mk,nmk->nm", E1, P)
+    P = np.cross(D, E2)
+    det = np.einsum("kj,kj->k", E1, P)
     ok = np.abs(det) > 1e-14
     inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
     # T = O − A;  u = (T · P) / det
-    T = origin[None, :] - A  # (M, 3)
-    u = np.einsum("mk,nmk->nm", T, P) * inv
+    T = origin - A
+    uu = np.einsum("kj,kj->k", T, P) * inv
     # Q = T × E1;  v = (D · Q) / det;  s = (E2 · Q) / det
-    Q = np.cross(T, E1)  # (M, 3)
-    v = (D @ Q.T) * inv
-    s = (E2 * Q).sum(axis=1)[None, :] * inv
-    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (s > 1e-9) & (s < s_max[:, None])
-    return hit.any(axis=1)
+    Q = np.cross(T, E1)
+    vv = np.einsum("kj,kj->k", D, Q) * inv
+    s = np.einsum("kj,kj->k", E2, Q) * inv
+    hit = ok & (uu >= 0) & (vv >= 0) & (uu + vv <= 1) & (s > 1e-9) & (s < s_max)
+    np.logical_or.at(blocked, ti[hit], True)
+    return blocked
