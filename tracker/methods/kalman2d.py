@@ -72,7 +72,9 @@ class Kalman2DParams:
     freeze_speed_mps : *selective background update*: the predicted boxes of confirmed tracks
         slower than this are not learnt into the background model (it absorbs a pixel covered
         for about 0.1 · adapt_time_s = 1 s; a vehicle faster than ~6 m/s uncovers the pixels of
-        its longest uniform face, ~5 m, sooner)
+        its longest uniform face, ~5 m, sooner) and that have travelled ``freeze_min_travel_m``
+        from their birth (a slow track that never went anywhere may be a ghost or a false blob:
+        freezing it would keep it alive)
     """
 
     detector: DetectorParams = field(default_factory=DetectorParams)
@@ -90,6 +92,7 @@ class Kalman2DParams:
     stopped_hold_s: float = 0.5
     size_free_s: float = 1.0
     freeze_speed_mps: float = 6.0
+    freeze_min_travel_m: float = 2.0
 
     def __post_init__(self) -> None:
         for name in ("gate_chi2", "group_overlap", "group_noise_factor", "anchor_ratio", "size_smoothing", "border_noise_factor"):
@@ -130,6 +133,7 @@ class Kalman2D(Method):
         self._size_m = np.zeros((0, 2))  # (w, h) · z / f, metres at unit depth
         self._birth_foot = np.zeros((0, 2))  # where each was born (confirmation needs motion)
         self._birth_frame = np.zeros(0, np.int64)  # the frame of each birth
+        self._birth_xy = np.zeros((0, 2))  # ground point of each birth (m)
         self._frame = 0
         self._f = np.array([camera.K[0, 0], camera.K[1, 1]])
 
@@ -196,6 +200,8 @@ class Kalman2D(Method):
         # 1. detect; selective update: slow confirmed vehicles are not learnt into the background
         slow = confirmed & (np.hypot(self._kf.x[:, 2], self._kf.x[:, 3]) < P.freeze_speed_mps)
         slow &= np.all(np.isfinite(pred_box), axis=1)
+        # … once seen travelling (a track that never went anywhere may be a ghost: freezing it would keep it)
+        slow &= np.linalg.norm(self._kf.x[:, :2] - self._birth_xy, axis=1) >= P.freeze_min_travel_m
         # ghost healing spares confirmed vehicles, except those born on the first frames, whose
         # blobs carry their own ghost (where they stood in the frame that initialised the model)
         spare = confirmed & (self._birth_frame > P.detector.warmup_frames + 1)
@@ -302,7 +308,7 @@ class Kalman2D(Method):
         self._kf.keep(keep)
         self._life = [lc for lc, k in zip(self._life, keep.tolist()) if k]
         self._size_m, self._birth_foot = self._size_m[keep], self._birth_foot[keep]
-        self._birth_frame = self._birth_frame[keep]
+        self._birth_frame, self._birth_xy = self._birth_frame[keep], self._birth_xy[keep]
 
     def _update_sizes(self, rows: np.ndarray, pred_box: np.ndarray, det_box: np.ndarray, feet: np.ndarray) -> None:
         """Smooth the metric sizes of matched tracks ``rows`` towards their blobs' (when the blob
@@ -346,6 +352,7 @@ class Kalman2D(Method):
         self._size_m = np.concatenate([self._size_m, self._metric_size(bbox, foot)])
         self._birth_foot = np.concatenate([self._birth_foot, foot])
         self._birth_frame = np.concatenate([self._birth_frame, np.full(len(g), self._frame - 1)])
+        self._birth_xy = np.concatenate([self._birth_xy, g])
         self._life += [LifeCycle(self.params.life) for _ in range(len(g))]
 
     def _output(self) -> list[Track]:
