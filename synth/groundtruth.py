@@ -200,41 +200,53 @@ def _mask_box(mask: np.ndarray) -> tuple[float, float, float, float] | None:
     return (cols[0] - 0.5, rows[0] - 0.5, cols[-1] + 0.5, rows[-1] + 0.5)
 
 
-@dataclass
 class _Projected:
-    """One object's projection this frame, for culling."""
+    """One object's projection this frame, for culling and the ray tests.
 
-    owner_id: int
-    triangles_world: np.ndarray
-    box_px: np.ndarray  # [u0, v0, u1, v1]; the whole plane when it reaches behind the camera
-    z_min_m: float
-    z_max_m: float
-    triangles_uv: np.ndarray | None = None  # (M, 3, 2) px, when all in front of the camera
-    triangle_boxes_uv: np.ndarray | None = None  # (M, 4) px; infinite for triangles reaching behind
+    ``box_px`` = [u0, v0, u1, v1] of its image (infinite when it straddles the
+    camera plane, empty when wholly behind); ``triangles_uv`` (M, 3, 2) when it is
+    wholly in front; ``triangle_boxes_uv`` (M, 4), computed on first use: empty for
+    triangles wholly behind the camera (they hide nothing), infinite for those
+    that straddle it.
+    """
+
+    def __init__(self, owner_id: int, triangles_world: np.ndarray, uv: np.ndarray, z: np.ndarray):
+        self.owner_id = owner_id
+        self.triangles_world = triangles_world
+        self._tri_uv = uv.reshape(-1, 3, 2)
+        self._tri_z = z.reshape(-1, 3)
+        self.z_min_m, self.z_max_m = float(z.min()), float(z.max())
+        front = z > 1e-6
+        self._all_front = bool(front.all())
+        if self._all_front:
+            self.box_px = np.concatenate([uv.min(axis=0), uv.max(axis=0)])
+        elif not front.any():
+            self.box_px = np.array([np.inf, np.inf, -np.inf, -np.inf])
+        else:
+            self.box_px = np.array([-np.inf, -np.inf, np.inf, np.inf])
+        self._boxes: np.ndarray | None = None
+
+    @property
+    def triangles_uv(self) -> np.ndarray | None:
+        return self._tri_uv if self._all_front else None
+
+    @property
+    def triangle_boxes_uv(self) -> np.ndarray:
+        if self._boxes is None:
+            boxes = np.concatenate([self._tri_uv.min(axis=1), self._tri_uv.max(axis=1)], axis=1)
+            if not self._all_front:
+                behind = np.all(self._tri_z <= 1e-6, axis=1)
+                straddles = np.any(self._tri_z <= 1e-6, axis=1) & ~behind
+                boxes[behind] = [np.inf, np.inf, -np.inf, -np.inf]
+                boxes[straddles] = [-np.inf, -np.inf, np.inf, np.inf]
+            self._boxes = boxes
+        return self._boxes
 
 
 def _project_object(camera: Camera, owner_id: int, triangles_world: np.ndarray,
                     projection: tuple[np.ndarray, np.ndarray] | None = None) -> _Projected:
     uv, z = projection if projection is not None else camera.project(triangles_world.reshape(-1, 3))
-    tri_uv = uv.reshape(-1, 3, 2)
-    tri_z = z.reshape(-1, 3)
-    boxes = np.concatenate([tri_uv.min(axis=1), tri_uv.max(axis=1)], axis=1)
-    # A triangle wholly behind the camera can hide nothing (empty box); one that
-    # straddles the camera plane may cover any pixel (infinite box).
-    behind = np.all(tri_z <= 1e-6, axis=1)
-    straddles = np.any(tri_z <= 1e-6, axis=1) & ~behind
-    boxes[behind] = [np.inf, np.inf, -np.inf, -np.inf]
-    boxes[straddles] = [-np.inf, -np.inf, np.inf, np.inf]
-    z_min, z_max = float(z.min()), float(z.max())
-    if np.any(straddles):
-        return _Projected(owner_id, triangles_world, np.array([-np.inf, -np.inf, np.inf, np.inf]),
-                          z_min, z_max, None, boxes)
-    if np.all(behind):
-        return _Projected(owner_id, triangles_world, np.array([np.inf, np.inf, -np.inf, -np.inf]),
-                          z_min, z_max, None, boxes)
-    front = ~behind
-    box = np.concatenate([tri_uv[front].reshape(-1, 2).min(axis=0), tri_uv[front].reshape(-1, 2).max(axis=0)])
-    return _Projected(owner_id, triangles_world, box, z_min, z_max, tri_uv if not np.any(behind) else None, boxes)
+    return _Projected(owner_id, triangles_world, uv, z)
 
 
 def _crop_of(box: np.ndarray, W: int, H: int, pad: float = _BOX_PAD_PX) -> tuple[int, int, int, int] | None:
