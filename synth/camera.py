@@ -67,7 +67,7 @@ def look_at_rotation(position_world: np.ndarray, target_world: np.ndarray,
     return np.stack([x, y, z])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Camera:
     """A calibrated camera.
 
@@ -106,6 +106,14 @@ class Camera:
         for name, arr in (("K", K), ("R", R), ("t", t), ("dist", dist)):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Camera):
+            return NotImplemented
+        return (self.width, self.height) == (other.width, other.height) and all(
+            np.array_equal(getattr(self, n), getattr(other, n)) for n in ("K", "R", "t", "dist"))
+
+    __hash__ = object.__hash__
 
     # -- construction -------------------------------------------------------
     @classmethod

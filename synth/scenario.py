@@ -164,18 +164,11 @@ class Scenario:
         return int(round(self.duration_s * self.fps))
 
     def __eq__(self, other: object) -> bool:
-        """Equal scenes: every field but ``source`` and ``resolved`` (the camera
-        compared by its arrays, since :class:`Camera` holds numpy arrays)."""
+        """Equal scenes: every field but ``source`` and ``resolved``."""
         if not isinstance(other, Scenario):
             return NotImplemented
-        skip = ("camera", "source", "resolved")
-        return (_camera_key(self.camera) == _camera_key(other.camera)
-                and all(getattr(self, f) == getattr(other, f) for f in self.__dataclass_fields__ if f not in skip))
-
-
-def _camera_key(camera: Camera) -> tuple:
-    return (camera.width, camera.height, camera.K.tobytes(), camera.R.tobytes(), camera.t.tobytes(),
-            camera.dist.tobytes())
+        skip = ("source", "resolved")
+        return all(getattr(self, f) == getattr(other, f) for f in self.__dataclass_fields__ if f not in skip)
 
 
 # ---------------------------------------------------------------------------

@@ -95,3 +95,8 @@ def test_json_round_trip_and_file_errors(tmp_path):
     path.write_text(json.dumps(data))
     with pytest.raises(CameraError, match=str(path)):
         Camera.load(path)
+
+
+def test_equality_compares_the_arrays():
+    a, b = _camera(), _camera()
+    assert a == b and a != _camera((0.1, 0, 0, 0, 0))
