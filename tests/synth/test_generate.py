@@ -186,3 +186,27 @@ def test_cli_bad_scenario_exits_2_and_writes_nothing(tmp_path):
     assert proc.returncode == 2
     assert str(bad) in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_lens_distortion_ground_truth_lands_on_the_distorted_render(gl_platform):
+    from synth.scenario import scenario_from_dict
+
+    base = load_scenario(SCENARIOS / "demo.yaml")
+    data = dict(base.resolved)
+    data["camera"] = {**data["camera"], "dist": [-0.28, 0.08, 0.0005, -0.0005, 0.0]}
+    scenario = apply_overrides(scenario_from_dict(data, "demo+distortion"), (320, 240), 3.0)
+    assert scenario.camera.has_distortion
+    checked = 0
+    for world, out in _pipeline_frames(gl_platform, scenario, every=10):
+        for v in out.ground_truth["vehicles"]:
+            mask = out.vehicle_id == v["id"]
+            if v["bbox_visible"] is not None:
+                ys, xs = np.nonzero(mask)
+                assert v["bbox_visible"] == [xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5, ys.max() + 0.5]
+            for i in np.flatnonzero(v["vertex_visible"]):
+                u, vv = v["vertices_image"][i]
+                x0, y0 = int(np.floor(u)), int(np.floor(vv))
+                win = (slice(max(y0 - 1, 0), y0 + 3), slice(max(x0 - 1, 0), x0 + 3))
+                assert (out.vehicle_id[win] == v["id"]).any(), f"vertex {i} of {v['id']} off its distorted mask"
+                checked += 1
+    assert checked > 30
