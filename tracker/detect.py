@@ -46,17 +46,20 @@ class DetectorParams:
     ghost_window_s, ghost_static_s, ghost_min_px, heal_rate : *ghost healing*.  The first frame
         initialises the model, so a vehicle standing there leaves a ghost (road taken for
         foreground) once it drives off.  Off by default (``ghost_window_s = 0``): measured on the
-        640×480 runs it lifts partial_occlusion (kalman2d HOTA 0.18 → 0.42, no IDSW) but eats parts
-        of vehicles whose colour matches the road-and-lane-mark mean beside them (passing 0.63 →
-        0.44, turning 0.80 → 0.73; docs/results.md).  During the first ``ghost_window_s`` a foreground pixel
+        640×480 runs, kalman2d with ``ghost_window_s=3, ghost_spare_tracks=false`` lifts
+        partial_occlusion (HOTA 0.22 → 0.42, no IDSW, partial recall 0 → 0.33) but eats parts of
+        vehicles whose colour matches the road-and-lane-mark mean beside them (passing 0.63 → 0.52,
+        turning 0.80 → 0.57; sparing the tracks' boxes protects them and loses the gain; docs/results.md).
+        During the first ``ghost_window_s`` a foreground pixel
         that has not changed for ``ghost_static_s`` and differs from the first frame is a ghost
         pixel if it also looks like the background around it (every channel within
         ``ghost_colour_tol`` of the mean of the background pixels in a ``ghost_context_px``
-        square, working scale: revealed road matches it, a vehicle does not) and lies outside
-        the frozen boxes; when there are at least ``ghost_min_px`` (working scale) they are
+        square, working scale: revealed road matches it, a vehicle does not) and differs from the
+        first frame by more than twice that; when there are at least ``ghost_min_px`` (working scale) they are
         taken out of this frame's mask and taught to the model at ``heal_rate``.  With
         ``ghost_spare_tracks`` the colour test spares the boxes the tracker passes (confirmed tracks).  A changed
-        foreground pixel unchanged for ``ghost_still_s`` is a ghost pixel whatever its colour
+        foreground pixel unchanged for ``ghost_still_s`` outside the frozen boxes is a ghost pixel
+        whatever its colour
     """
 
     method: str = "mog2"

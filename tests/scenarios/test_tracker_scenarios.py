@@ -11,13 +11,14 @@ METHODS = ["kalman2d", "klt"]
 NO_REID = "re-identification after total occlusion needs the plate/shape matching of the `plates` method (not yet built)"
 # Measured failures of the current methods (deterministic renders, so strict): fix the method, then drop the mark.
 # raises=AssertionError: only the method's failure is expected; a failed render still fails the test.
-STOPPED = ("kalman2d: the sedan stops 1.5 s at the junction and fades into the background model (MOG2 has no "
-           "selective update yet); its shrinking blob drags the foot point, the track is lost and a new id starts "
-           "when it drives off (measured: vehicle 1 got ids {1: 68, 4: 36}, and the SUV entering at the left border {3: 128, 2: 15}; "
-           "klt holds both)")
-PARTIAL = ("the van and the sedan it overtakes form one blob; the track on it takes the van's box and the partly "
-           "hidden sedan is matched by none (measured partial-state recall 0.000 for both; klt also 1 IDSW, "
-           "HOTA 0.26; kalman2d HOTA 0.28, and a confirmed ghost of the van from frame 0)")
+STOPPED = ("kalman2d: the sedan that stops 1.5 s at the junction now keeps its id (selective background update: "
+           "its frozen box is not learnt), but the SUV entering at the left border gets two ids: the border-cut blob "
+           "grows as it enters and the first track is lost (measured: vehicle 2 got ids {2: 15, 3: 128}; klt holds both)")
+PARTIAL = ("the van and the sedan it overtakes form one blob (touching, plus the ghosts both leave where they stood in "
+           "frame 0); the partly hidden sedan is matched by neither method while partly hidden (measured partial-state "
+           "recall 0.000 for both; kalman2d HOTA 0.28, IDSW 0; klt HOTA 0.26, 1 IDSW). Opt-in ghost healing "
+           "(detector.ghost_window_s=3, detector.ghost_spare_tracks=false) tracks it at 640×480 (partial recall 0.33, "
+           "IDSW 0) but costs passing and turning more than it gains")
 
 
 def assert_one_id_each(runs, scenario, method, vehicles):
