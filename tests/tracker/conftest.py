@@ -27,3 +27,14 @@ def hidden_run(tmp_path_factory) -> Path:
     return make_run(tmp_path_factory.mktemp("hidden"), [
         SynthVehicle(1, -22.0, -2.0, 0.0, 10.0, color_bgr=(40, 160, 40)),
     ], n_frames=45, walls=(Wall(-4.0, -6.0, 4.0, -6.0, 6.0),))
+
+
+@pytest.fixture(scope="session")
+def overtaking_run(tmp_path_factory) -> Path:
+    """A van in the near lane overtakes a slower sedan in the far lane: their blobs merge for
+    about 2 s, the van hiding up to 94 % of the sedan, then separate.  Both enter after the first
+    frame, so neither leaves a ghost in the background model."""
+    return make_run(tmp_path_factory.mktemp("overtaking"), [
+        SynthVehicle(1, -20.0, -2.0, 0.0, 9.0, type="van", color_bgr=(220, 220, 220), t_start=0.2),
+        SynthVehicle(2, -10.0, 2.0, 0.0, 4.5, color_bgr=(200, 60, 30), t_start=0.2),
+    ], n_frames=60)

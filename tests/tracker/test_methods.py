@@ -95,3 +95,19 @@ def test_kalman2d_reports_ground_position_and_velocity(passing_run):
     assert v2.velocity_mps[0] == pytest.approx(-8.0, abs=1.5)
     x1 = [v["pose"]["x"] for v in gt[21]["vehicles"] if v["id"] == 1][0]
     assert v1.ground_xy_m[0] == pytest.approx(x1, abs=1.5)
+
+
+def test_kalman2d_splits_the_merged_blob_of_an_overtaking_pair(overtaking_run):
+    """While the van passes in front of the sedan their blobs are one: each track is measured
+    from its own part of it, so both keep their ids and are followed throughout, and no track
+    is born from a piece of the merged blob."""
+    frames = run("kalman2d", overtaking_run)
+    ids = ids_per_vehicle(overtaking_run, frames)
+    assert set(ids) == {1, 2}
+    for vid, counter in ids.items():
+        assert len(counter) == 1, f"vehicle {vid} got ids {dict(counter)}"
+        # 60 frames, both in view from frame 2: measured 34 (van, leaves the view early) and 54
+        # matched frames; without the split the van's track is lost in the merged blob (7)
+        assert sum(counter.values()) >= 30, f"vehicle {vid} matched in only {sum(counter.values())} frames"
+    assert len({c.most_common(1)[0][0] for c in ids.values()}) == 2
+    assert {t.id for tf in frames for t in tf.tracks} == {c.most_common(1)[0][0] for c in ids.values()}

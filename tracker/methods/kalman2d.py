@@ -7,10 +7,17 @@ Per frame (top to bottom, SORT-like):
 2. predict every track (F, Q of :mod:`tracker.kalman`);
 3. merge *fragments*: blobs lying mostly inside one confirmed track's predicted
    box and no other's are one vehicle split by an occluder;
-4. find *groups*: a blob covering the predicted boxes of two or more confirmed
-   tracks holds touching vehicles; each such track is updated by its own
-   predicted box pushed inside the blob, with inflated noise (the blob's
-   outer edges still steer the vehicles at its ends), never by the blob's foot;
+4. split *merged blobs*: a blob covering the predicted boxes of two or more
+   confirmed tracks holds touching vehicles, and is split among them, one
+   pseudo-measurement each, from the blob's mask pixels in the track's own
+   columns (:meth:`Kalman2D._split_group`): the nearest vehicle of the group
+   (lowest predicted foot) is in front, so the bottom of the mask there is its
+   foot; a farther one may have its bottom hidden, so the top of the mask plus
+   its predicted height is; sideways, the predicted box pushed inside the blob
+   (the blob's outer edges steer the vehicles at its ends).  Sizes come from the
+   recent unmerged blobs and are not updated; the noise is inflated
+   (``group_noise_factor``); a pseudo-measurement outside the gate is dropped
+   (the track coasts but is kept); no track is born from a merged blob;
 5. Hungarian assignment of the remaining blobs on the squared Mahalanobis
    distance of ground points, gated at χ²₂(99 %); the measured foot is
    *anchored*: when a blob is much smaller than the prediction (partly
@@ -236,7 +243,7 @@ class Kalman2D(Method):
                 cover[:, ~multi] = False
                 g_t = np.nonzero(cover.any(1))[0]
                 g_d = cover[g_t].argmax(1)  # a track in two groups takes the first
-                self._update_grouped(g_t, pred_box[g_t], det_box[g_d])
+                self._split_group(g_t, pred_box[g_t], g_d, det_box[g_d], det.labels_work)
                 grouped[g_t] = True
 
         # 5. assignment of the other blobs to the other tracks
@@ -326,17 +333,53 @@ class Kalman2D(Method):
         # s = (1 − a) s + a s_new
         self._size_m[rows[ok]] = (1 - P.size_smoothing) * s_old[ok] + P.size_smoothing * s_new[ok]
 
-    def _update_grouped(self, rows: np.ndarray, pred_box: np.ndarray, group_box: np.ndarray) -> None:
-        """Pseudo-measurements (one per track): its predicted box pushed sideways inside its group's blob."""
+    def _split_group(self, rows: np.ndarray, pred_box: np.ndarray, det_idx: np.ndarray, group_box: np.ndarray,
+                     labels_work: np.ndarray) -> None:
+        """Split merged blobs among the tracks ``rows`` (M,) they hold: one pseudo-measurement each.
+
+        ``pred_box`` (M, 4) the tracks' predicted boxes, ``det_idx`` (M,) the blob each is in,
+        ``group_box`` (M, 4) that blob's box, ``labels_work`` the detector's label image (blob i
+        has label i + 1).  In a group the track with the lowest predicted foot (largest v) is the
+        nearest and is in front: its foot is the bottom of the blob's pixels in its columns.  A
+        farther track's bottom may be hidden by it: its foot is the top of the blob's pixels in its
+        columns plus its predicted height.  Sideways, the predicted box is pushed inside the blob.
+        """
+        P = self.params
         w = pred_box[:, 2] - pred_box[:, 0]
+        h = pred_box[:, 3] - pred_box[:, 1]
         fits = w <= group_box[:, 2] - group_box[:, 0]
-        # sideways only: an occluder hiding the blob's bottom must not lift the vehicle
         dx = np.where(fits, np.maximum(group_box[:, 0] - pred_box[:, 0], 0.0)
                       + np.minimum(group_box[:, 2] - pred_box[:, 2], 0.0), 0.0)
         foot = foot_of_box(pred_box + np.stack([dx, np.zeros_like(dx), dx, np.zeros_like(dx)], axis=1))
+        # the track in front of each group: largest predicted foot row
+        nearest = np.zeros(len(rows), dtype=bool)
+        for d in np.unique(det_idx).tolist():
+            members = np.nonzero(det_idx == d)[0]
+            nearest[members[np.argmax(pred_box[members, 3])]] = True
+        # top / bottom of the blob's pixels in each track's columns (working scale → full resolution)
+        s = labels_work.shape[1] / self.camera.width
+        for m in range(len(rows)):
+            gb = group_box[m]
+            c1 = int(np.floor(max(pred_box[m, 0] + dx[m], gb[0]) * s))
+            c2 = int(np.ceil(min(pred_box[m, 2] + dx[m], gb[2]) * s))
+            r1, r2 = int(np.floor(gb[1] * s)), int(np.ceil(gb[3] * s))
+            if c2 <= c1 or r2 <= r1:
+                continue
+            occupied = np.nonzero(np.any(labels_work[r1:r2, c1:c2] == det_idx[m] + 1, axis=1))[0]
+            if occupied.size == 0:
+                continue
+            if nearest[m]:
+                foot[m, 1] = (r1 + occupied[-1] + 1) / s - 1  # v = bottom of its pixels
+            else:
+                foot[m, 1] = (r1 + occupied[0]) / s + h[m] - 1  # v = top of its pixels + predicted h
         g = self.ground.point(foot)
-        R = measurement_noise(self.ground, foot, self.params.motion) * self.params.group_noise_factor ** 2
+        R = measurement_noise(self.ground, foot, P.motion) * P.group_noise_factor ** 2
         ok = np.all(np.isfinite(g), axis=1)
+        # gate: d² = yᵀ S⁻¹ y ≤ χ²,  y = z − H x⁻,  S = H P⁻ Hᵀ + R
+        y = np.nan_to_num(g - self._kf.x[rows, :2])
+        S = self._kf.P[rows, :2, :2] + R
+        d2 = np.einsum("ni,ni->n", y, np.linalg.solve(S, y[..., None])[..., 0])
+        ok &= d2 <= P.gate_chi2
         self._kf.update(rows[ok], g[ok], R[ok])
 
     def _birth(self, bbox: np.ndarray) -> None:
