@@ -15,10 +15,12 @@ STOPPED = ("kalman2d: the sedan that stops 1.5 s at the junction now keeps its i
            "its frozen box is not learnt), but the SUV entering at the left border gets two ids: the border-cut blob "
            "grows as it enters and the first track is lost (measured: vehicle 2 got ids {2: 15, 3: 128}; klt holds both)")
 PARTIAL = ("the van and the sedan it overtakes form one blob (touching, plus the ghosts both leave where they stood in "
-           "frame 0); the partly hidden sedan is matched by neither method while partly hidden (measured partial-state "
-           "recall 0.000 for both; kalman2d HOTA 0.28, IDSW 0; klt HOTA 0.26, 1 IDSW). Opt-in ghost healing "
-           "(detector.ghost_window_s=3, detector.ghost_spare_tracks=false) tracks it at 640×480 (partial recall 0.33, "
-           "IDSW 0) but costs passing and turning more than it gains")
+           "frame 0). kalman2d splits the merged blob and keeps the sedan's id, but its box is sized from a first blob "
+           "that included its own frame-0 ghost (~1.5x too large), so it never reaches IoU 0.5 with the small visible "
+           "part; klt's points on the sedan are lost behind the van (measured at 320x240: partial-state recall 0.000 "
+           "for both; kalman2d HOTA 0.20, IDSW 1; klt HOTA 0.26, 1 IDSW). Opt-in ghost healing "
+           "(detector.ghost_window_s=3, detector.ghost_spare_tracks=false) tracked it at 640x480 before the split "
+           "(partial recall 0.33, IDSW 0) but costs passing and turning more than it gains")
 
 
 def assert_one_id_each(runs, scenario, method, vehicles):
