@@ -16,7 +16,7 @@ import numpy as np
 
 from .assets import PartCode
 from .camera import Camera
-from .raycast import segments_blocked
+from .raycast import segment_pair_hits
 from .vehicle import KERNELS, N_KERNELS, Pose, VehicleShape, face_normals_vehicle, plate_corners_vehicle, \
     vertices_vehicle
 
@@ -225,6 +225,14 @@ class _Projected:
         else:
             self.box_px = np.array([-np.inf, -np.inf, np.inf, np.inf])
         self._boxes: np.ndarray | None = None
+        self._z_near: np.ndarray | None = None
+
+    @property
+    def triangle_z_min_m(self) -> np.ndarray:
+        """(M,) nearest camera depth of each triangle (nothing farther can hide a point)."""
+        if self._z_near is None:
+            self._z_near = self._tri_z.min(axis=1)
+        return self._z_near
 
     @property
     def triangles_uv(self) -> np.ndarray | None:
@@ -322,15 +330,9 @@ def frame_ground_truth(
     """
     H, W = camera.height, camera.width
     C_world = camera.center_world
-    # Counts of (vehicle id, part) pixels: one bincount for the whole frame
+    # Pixels of each (vehicle, part), counted in the vehicle's crop (it covers no pixel outside)
     n_parts = 32
-    key = vehicle_id_px.astype(np.int64) * n_parts + part_px.astype(np.int64)
-    counts = np.bincount(key.ravel(), minlength=(int(vehicle_id_px.max()) + 1) * n_parts).reshape(-1, n_parts)
-
-    def count(vid: int, part: int | None = None) -> int:
-        if vid >= counts.shape[0]:
-            return 0
-        return int(counts[vid].sum() if part is None else counts[vid, part])
+    part_counts: dict[int, np.ndarray] = {}
 
     # Project every vehicle (all its drawn geometry) for culling: one projection for all.
     tri_world = []
@@ -362,9 +364,12 @@ def frame_ground_truth(
             continue
         in_view.append(v)
         crops[v.id] = crop
+        x0, y0, x1, y1 = crop
+        own = vehicle_id_px[y0:y1, x0:x1] == v.id
+        part_counts[v.id] = np.bincount(part_px[y0:y1, x0:x1][own], minlength=n_parts)
         occ = [o for o in others_all if o is not me and o.z_min_m < me.z_max_m and _boxes_overlap(o.box_px, me.box_px)]
         candidates[v.id] = occ
-        if count(v.id) == 0:
+        if part_counts[v.id].sum() == 0:
             needs_amodal.append(v.id)
             continue
         if not occ:
@@ -387,83 +392,104 @@ def frame_ground_truth(
             x0, y0, x1, y1 = crops[i]
             amodal_masks[i] = ids_img[y0:y1, x0:x1] == i
 
-    # Pass 3: every field of every vehicle in view.
-    out: list[VehicleGT] = []
+    # Pass 3: every field of every vehicle in view.  Masks per vehicle; the geometry
+    # (vertices, plates, faces, ray tests) batched over all of them.
+    kept = []
     for v in in_view:
-        me = projected[v.id]
         x0, y0, x1, y1 = crops[v.id]
         visible = vehicle_id_px[y0:y1, x0:x1] == v.id
-        visible_px = count(v.id)
+        visible_px = int(part_counts[v.id].sum())
         amodal = amodal_masks.get(v.id)
         amodal_px = int(np.count_nonzero(amodal)) if amodal is not None else visible_px
         if amodal_px == 0:
             continue
         occluded_by: tuple[int, ...] = ()
         if amodal is not None and visible_px < amodal_px:
-            hidden = amodal & ~visible
-            ids = {int(i) for i in np.unique(vehicle_id_px[y0:y1, x0:x1][hidden]) if i != 0}
-            if np.any(vehicle_id_px[y0:y1, x0:x1][hidden] == 0):
-                ids.add(0)  # hidden by something static
-            occluded_by = tuple(sorted(ids))
+            hidden_ids = vehicle_id_px[y0:y1, x0:x1][amodal & ~visible]
+            occluded_by = tuple(sorted(int(i) for i in np.unique(hidden_ids)))  # 0: something static
+        kept.append((v, visible, visible_px, amodal, amodal_px, occluded_by))
+    if not kept:
+        return FrameGT(frame=frame, time_s=time_s, vehicles=())
+    n = len(kept)
+    geos = [_model_geometry(k[0].shape) for k in kept]
+    Ts = np.stack([k[0].pose.T_world_from_vehicle() for k in kept])
+    R_wv, t_wv = Ts[:, :3, :3], Ts[:, :3, 3]
+    # x_w = R x_v + t, for the 16 vertices and the 8 plate corners of every vehicle
+    local = np.stack([np.concatenate([g.vertices, g.plates.reshape(-1, 3)]) for g in geos])  # (n, 24, 3)
+    pts_w = np.einsum("nij,nkj->nki", R_wv, local) + t_wv[:, None, :]
+    uv_all, z_all = camera.project(pts_w)
+    V_w, uv, z = pts_w[:, :16], uv_all[:, :16], z_all[:, :16]
+    plates_w = pts_w[:, 16:].reshape(n, 2, 4, 3)
+    in_image = (z > 1e-6) & (uv[..., 0] >= -0.5) & (uv[..., 0] < W - 0.5) & (uv[..., 1] >= -0.5) \
+        & (uv[..., 1] < H - 0.5) & np.all(np.isfinite(uv), axis=-1)
 
-        shape = v.shape
-        geo = _model_geometry(shape)
-        T = v.pose.T_world_from_vehicle()
-        R_wv, t_wv = T[:3, :3], T[:3, 3]
-        V_w = geo.vertices @ R_wv.T + t_wv
-        plates_w = geo.plates @ R_wv.T + t_wv  # (2, 4, 3)
-        uv_all, z_all = camera.project(np.concatenate([V_w, plates_w.reshape(-1, 3)]))
-        uv, z = uv_all[:16], z_all[:16]
-        in_image = (z > 1e-6) & (uv[:, 0] >= -0.5) & (uv[:, 0] < W - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] < H - 0.5)
-        in_image &= np.all(np.isfinite(uv), axis=1)
-        # Exact visibility: the segment camera → vertex must cross no triangle of this
-        # vehicle (self-occlusion) or of anything whose box holds the vertex and reaches nearer.
-        vertex_visible = np.zeros(16, dtype=bool)
-        idx = np.flatnonzero(in_image)
-        if idx.size:
-            blockers = [me]
-            for o in candidates[v.id]:
-                if o.z_min_m < z[idx].max() and np.any(
-                        (uv[idx, 0] >= o.box_px[0] - _BOX_PAD_PX) & (uv[idx, 0] <= o.box_px[2] + _BOX_PAD_PX)
-                        & (uv[idx, 1] >= o.box_px[1] - _BOX_PAD_PX) & (uv[idx, 1] <= o.box_px[3] + _BOX_PAD_PX)):
-                    blockers.append(o)
-            tris = np.concatenate([o.triangles_world for o in blockers], axis=0)
-            boxes = np.concatenate([o.triangle_boxes_uv for o in blockers], axis=0)
-            vertex_visible[idx] = ~segments_blocked(C_world, V_w[idx], tris, targets_uv=uv[idx],
-                                                    triangle_boxes_uv=boxes, pad_px=_BOX_PAD_PX)
+    # Exact vertex visibility: the segment camera → vertex must cross no triangle of
+    # this vehicle (self-occlusion) or of anything whose box holds the vertex and
+    # reaches nearer.  Candidate (vertex, triangle) pairs are gathered per vehicle
+    # (image-box prefilter), then every pair of the frame is tested at once.
+    pair_vertex, pair_ends, pair_tris = [], [], []
+    for j, (v, *_rest) in enumerate(kept):
+        idx = np.flatnonzero(in_image[j])
+        if idx.size == 0:
+            continue
+        u_i, v_i = uv[j, idx, 0], uv[j, idx, 1]
+        blockers = [projected[v.id]]
+        for o in candidates[v.id]:
+            if o.z_min_m < z[j, idx].max() and np.any(
+                    (u_i >= o.box_px[0] - _BOX_PAD_PX) & (u_i <= o.box_px[2] + _BOX_PAD_PX)
+                    & (v_i >= o.box_px[1] - _BOX_PAD_PX) & (v_i <= o.box_px[3] + _BOX_PAD_PX)):
+                blockers.append(o)
+        boxes = np.concatenate([o.triangle_boxes_uv for o in blockers])
+        z_near = np.concatenate([o.triangle_z_min_m for o in blockers])
+        cand = (u_i[:, None] >= boxes[:, 0] - _BOX_PAD_PX) & (u_i[:, None] <= boxes[:, 2] + _BOX_PAD_PX) \
+            & (v_i[:, None] >= boxes[:, 1] - _BOX_PAD_PX) & (v_i[:, None] <= boxes[:, 3] + _BOX_PAD_PX) \
+            & (z_near < z[j, idx][:, None])
+        ti, mi = np.nonzero(cand)
+        if ti.size:
+            tris = np.concatenate([o.triangles_world for o in blockers])
+            pair_vertex.append(j * 16 + idx[ti])
+            pair_ends.append(V_w[j, idx[ti]])
+            pair_tris.append(tris[mi])
+    blocked = np.zeros(n * 16, dtype=bool)
+    if pair_vertex:
+        flat = np.concatenate(pair_vertex)
+        hit = segment_pair_hits(C_world, np.concatenate(pair_ends), np.concatenate(pair_tris))
+        blocked[flat[hit]] = True
+    vertex_visible = in_image & ~blocked.reshape(n, 16)
 
-        # Kernel visibility: visible pixels of face k / area of its image (0 if it faces away)
-        normals_w = geo.normals @ R_wv.T
-        facing = np.einsum("kj,kj->k", normals_w, C_world - _KERNEL_CENTROID @ V_w) > 0
-        areas = polygons_area_px(camera, V_w[_KERNEL_INDEX])
-        kernel_px = counts[v.id, 1:N_KERNELS + 1] if v.id < counts.shape[0] else np.zeros(N_KERNELS)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            kvf = np.where(facing & (areas > 0), np.minimum(1.0, kernel_px / areas), 0.0)
+    # Kernel and plate visibility: visible pixels of the face / area of its image,
+    # 0 for a face turned away from the camera.  Plates face ±x of the vehicle.
+    normals_w = np.einsum("nij,nkj->nki", R_wv, np.stack([g.normals for g in geos]))
+    kernel_facing = np.einsum("nkj,nkj->nk", normals_w, C_world - _KERNEL_CENTROID @ V_w) > 0
+    plate_normals = R_wv[:, :, 0][:, None, :] * np.array([1.0, -1.0])[None, :, None]
+    plate_facing = np.einsum("nkj,nkj->nk", plate_normals, C_world - plates_w.mean(axis=2)) > 0
+    plates_padded = np.concatenate([plates_w, plates_w[:, :, -1:].repeat(2, axis=2)], axis=2)  # (n, 2, 6, 3)
+    polys = np.concatenate([V_w[:, _KERNEL_INDEX], plates_padded], axis=1)  # (n, 13, 6, 3)
+    areas = polygons_area_px(camera, polys.reshape(-1, 6, 3)).reshape(n, 13)
+    face_px = np.stack([part_counts[k[0].id] for k in kept])[:, list(range(1, N_KERNELS + 1))
+                                                               + [PART_PLATE_FRONT, PART_PLATE_REAR]]
+    facing = np.concatenate([kernel_facing, plate_facing], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fractions = np.where(facing & (areas > 0), np.minimum(1.0, face_px / areas), 0.0)
 
-        # Plates: the front one faces +x of the vehicle, the rear one −x
-        plate_facing = np.einsum("j,kj->k", R_wv[:, 0], C_world - plates_w.mean(axis=1)) * np.array([1.0, -1.0]) > 0
-        plate_areas = polygons_area_px(camera, plates_w)
-        plate_uv: dict[str, np.ndarray] = {}
-        plate_vf: dict[str, float] = {}
-        for j, (side, code) in enumerate((("front", PART_PLATE_FRONT), ("rear", PART_PLATE_REAR))):
-            plate_uv[side] = uv_all[16 + 4 * j:20 + 4 * j]
-            frac = 0.0
-            if plate_facing[j] and plate_areas[j] > 0:
-                frac = min(1.0, count(v.id, code) / plate_areas[j])
-            plate_vf[side] = frac
+    out: list[VehicleGT] = []
+    for j, (v, visible, visible_px, amodal, amodal_px, occluded_by) in enumerate(kept):
+        x0, y0 = crops[v.id][:2]
 
         def box(mask: np.ndarray) -> tuple[float, float, float, float] | None:
             b = _mask_box(mask)
             return None if b is None else (b[0] + x0, b[1] + y0, b[2] + x0, b[3] + y0)
 
         out.append(VehicleGT(
-            id=v.id, vehicle_type=v.vehicle_type, plate=v.plate_text, shape=shape, pose=v.pose,
-            speed_mps=float(v.speed_mps), vertices_world=V_w, vertices_image=uv, vertex_depth_m=z,
-            vertex_visible=vertex_visible, kernel_visible_fraction=kvf,
+            id=v.id, vehicle_type=v.vehicle_type, plate=v.plate_text, shape=v.shape, pose=v.pose,
+            speed_mps=float(v.speed_mps), vertices_world=V_w[j], vertices_image=uv[j], vertex_depth_m=z[j],
+            vertex_visible=vertex_visible[j], kernel_visible_fraction=fractions[j, :N_KERNELS],
             bbox_visible=box(visible) if visible_px else None,
             bbox_amodal=box(amodal) if amodal is not None else box(visible),
             visible_px=visible_px, amodal_px=amodal_px, occlusion=occlusion_state(visible_px, amodal_px),
-            occluded_by=occluded_by, plate_corners_image=plate_uv, plate_visible_fraction=plate_vf,
+            occluded_by=occluded_by,
+            plate_corners_image={"front": uv_all[j, 16:20], "rear": uv_all[j, 20:24]},
+            plate_visible_fraction={"front": float(fractions[j, 11]), "rear": float(fractions[j, 12])},
         ))
     return FrameGT(frame=frame, time_s=time_s, vehicles=tuple(out))
 

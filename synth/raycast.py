@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["segments_blocked"]
+__all__ = ["segments_blocked", "segment_pair_hits"]
 
 
 def segments_blocked(origin: np.ndarray, targets: np.ndarray, triangles: np.ndarray,
@@ -43,13 +43,22 @@ def segments_blocked(origin: np.ndarray, targets: np.ndarray, triangles: np.ndar
         ti, mi = np.divmod(np.arange(n * len(tri)), len(tri))
     if ti.size == 0:
         return blocked
-    # Segment p(s) = O + s D, D = target − O, s ∈ [0, 1]
-    D = targets[ti] - origin  # (K, 3), one row per (target, triangle) pair
+    hit = segment_pair_hits(origin, targets[ti], tri[mi], end_tolerance_m)
+    np.logical_or.at(blocked, ti[hit], True)
+    return blocked
+
+
+def segment_pair_hits(origin: np.ndarray, ends: np.ndarray, triangles: np.ndarray,
+                      end_tolerance_m: float = 1e-4) -> np.ndarray:
+    """Möller–Trumbore on pairs: does segment ``origin → ends[k]`` cross ``triangles[k]``
+    before its end?  ``ends`` (K, 3), ``triangles`` (K, 3, 3) → (K,) bool."""
+    # Segment p(s) = O + s D, D = end − O, s ∈ [0, 1]
+    D = ends - origin
     length = np.linalg.norm(D, axis=1)
     s_max = 1.0 - end_tolerance_m / np.maximum(length, 1e-12)
-    A = tri[mi, 0]
-    E1 = tri[mi, 1] - A
-    E2 = tri[mi, 2] - A
+    A = triangles[:, 0]
+    E1 = triangles[:, 1] - A
+    E2 = triangles[:, 2] - A
     # P = D × E2;  det = E1 · P
     P = np.cross(D, E2)
     det = np.einsum("kj,kj->k", E1, P)
@@ -57,11 +66,9 @@ def segments_blocked(origin: np.ndarray, targets: np.ndarray, triangles: np.ndar
     inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
     # T = O − A;  u = (T · P) / det
     T = origin - A
-    uu = np.einsum("kj,kj->k", T, P) * inv
+    u = np.einsum("kj,kj->k", T, P) * inv
     # Q = T × E1;  v = (D · Q) / det;  s = (E2 · Q) / det
     Q = np.cross(T, E1)
-    vv = np.einsum("kj,kj->k", D, Q) * inv
+    v = np.einsum("kj,kj->k", D, Q) * inv
     s = np.einsum("kj,kj->k", E2, Q) * inv
-    hit = ok & (uu >= 0) & (vv >= 0) & (uu + vv <= 1) & (s > 1e-9) & (s < s_max)
-    np.logical_or.at(blocked, ti[hit], True)
-    return blocked
+    return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (s > 1e-9) & (s < s_max)
