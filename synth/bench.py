@@ -3,16 +3,18 @@
     python -m synth.bench [--scenario scenarios/highway_multi.yaml] [--resolutions 640x480 1280x720]
                           [--frames 120] [--memory-frames 2000] [--platform egl|osmesa]
 
-For each resolution, frame by frame and interleaved (the machine may be shared:
-only figures of one run are comparable), it times
+For each resolution, over the same frames and in one run (the machine may be
+shared: only figures of one run are comparable), it times
 
 - ``bare``: a plain pyrender render of the same scene (colour + depth; see
-  :class:`synth.render_bench.BarePyrender`);
+  :class:`synth.render_bench.BarePyrender`), before and after the end-to-end
+  phase (median of both);
 - ``end to end``: ``ScenePipeline.frame`` (colour + label passes, lens, exact
   ground truth) plus every write of ``synth render`` (H.264 encode, 16-bit mask PNG,
-  JSONL, MOT and KITTI rows) into a scratch run directory;
+  JSONL, MOT and KITTI rows, on the writer thread) into a scratch run directory:
+  the wall time of the whole phase, writer drained, per frame;
 
-and reports medians, fps and the ratio.  Then it runs ``--memory-frames`` frames
+and reports ms per frame, fps and the ratio.  Then it runs ``--memory-frames`` frames
 end to end at the first resolution (cycling through the scenario's frames) and
 samples the resident set size, to show whether memory stays flat.
 """
@@ -56,34 +58,41 @@ def _bench_resolution(scenario, frames: int, platform: str | None) -> dict:
     states = [world.at(int(k)) for k in ks]
     scratch = Path(tempfile.mkdtemp(prefix="synth-bench-"))
     bare = BarePyrender(scenario, static, vparts, platform)
-    times: dict[str, list[float]] = {"bare": [], "end_to_end": []}
-    seen = []
+    poses = [{v.id: v.pose.T_world_from_vehicle() for v in st.vehicles} for st in states]
+    seen = [0]
+
+    def bare_phase() -> list[float]:
+        out = []
+        for p in poses:
+            t0 = time.perf_counter()
+            bare.render(p)
+            out.append(1000 * (time.perf_counter() - t0))
+        return out
+
     try:
+        bare.render(poses[0])  # uploads and shader compiles
+        bare_ms = bare_phase()
         with ScenePipeline(scenario, platform) as pipe:
+            pipe.frame(states[0])
             writer = RunWriter(scratch, scenario.camera, scenario.fps, RenderOptions())
+            # Throughput: the writer works on its own thread, so time the whole phase, close included
+            t0 = time.perf_counter()
             try:
-                for i, st in enumerate([states[0]] + states):  # first frame: uploads and shader compiles
-                    poses = {v.id: v.pose.T_world_from_vehicle() for v in st.vehicles}
-                    t0 = time.perf_counter()
-                    bare.render(poses)
-                    t1 = time.perf_counter()
+                for st in states:
                     out = pipe.frame(st)
                     writer.write(out)
-                    t2 = time.perf_counter()
-                    if i:
-                        times["bare"].append(1000 * (t1 - t0))
-                        times["end_to_end"].append(1000 * (t2 - t1))
-                        seen.append(len(out.ground_truth["vehicles"]))
+                    seen.append(len(out.ground_truth["vehicles"]))
             finally:
                 writer.close()
+            e2e_ms = 1000 * (time.perf_counter() - t0) / len(states)
             platform_used = pipe.platform
+        bare_ms += bare_phase()  # A-B-A: the bare baseline before and after
     finally:
         bare.close()
         shutil.rmtree(scratch, ignore_errors=True)
-    bare_ms = float(np.median(times["bare"]))
-    e2e_ms = float(np.median(times["end_to_end"]))
-    return {"platform": platform_used, "frames": len(states), "vehicles_in_view": float(np.median(seen)),
-            "bare_ms": bare_ms, "end_to_end_ms": e2e_ms, "ratio": e2e_ms / bare_ms}
+    bare_med = float(np.median(bare_ms))
+    return {"platform": platform_used, "frames": len(states), "vehicles_in_view": float(np.median(seen[1:])),
+            "bare_ms": bare_med, "end_to_end_ms": e2e_ms, "ratio": e2e_ms / bare_med}
 
 
 def _bench_memory(scenario, n_frames: int, platform: str | None) -> dict:
@@ -135,8 +144,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{res[0]}x{res[1]}: {r}", flush=True)
     print()
     print(f"scenario {base.name} ({len(base.vehicles)} vehicles), platform {rows[0][1]['platform']}, "
-          f"{rows[0][1]['frames']} frames per resolution, medians")
-    print("| resolution | vehicles in view | bare pyrender ms | end-to-end ms | end-to-end fps | ratio to bare |")
+          f"{rows[0][1]['frames']} frames per resolution")
+    print("| resolution | vehicles in view | bare pyrender ms (median) | end-to-end ms (wall / frames) | end-to-end fps | ratio to bare |")
     print("|---|---|---|---|---|---|")
     for (w, h), r in rows:
         print(f"| {w}×{h} | {r['vehicles_in_view']:.0f} | {r['bare_ms']:.1f} | {r['end_to_end_ms']:.1f} | "

@@ -6,6 +6,8 @@ into a hidden directory that is moved into place only when complete.
 """
 from __future__ import annotations
 
+import queue
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -144,9 +146,16 @@ class ScenePipeline:
 class RunWriter:
     """Writes one run's per-frame outputs into a directory (the hidden one of an
     :class:`~synth.writers.AtomicRunDir`): video, ground truth, masks, MOT and
-    KITTI rows, optional PNG frames and preview.  Streams: memory stays flat."""
+    KITTI rows, optional PNG frames and preview.  Streams: memory stays flat.
 
-    def __init__(self, directory: Path, camera: Camera, fps: float, options: RenderOptions = RenderOptions()):
+    The writes run on one background thread, in frame order, while the caller
+    renders the next frame (the encoder and the PNG writer release the GIL); at
+    most ``queue_frames`` frames wait.  An error on that thread is raised by the
+    next :meth:`write` or by :meth:`close`.
+    """
+
+    def __init__(self, directory: Path, camera: Camera, fps: float, options: RenderOptions = RenderOptions(),
+                 queue_frames: int = 3):
         self.dir, self.camera, self.options = directory, camera, options
         (directory / "masks").mkdir()
         (directory / "gt").mkdir()
@@ -154,6 +163,7 @@ class RunWriter:
         if options.frames_png:
             (directory / "frames").mkdir()
         self._files: list = []
+        self._error: BaseException | None = None
         try:
             self._video = self._track(VideoWriter(directory / "video.mp4", camera.width, camera.height, fps,
                                                   crf=options.crf))
@@ -163,14 +173,28 @@ class RunWriter:
             self._mot = self._track(open(directory / "gt" / "gt.txt", "w"))
             self._kitti = self._track(open(directory / "kitti" / "label_02" / "0000.txt", "w"))
         except BaseException:
-            self.close()
+            self._close_files()
             raise
+        self._queue: queue.Queue = queue.Queue(maxsize=queue_frames)
+        self._thread = threading.Thread(target=self._work, name="synth-writer", daemon=True)
+        self._thread.start()
 
     def _track(self, f):
         self._files.append(f)
         return f
 
-    def write(self, out: FrameOutput) -> None:
+    def _work(self) -> None:
+        while True:
+            out = self._queue.get()
+            if out is None:
+                return
+            if self._error is None:
+                try:
+                    self._write_now(out)
+                except BaseException as exc:  # handed to the caller's thread
+                    self._error = exc
+
+    def _write_now(self, out: FrameOutput) -> None:
         fgt = out.ground_truth
         k = fgt["frame"]
         self._gt.write(fgt)
@@ -184,11 +208,31 @@ class RunWriter:
         cam = self.camera
         self._kitti.writelines(r + "\n" for r in kitti_rows(fgt, cam.R, cam.t, cam.width, cam.height))
 
-    def close(self) -> None:
-        """Finish every file (flush the encoders); idempotent."""
+    def _raise_pending(self) -> None:
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise err
+
+    def write(self, out: FrameOutput) -> None:
+        """Queue one frame's outputs (blocks while ``queue_frames`` are waiting)."""
+        self._raise_pending()
+        self._queue.put(out)
+
+    def _close_files(self) -> None:
         files, self._files = self._files, []
         for f in files:
             f.close()
+
+    def close(self) -> None:
+        """Write what is queued, finish every file (flush the encoders); idempotent."""
+        if self._thread is not None:
+            self._queue.put(None)
+            self._thread.join()
+            self._thread = None
+        try:
+            self._raise_pending()
+        finally:
+            self._close_files()
 
 
 def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOptions = RenderOptions(),
