@@ -183,6 +183,13 @@ def polygon_area_px(camera: Camera, polygon_world: np.ndarray, samples_per_edge:
     return float(polygons_area_px(camera, np.asarray(polygon_world)[None], samples_per_edge)[0])
 
 
+def _local_box_corners(triangles: np.ndarray) -> np.ndarray:
+    """(8, 3) corners of the axis-aligned box around (M, 3, 3) triangles."""
+    pts = triangles.reshape(-1, 3)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
 def _box_of(uv: np.ndarray) -> np.ndarray:
     return np.array([uv[:, 0].min(), uv[:, 1].min(), uv[:, 0].max(), uv[:, 1].max()])
 
@@ -334,17 +341,32 @@ def frame_ground_truth(
     n_parts = 32
     part_counts: dict[int, np.ndarray] = {}
 
-    # Project every vehicle (all its drawn geometry) for culling: one projection for all.
+    # Cull vehicles far from the view by their box corners (pinhole, image grown by
+    # half its size on each side: generous for any lens the remap accepts), then
+    # project all drawn triangles of the rest at once.
+    near_view = []
+    if vehicles:
+        corners_local = np.stack([_local_box_corners(vehicle_triangles_local[v.id]) for v in vehicles])  # (n, 8, 3)
+        Ts = np.stack([v.pose.T_world_from_vehicle() for v in vehicles])
+        corners = np.einsum("nij,nkj->nki", Ts[:, :3, :3], corners_local) + Ts[:, None, :3, 3]
+        uv_c, z_c = camera.project(corners, distort=False)
+        front = z_c > 1e-6
+        uv_c = np.where(front[..., None], uv_c, 0.0)  # only boxes wholly in front are judged by their image
+        outside = (uv_c[..., 0].max(axis=1) < -W / 2) | (uv_c[..., 0].min(axis=1) > 1.5 * W) \
+            | (uv_c[..., 1].max(axis=1) < -H / 2) | (uv_c[..., 1].min(axis=1) > 1.5 * H)
+        # keep: some corner in front, and not (all in front and off the grown image)
+        keep = front.any(axis=1) & ~(front.all(axis=1) & outside)
+        near_view = [v for v, k in zip(vehicles, keep) if k]
     tri_world = []
-    for v in vehicles:
+    for v in near_view:
         T = v.pose.T_world_from_vehicle()
         tri = vehicle_triangles_local[v.id]
         tri_world.append((tri.reshape(-1, 3) @ T[:3, :3].T + T[:3, 3]).reshape(tri.shape))
     projected: dict[int, _Projected] = {}
-    if vehicles:
+    if near_view:
         uv_all, z_all = camera.project(np.concatenate(tri_world).reshape(-1, 3))
         start = 0
-        for v, tri_w in zip(vehicles, tri_world):
+        for v, tri_w in zip(near_view, tri_world):
             n = tri_w.shape[0] * 3
             projected[v.id] = _project_object(camera, v.id, tri_w, (uv_all[start:start + n], z_all[start:start + n]))
             start += n
@@ -357,7 +379,7 @@ def frame_ground_truth(
     crops: dict[int, tuple[int, int, int, int]] = {}
     candidates: dict[int, list[_Projected]] = {}
     needs_amodal: list[int] = []
-    for v in vehicles:
+    for v in near_view:
         me = projected[v.id]
         crop = _crop_of(me.box_px, W, H) if me.z_max_m > 1e-6 and _boxes_overlap(me.box_px, image_box, 0.0) else None
         if crop is None:
