@@ -182,3 +182,16 @@ def test_amodal_passes_only_for_really_hidden_vehicles_grouped():
         assert gt[i].amodal_px == (alone[i] > 0).sum()
         assert gt[i].visible_px == (vid == i).sum()
     assert gt[3].occluded_by == () and gt[3].occlusion == "normal"
+
+
+def test_a_vehicle_behind_the_camera_hides_nothing():
+    cam = _camera()
+    v = _vehicle()
+    # straddling and wholly behind the camera (at (-12, 10, 8) looking at the origin)
+    behind = _vehicle(2, Pose(-18.0, 15.0, 0.7))
+    tris = {1: _body_triangles(v.shape), 2: _body_triangles(behind.shape)}
+    vid, part = _rasterise(cam, v, tris[1])
+    calls = []
+    gt = frame_ground_truth(0, 0.0, [v, behind], tris, [], cam, vid, part, lambda ids: calls.append(ids))
+    assert [g.id for g in gt.vehicles] == [1] and not calls
+    assert gt.vehicles[0].occlusion == "normal"
