@@ -3,7 +3,7 @@
 # the camera with its front plate readable (re-identification by plate).
 name: sign_occlusion
 description: >-
-  An approaching car disappears behind a roadside sign and reappears closer to a
+  An approaching car disappears completely behind a roadside direction sign and reappears closer to a
   low camera, its front plate readable; a second car passes in the other lane.
 seed: 4
 duration_s: 8.0
@@ -13,9 +13,12 @@ camera:
   hfov_deg: 45.0
 road: {kind: straight, lanes_per_direction: 2}
 occluders:
-  - kind: sign
+  - kind: sign  # a 1.6 × 1.2 m direction sign, its top 3 m up: hides the car completely
     position: [25.0, -8.5]
     yaw_deg: 90.0
+    width_m: 1.6
+    panel_height_m: 1.2
+    height_m: 3.0
 vehicles:
   - id: 1
     type: sedan

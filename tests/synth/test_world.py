@@ -301,7 +301,7 @@ def test_partial_occlusion_is_partial():
 
 @pytest.mark.parametrize("name, vid, occ, total", [
     ("total_occlusion", 1, 0, True),  # the hatchback behind the parked truck
-    ("sign_occlusion", 1, 0, False),  # the sedan behind the sign: ≥ 95 % hidden
+    ("sign_occlusion", 1, 0, True),  # the sedan wholly behind the sign
 ])
 def test_vehicle_disappears_behind_the_occluder_and_reappears(name, vid, occ, total):
     s = _series(name, vid, occ)
