@@ -117,6 +117,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("synth: interrupted; nothing was written", file=sys.stderr)
         return 130
+    except OSError as exc:  # disk full, permissions … while writing: the partial run is already removed
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"synth: error: {where}{exc.strerror or exc}; nothing was written", file=sys.stderr)
+        return 2
     except RuntimeError as exc:  # e.g. no OpenGL platform: the message says what to install
         print(f"synth: error: {exc}", file=sys.stderr)
         return 2

@@ -62,7 +62,10 @@ class AtomicRunDir:
         self.tmp = parent / f".{self.target.name}.partial-{uuid.uuid4().hex[:8]}"
 
     def __enter__(self) -> Path:
-        self.tmp.mkdir()
+        try:
+            self.tmp.mkdir()
+        except OSError as exc:
+            raise OutputError(f"{self.target}: cannot write the run there ({exc.strerror})") from None
         return self.tmp
 
     def __exit__(self, exc_type, exc, tb) -> None:

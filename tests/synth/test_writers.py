@@ -75,3 +75,13 @@ def test_mot_rows_convention():
     # pixel columns 10..29 → 1-based left 11, width 20
     assert rows[0] == "1,4,11.00,21.00,20.00,30.00,1,3,0.5000"
     assert rows[1].split(",")[6] == "0"  # totally occluded: ignored by MOT evaluation
+
+
+def test_unwritable_target_is_a_clear_error(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(OutputError, match="not a directory"):
+        AtomicRunDir(blocker)
+    with pytest.raises(OutputError, match="cannot"):
+        with AtomicRunDir("/proc/synth-test-run"):
+            pass
