@@ -494,6 +494,9 @@ def scenario_from_dict(data: Any, source: str = "<memory>", seed: int | None = N
         r.fail("resolution", "[width, height] in pixels", _found(res))
     width = r.integer(res[0], "resolution[0]", lo=16, hi=8192)
     height = r.integer(res[1], "resolution[1]", lo=16, hi=8192)
+    for i, v in enumerate((width, height)):
+        if v % 2:  # H.264 in yuv420p halves the chroma
+            r.fail(f"resolution[{i}]", "an even number of pixels (H.264 video)", v)
 
     road, road_out = _parse_road(r, top.get("road", {}), "road")
     camera, camera_out = _parse_camera(r, top["camera"], "camera", width, height)

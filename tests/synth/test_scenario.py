@@ -152,6 +152,8 @@ BAD_FIELDS = [
      "occluders[0].panel_height_m"),
     # resolution with a float
     ("resolution", [640.5, 480], "resolution[0]"),
+    # an odd height (H.264 in yuv420p needs even sizes)
+    ("resolution", [640, 481], "resolution[1]"),
     # a negative seed
     ("seed", -3, "seed"),
     # a boolean where a number goes
