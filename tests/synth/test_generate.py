@@ -55,6 +55,7 @@ def test_ground_truth_agrees_with_the_render(gl_platform):
     scenario = _load("partial_occlusion", duration=3.0)
     checked_vertices = 0
     centroid_offsets = []
+    roofs_checked = 0
     for world, out in _pipeline_frames(gl_platform, scenario, every=6):
         for v in out.ground_truth["vehicles"]:
             mask = out.vehicle_id == v["id"]
@@ -96,7 +97,18 @@ def test_ground_truth_agrees_with_the_render(gl_platform):
                     ys, xs = np.nonzero(body)
                     ys2, xs2 = np.nonzero(poly)
                     centroid_offsets.append((xs.mean() - xs2.mean(), ys.mean() - ys2.mean()))
-    assert checked_vertices > 30
+                    # the roof (K4), highest face, hidden by nothing of its own body: its visible
+                    # pixels match its projected area (up to rasterisation at its edges)
+                    uv_v = np.array(v["vertices_image"])
+                    roof = uv_v[[12, 13, 14, 15]]
+                    area = 0.5 * abs(np.dot(roof[:, 0], np.roll(roof[:, 1], -1))
+                                     - np.dot(np.roll(roof[:, 0], -1), roof[:, 1]))
+                    if area > 150:
+                        roof_px = ((out.vehicle_id == v["id"]) & (out.part == 4)).sum()
+                        assert v["kernel_visible_fraction"][3] == pytest.approx(min(1.0, roof_px / area), abs=1e-4)
+                        assert v["kernel_visible_fraction"][3] > 0.85
+                        roofs_checked += 1
+    assert checked_vertices > 30 and roofs_checked > 3
     if centroid_offsets:
         off = np.mean(centroid_offsets, axis=0)
         assert np.all(np.abs(off) < 0.1), f"systematic silhouette offset {off} px"
