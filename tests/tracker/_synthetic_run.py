@@ -170,12 +170,14 @@ def make_run(run_dir: Path, vehicles: list[SynthVehicle], n_frames: int = 40, fp
             n_vis = int(vis.sum())
             if n_vis:
                 rows, cols = np.nonzero(np.any(vis, axis=1))[0], np.nonzero(np.any(vis, axis=0))[0]
-                bbox_vis = [float(cols[0]), float(rows[0]), float(cols[-1] + 1), float(rows[-1] + 1)]
+                # the generator's convention: OpenCV pixel coordinates, pixel i spans [i − ½, i + ½]
+                bbox_vis = [cols[0] - 0.5, rows[0] - 0.5, cols[-1] + 0.5, rows[-1] + 0.5]
+                bbox_vis = [float(b) for b in bbox_vis]
             else:
                 bbox_vis = None
             frac = n_vis / n_solo if n_solo else 0.0
             occlusion = "total" if n_vis == 0 else ("normal" if frac >= 0.9 else "partial")
-            amodal = [float(max(x1, 0)), float(max(y1, 0)), float(min(x2, W)), float(min(y2, H))]
+            amodal = [float(max(x1, -0.5)), float(max(y1, -0.5)), float(min(x2, W - 0.5)), float(min(y2, H - 0.5))]
             listed.append({
                 "id": vid, "type": veh.type, "plate": f"T{vid:03d}", "shape": shape.as_dict(),
                 "pose": pose.as_dict(), "vertices_world": np.round(V, 4).tolist(),

@@ -109,6 +109,13 @@ class Kalman2DParams:
             raise ValueError(f"kalman2d 'output_coast': expected ≥ 0, found {self.output_coast!r}")
 
 
+def index_box_to_px(bbox: np.ndarray) -> np.ndarray:
+    """Internal boxes count pixel indices (x2, y2 exclusive: pixel i spans [i, i + 1));
+    tracks.jsonl, like the ground truth, uses OpenCV pixel coordinates (pixel i spans
+    [i − ½, i + ½]):  b_px = b_index − ½."""
+    return np.asarray(bbox, dtype=np.float64) - 0.5
+
+
 def foot_of_box(bbox: np.ndarray) -> np.ndarray:
     """(N, 4) boxes (x2, y2 exclusive) → (N, 2) bottom-centre pixels: u = (x1 + x2 − 1)/2, v = y2 − 1."""
     b = np.asarray(bbox, dtype=np.float64).reshape(-1, 4)
@@ -411,7 +418,8 @@ class Kalman2D(Method):
             if not lc.confirmed or lc.misses > self.params.output_coast:
                 continue
             x = self._kf.x[i]
-            out.append(Track(id=lc.id, bbox=tuple(boxes[i].tolist()), ground_xy_m=(x[0], x[1]), velocity_mps=(x[2], x[3])))
+            out.append(Track(id=lc.id, bbox=tuple(index_box_to_px(boxes[i]).tolist()), ground_xy_m=(x[0], x[1]),
+                             velocity_mps=(x[2], x[3])))
         return out
 
 

@@ -33,7 +33,7 @@ from ..detect import BlobDetector, Detections, DetectorParams
 from ..track import Track
 from . import register
 from .base import Method
-from .kalman2d import foot_of_box
+from .kalman2d import foot_of_box, index_box_to_px
 
 __all__ = ["KLT", "KLTParams"]
 
@@ -314,7 +314,8 @@ class KLT(Method):
             if b[2] - b[0] < 1 or b[3] - b[1] < 1:
                 continue
             g = self.camera.ground_point(foot_of_box(b))[0, :2]
-            out.append(Track(id=tr.life.id, bbox=tuple(b), ground_xy_m=tuple(g) if np.all(np.isfinite(g)) else None))
+            out.append(Track(id=tr.life.id, bbox=tuple(index_box_to_px(b).tolist()),
+                             ground_xy_m=tuple(g) if np.all(np.isfinite(g)) else None))
         return out
 
 
