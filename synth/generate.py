@@ -113,12 +113,7 @@ class ScenePipeline:
 
     def _render_ids(self, vehicle_ids) -> np.ndarray:
         """(H, W) uint16 ids of only these vehicles drawn (output image, distortion applied)."""
-        if hasattr(self.renderer, "render_ids"):
-            ids_img = self.renderer.render_ids(vehicle_ids)
-        else:  # TODO(render_ids): until the renderer draws groups in one pass
-            ids_img = np.zeros((self.renderer.height, self.renderer.width), np.uint16)
-            for i in vehicle_ids:
-                ids_img[self.renderer.render_alone(i)] = i
+        ids_img = self.renderer.render_ids(vehicle_ids)
         return self._remap.labels(ids_img) if self._remap is not None else ids_img
 
     def frame(self, world) -> FrameOutput:

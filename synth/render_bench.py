@@ -157,12 +157,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         pipeline = ScenePipeline(sc, platform=args.platform)
 
     def ids(group):
-        if hasattr(r, "render_ids"):
-            return r.render_ids(group)
-        out = np.zeros((r.height, r.width), np.uint16)  # a renderer without render_ids (older revisions)
-        for i in group:
-            out[r.render_alone(i)] = i
-        return out
+        return r.render_ids(group)
 
     times: dict[str, list[float]] = {k: [] for k in ("bare", "render", "render_ids", "render_alone", "frame")}
     seen, sizes = [], []
