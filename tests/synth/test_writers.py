@@ -85,3 +85,23 @@ def test_unwritable_target_is_a_clear_error(tmp_path):
     with pytest.raises(OutputError, match="cannot"):
         with AtomicRunDir("/proc/synth-test-run"):
             pass
+
+
+def test_kitti_rows_have_17_columns_and_camera_frame_location():
+    from synth.camera import Camera
+    from synth.writers import kitti_rows
+
+    cam = Camera.look_at([0.0, -20.0, 8.0], [0.0, 10.0, 0.0], 640, 480, hfov_deg=60.0)
+    shape = {"length": 4.7, "width": 1.8, "clearance": 0.2, "roof_height": 1.25}
+    v = {"id": 7, "type": "sedan", "shape": shape, "pose": {"x": 1.0, "y": 5.0, "yaw": 0.3},
+         "bbox_amodal": [99.5, 49.5, 199.5, 99.5], "occlusion": "partial", "visible_fraction": 0.4,
+         "vertices_image": [[150.0, 70.0]] * 15 + [[None, None]]}
+    (row,) = kitti_rows({"frame": 3, "vehicles": [v]}, cam.R, cam.t, cam.width, cam.height)
+    cols = row.split()
+    assert len(cols) == 17
+    assert cols[:3] == ["3", "7", "Car"] and cols[4] == "2"  # partial with < 50 % visible
+    assert float(cols[3]) == pytest.approx(1 / 16, abs=0.01)  # one vertex of 16 outside (behind the camera)
+    assert [float(c) for c in cols[6:10]] == [100.0, 50.0, 199.0, 99.0]  # integer pixel box
+    loc = np.array([float(c) for c in cols[13:16]])
+    np.testing.assert_allclose(loc, cam.world_to_camera(np.array([1.0, 5.0, 0.0])), atol=1e-3)
+    assert float(cols[10]) == pytest.approx(1.45) and float(cols[12]) == pytest.approx(4.7)
