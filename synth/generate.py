@@ -18,7 +18,7 @@ import numpy as np
 import yaml
 
 from . import __version__
-from .assets import Part, occluder_parts, road_parts, vehicle_parts
+from .assets import Part, PartCode, occluder_parts, road_parts, vehicle_parts
 from .camera import Camera
 from .groundtruth import SceneObject, frame_ground_truth, project_static
 from .lens import render_camera_for
@@ -99,10 +99,21 @@ class ScenePipeline:
         self.renderer = factory(render_camera, static_all, scenario.lighting, platform=platform)
         try:
             self._tris_local: dict[int, np.ndarray] = {}
+            self._self_blockers: dict[int, int] = {}
+            camera_z = float(self.camera.center_world[2])
             for spec in scenario.vehicles:
                 parts = vehicle_parts(spec.shape, spec.color_rgb, spec.plate_text, spec.plate_style)
                 self.renderer.add_vehicle(spec.id, parts)
-                self._tris_local[spec.id] = parts_triangles(parts)
+                body = parts_triangles(tuple(p for p in parts if p.code != PartCode.WHEEL))
+                wheels = parts_triangles(tuple(p for p in parts if p.code == PartCode.WHEEL))
+                self._tris_local[spec.id] = np.concatenate([body, wheels])
+                # A vehicle's own wheels cannot hide its own model vertices from a camera
+                # above the wheel tops: below the body's bottom plane (z = clearance) a
+                # segment descending from such a camera to a vertex (z ≥ clearance) never
+                # goes, and above it the wheels are inside the closed body, whose faces
+                # are tested.  So only the leading (non-wheel) triangles are its self-blockers.
+                wheel_top = float(wheels[..., 2].max()) if len(wheels) else -np.inf
+                self._self_blockers[spec.id] = len(body) if camera_z > wheel_top else len(body) + len(wheels)
         except BaseException:
             self.renderer.close()
             raise
@@ -125,7 +136,7 @@ class ScenePipeline:
             color, vid, part = self._remap.color(color), self._remap.labels(vid), self._remap.labels(part)
             depth = self._remap.labels(depth)
         fgt = frame_ground_truth(world.frame, world.time_s, world.vehicles, self._tris_local, self._static_objects,
-                                 self.camera, vid, part, self._render_ids)
+                                 self.camera, vid, part, self._render_ids, self._self_blockers)
         return FrameOutput(color, vid, depth, part, fgt.to_json_dict())
 
     def close(self) -> None:

@@ -315,6 +315,7 @@ def frame_ground_truth(
     vehicle_id_px: np.ndarray,
     part_px: np.ndarray,
     render_ids: Callable[[Sequence[int]], np.ndarray],
+    self_blockers: Mapping[int, int] | None = None,
 ) -> FrameGT:
     """Ground truth of one frame.
 
@@ -330,6 +331,8 @@ def frame_ground_truth(
     render_ids : ids → (H, W) uint16 id image of those vehicles drawn with nothing
         else; called with groups whose image boxes do not overlap, and only for
         vehicles that something may really hide
+    self_blockers : id → how many leading triangles of ``vehicle_triangles_local[id]``
+        can hide the vehicle's own vertices (default: all of them)
 
     Returns
     -------
@@ -455,20 +458,22 @@ def frame_ground_truth(
         if idx.size == 0:
             continue
         u_i, v_i = uv[j, idx, 0], uv[j, idx, 1]
-        blockers = [projected[v.id]]
+        me = projected[v.id]
+        n_self = len(me.triangles_world) if self_blockers is None else self_blockers.get(v.id, len(me.triangles_world))
+        blockers = [me]
         for o in candidates[v.id]:
             if o.z_min_m < z[j, idx].max() and np.any(
                     (u_i >= o.box_px[0] - _BOX_PAD_PX) & (u_i <= o.box_px[2] + _BOX_PAD_PX)
                     & (v_i >= o.box_px[1] - _BOX_PAD_PX) & (v_i <= o.box_px[3] + _BOX_PAD_PX)):
                 blockers.append(o)
-        boxes = np.concatenate([o.triangle_boxes_uv for o in blockers])
-        z_near = np.concatenate([o.triangle_z_min_m for o in blockers])
+        boxes = np.concatenate([me.triangle_boxes_uv[:n_self]] + [o.triangle_boxes_uv for o in blockers[1:]])
+        z_near = np.concatenate([me.triangle_z_min_m[:n_self]] + [o.triangle_z_min_m for o in blockers[1:]])
         cand = (u_i[:, None] >= boxes[:, 0] - _BOX_PAD_PX) & (u_i[:, None] <= boxes[:, 2] + _BOX_PAD_PX) \
             & (v_i[:, None] >= boxes[:, 1] - _BOX_PAD_PX) & (v_i[:, None] <= boxes[:, 3] + _BOX_PAD_PX) \
             & (z_near < z[j, idx][:, None])
         ti, mi = np.nonzero(cand)
         if ti.size:
-            tris = np.concatenate([o.triangles_world for o in blockers])
+            tris = np.concatenate([me.triangles_world[:n_self]] + [o.triangles_world for o in blockers[1:]])
             pair_vertex.append(j * 16 + idx[ti])
             pair_ends.append(V_w[j, idx[ti]])
             pair_tris.append(tris[mi])
