@@ -172,6 +172,37 @@ def write_tracks(out_dir: Path, frames: SequenceT[TrackFrame], run_info: dict[st
     (out_dir / RUN_JSON).write_text(json.dumps(run_info, indent=2) + "\n")
 
 
+def iter_frame_objects(path: Path, list_key: str, error: type[Exception], missing_hint: str = ""):
+    """The per-frame objects of a JSONL file of frames (ground truth, tracks).
+
+    Yields ``(where, frame, obj)`` — ``where`` is ``file:line`` for messages — after
+    checking that the file exists, each line is JSON, an object with ``frame`` and a
+    ``list_key`` list, and that frames run consecutively from 0; any violation raises
+    ``error`` naming the file and line.
+    """
+    if not path.is_file():
+        raise error(f"{path}: file not found{missing_hint}")
+    expected = 0
+    with open(path) as fh:
+        for lineno, line in enumerate(fh, 1):
+            if not line.strip():
+                continue
+            where = f"{path}:{lineno}"
+            try:
+                obj = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise error(f"{where}: not valid JSON ({exc.msg})") from None
+            if not isinstance(obj, dict) or "frame" not in obj or list_key not in obj:
+                raise error(f"{where}: expected an object with 'frame' and '{list_key}'")
+            k = obj["frame"]
+            if isinstance(k, bool) or not isinstance(k, int) or k != expected:
+                raise error(f"{where}: 'frame': expected {expected} (frames consecutive from 0), found {k!r}")
+            if not isinstance(obj[list_key], list):
+                raise error(f"{where}: '{list_key}': expected a list")
+            expected += 1
+            yield where, k, obj
+
+
 def read_tracks(path: str | os.PathLike[str]) -> list[TrackFrame]:
     """Read a ``tracks.jsonl`` (or the directory holding one).
 
@@ -181,33 +212,16 @@ def read_tracks(path: str | os.PathLike[str]) -> list[TrackFrame]:
     path = Path(path)
     if path.is_dir():
         path = path / TRACKS_JSONL
-    if not path.is_file():
-        raise InputError(f"{path}: file not found")
     frames: list[TrackFrame] = []
-    with open(path) as fh:
-        for lineno, line in enumerate(fh, 1):
-            if not line.strip():
-                continue
-            where = f"{path}:{lineno}"
-            try:
-                obj = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise InputError(f"{where}: not valid JSON ({exc.msg})") from None
-            if not isinstance(obj, dict) or "frame" not in obj or "tracks" not in obj:
-                raise InputError(f"{where}: expected an object with 'frame' and 'tracks'")
-            k = obj["frame"]
-            if isinstance(k, bool) or not isinstance(k, int) or k != len(frames):
-                raise InputError(f"{where}: 'frame': expected {len(frames)} (frames consecutive from 0), found {k!r}")
-            if not isinstance(obj["tracks"], list):
-                raise InputError(f"{where}: 'tracks': expected a list")
-            try:
-                tracks = tuple(Track.from_json_dict(t) for t in obj["tracks"])
-            except TrackFormatError as exc:
-                raise InputError(f"{where}: {exc}") from None
-            ids = [t.id for t in tracks]
-            if len(set(ids)) != len(ids):
-                raise InputError(f"{where}: a track id occurs twice in frame {k}: {sorted(ids)}")
-            frames.append(TrackFrame(k, tracks))
+    for where, k, obj in iter_frame_objects(path, "tracks", InputError):
+        try:
+            tracks = tuple(Track.from_json_dict(t) for t in obj["tracks"])
+        except TrackFormatError as exc:
+            raise InputError(f"{where}: {exc}") from None
+        ids = [t.id for t in tracks]
+        if len(set(ids)) != len(ids):
+            raise InputError(f"{where}: a track id occurs twice in frame {k}: {sorted(ids)}")
+        frames.append(TrackFrame(k, tracks))
     if not frames:
         raise InputError(f"{path}: no frames")
     return frames

@@ -6,13 +6,13 @@ Only the fields evaluation needs are read: ``id``, ``bbox_visible``,
 """
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..io import iter_frame_objects
 from ..track import OCCLUSION_STATES
 
 __all__ = ["EvalError", "GTFrame", "GroundTruth", "read_ground_truth", "GT_NAME"]
@@ -82,45 +82,32 @@ def read_ground_truth(path: str | os.PathLike[str]) -> GroundTruth:
     path = Path(path)
     if path.is_dir():
         path = path / GT_NAME
-    if not path.is_file():
-        raise EvalError(f"{path}: file not found (evaluation needs the generator's {GT_NAME})")
     frames: list[GTFrame] = []
-    with open(path) as fh:
-        for lineno, line in enumerate(fh, 1):
-            if not line.strip():
-                continue
-            where = f"{path}:{lineno}"
+    hint = f" (evaluation needs the generator's {GT_NAME})"
+    for where, _, obj in iter_frame_objects(path, "vehicles", EvalError, missing_hint=hint):
+        ids, vis, amo, occ, frac, verts = [], [], [], [], [], []
+        for j, v in enumerate(obj["vehicles"]):
             try:
-                obj = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise EvalError(f"{where}: not valid JSON ({exc.msg})") from None
-            if not isinstance(obj, dict) or "frame" not in obj or "vehicles" not in obj:
-                raise EvalError(f"{where}: expected an object with 'frame' and 'vehicles'")
-            if obj["frame"] != len(frames):
-                raise EvalError(f"{where}: 'frame': expected {len(frames)} (consecutive from 0), found {obj['frame']!r}")
-            ids, vis, amo, occ, frac, verts = [], [], [], [], [], []
-            for j, v in enumerate(obj["vehicles"]):
-                try:
-                    ids.append(int(v["id"]))
-                    vis.append(_box(v["bbox_visible"], where, f"vehicles[{j}].bbox_visible"))
-                    amo.append(_box(v.get("bbox_amodal"), where, f"vehicles[{j}].bbox_amodal"))
-                    if v["occlusion"] not in OCCLUSION_STATES:
-                        raise EvalError(f"{where}: vehicles[{j}].occlusion: expected one of "
-                                        f"{', '.join(OCCLUSION_STATES)}, found {v['occlusion']!r}")
-                    occ.append(OCCLUSION_STATES.index(v["occlusion"]))
-                    frac.append(float(v.get("visible_fraction", np.nan)))
-                    vw = v.get("vertices_world")
-                    verts.append(np.asarray(vw, dtype=float) if vw is not None else np.full((16, 3), np.nan))
-                except KeyError as exc:
-                    raise EvalError(f"{where}: vehicles[{j}]: missing field {exc.args[0]!r}") from None
-                if verts[-1].shape != (16, 3):
-                    raise EvalError(f"{where}: vehicles[{j}].vertices_world: expected 16×3, found {verts[-1].shape}")
-            n = len(ids)
-            frames.append(GTFrame(
-                frame=obj["frame"], ids=np.array(ids, dtype=np.int64),
-                bbox_visible=np.array(vis, dtype=float).reshape(n, 4), bbox_amodal=np.array(amo, dtype=float).reshape(n, 4),
-                occlusion=np.array(occ, dtype=np.int64), visible_fraction=np.array(frac, dtype=float),
-                vertices_world=np.array(verts, dtype=float).reshape(n, 16, 3)))
+                ids.append(int(v["id"]))
+                vis.append(_box(v["bbox_visible"], where, f"vehicles[{j}].bbox_visible"))
+                amo.append(_box(v.get("bbox_amodal"), where, f"vehicles[{j}].bbox_amodal"))
+                if v["occlusion"] not in OCCLUSION_STATES:
+                    raise EvalError(f"{where}: vehicles[{j}].occlusion: expected one of "
+                                    f"{', '.join(OCCLUSION_STATES)}, found {v['occlusion']!r}")
+                occ.append(OCCLUSION_STATES.index(v["occlusion"]))
+                frac.append(float(v.get("visible_fraction", np.nan)))
+                vw = v.get("vertices_world")
+                verts.append(np.asarray(vw, dtype=float) if vw is not None else np.full((16, 3), np.nan))
+            except KeyError as exc:
+                raise EvalError(f"{where}: vehicles[{j}]: missing field {exc.args[0]!r}") from None
+            if verts[-1].shape != (16, 3):
+                raise EvalError(f"{where}: vehicles[{j}].vertices_world: expected 16×3, found {verts[-1].shape}")
+        n = len(ids)
+        frames.append(GTFrame(
+            frame=obj["frame"], ids=np.array(ids, dtype=np.int64),
+            bbox_visible=np.array(vis, dtype=float).reshape(n, 4), bbox_amodal=np.array(amo, dtype=float).reshape(n, 4),
+            occlusion=np.array(occ, dtype=np.int64), visible_fraction=np.array(frac, dtype=float),
+            vertices_world=np.array(verts, dtype=float).reshape(n, 16, 3)))
     if not frames:
         raise EvalError(f"{path}: no frames")
     return GroundTruth(path, tuple(frames))
