@@ -41,9 +41,9 @@ class RenderOptions:
     crf: int = 18
 
 
-def parts_triangles(parts: tuple[Part, ...], codes_excluded: frozenset[int] = frozenset()) -> np.ndarray:
+def parts_triangles(parts: tuple[Part, ...]) -> np.ndarray:
     """(M, 3, 3) triangles of the parts (their local frame)."""
-    tris = [p.mesh.vertices[p.mesh.faces] for p in parts if p.code not in codes_excluded]
+    tris = [p.mesh.vertices[p.mesh.faces] for p in parts]
     return np.concatenate(tris, axis=0) if tris else np.zeros((0, 3, 3))
 
 

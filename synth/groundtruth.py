@@ -28,9 +28,9 @@ __all__ = [
 OCCLUSION_STATES = ("normal", "partial", "total")
 #: A vehicle is "normal" when at least this fraction of its in-image silhouette is visible.
 NORMAL_MIN_VISIBLE_FRACTION = 0.9
-#: Part codes of the plates in the renderer's part buffer (synth.assets.PartCode).
-PART_PLATE_FRONT = 12
-PART_PLATE_REAR = 13
+#: Part codes of the plates in the renderer's part buffer.
+PART_PLATE_FRONT = int(PartCode.PLATE_FRONT)
+PART_PLATE_REAR = int(PartCode.PLATE_REAR)
 #: Padding (px) of projected boxes when deciding what may overlap what.
 _BOX_PAD_PX = 2.0
 
