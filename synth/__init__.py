@@ -7,9 +7,20 @@ The pure core (importable without OpenGL): :mod:`synth.vehicle`,
 """
 __version__ = "0.1.0"
 
-from .camera import Camera, CameraError
-from .vehicle import (EDGES, KERNELS, SHAPE_PARAMETERS, VEHICLE_TYPES, Pose, ShapeError, VehicleShape, preset,
-                      sample_shape, vertices_world)
+# The re-exports load on first use (PEP 562): ``import synth.cli`` must reach its
+# signal handlers (synth.interrupts) before numpy loads.
+_EXPORTS = {"Camera": "camera", "CameraError": "camera", "EDGES": "vehicle", "KERNELS": "vehicle",
+            "SHAPE_PARAMETERS": "vehicle", "VEHICLE_TYPES": "vehicle", "Pose": "vehicle", "ShapeError": "vehicle",
+            "VehicleShape": "vehicle", "preset": "vehicle", "sample_shape": "vehicle", "vertices_world": "vehicle"}
 
-__all__ = ["__version__", "Camera", "CameraError", "EDGES", "KERNELS", "SHAPE_PARAMETERS", "VEHICLE_TYPES", "Pose",
-           "ShapeError", "VehicleShape", "preset", "sample_shape", "vertices_world"]
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

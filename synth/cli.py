@@ -2,12 +2,18 @@
 
     synth list [DIR]
     synth render SCENARIO.yaml -o OUT_DIR [--frames] [--preview] [--platform egl|osmesa] [--seed N]
-                 [--resolution WxH] [--duration S]
+                 [--resolution WxH] [--duration S] [--overwrite]
 
 Errors (a malformed scenario, an unusable output directory, no GL platform)
 print one message naming the file and the problem and exit with status 2.
+SIGINT / SIGTERM stop it with one line and status 130 / 143, leaving no
+partial output (docs/reliability.md).
 """
 from __future__ import annotations
+
+from . import interrupts
+
+interrupts.install_for_console(__name__, "synth")  # first: a Ctrl-C while the imports below load is reported
 
 import argparse
 import dataclasses
@@ -76,12 +82,14 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from .generate import RenderOptions, render_scenario
+    with interrupts.deferred():  # trimesh's optional imports swallow any exception raised inside them
+        from .generate import RenderOptions, render_scenario
 
     scenario = load_scenario(args.scenario, seed=args.seed)
     scenario = apply_overrides(scenario, args.resolution, args.duration)
     out = render_scenario(scenario, args.output, RenderOptions(
-        frames_png=args.frames, preview=args.preview, platform=args.platform, progress=not args.quiet))
+        frames_png=args.frames, preview=args.preview, platform=args.platform, progress=not args.quiet),
+        overwrite=args.overwrite)
     print(f"wrote {out} ({scenario.n_frames} frames, {scenario.width}×{scenario.height})")
     return 0
 
@@ -95,6 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr = sub.add_parser("render", help="render a scenario into a run directory")
     pr.add_argument("scenario", help="scenario YAML file")
     pr.add_argument("-o", "--output", required=True, help="run directory to write (atomically)")
+    pr.add_argument("--overwrite", action="store_true",
+                    help="replace synth's own files in OUT_DIR even if it holds others (those are kept)")
     pr.add_argument("--frames", action="store_true", help="also write frames/NNNNNN.png")
     pr.add_argument("--preview", action="store_true", help="also write preview.mp4 with the ground truth drawn")
     pr.add_argument("--platform", choices=("egl", "osmesa"), default=None,
@@ -108,15 +118,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The ``synth`` command; returns its exit status (SIGINT/SIGTERM: 130/143)."""
+    return interrupts.run_command("synth", _main, argv)
+
+
+def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (ScenarioError, CameraError, OutputError) as exc:
         print(f"synth: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("synth: interrupted; nothing was written", file=sys.stderr)
-        return 130
     except OSError as exc:  # disk full, permissions … while writing: the partial run is already removed
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"synth: error: {where}{exc.strerror or exc}; nothing was written", file=sys.stderr)

@@ -17,15 +17,16 @@ import cv2
 import numpy as np
 import yaml
 
-from . import __version__
+from . import __version__, interrupts
 from .assets import Part, PartCode, occluder_parts, road_parts, vehicle_parts
 from .camera import Camera
 from .groundtruth import SceneObject, frame_ground_truth, project_static
 from .lens import render_camera_for
 from .scenario import Scenario
 from .vehicle import EDGES
+from .outputs import OutputDir
 from .world import simulate
-from .writers import RUN_MARKER, AtomicRunDir, JsonlWriter, VideoWriter, kitti_rows, mot_rows, write_json, write_mask
+from .writers import RUN_MARKER, JsonlWriter, VideoWriter, kitti_rows, mot_rows, write_json, write_mask
 
 __all__ = ["RenderOptions", "ScenePipeline", "FrameOutput", "RunWriter", "render_scenario", "parts_triangles"]
 
@@ -88,7 +89,8 @@ class ScenePipeline:
     """
 
     def __init__(self, scenario: Scenario, platform: str | None = None, renderer_factory: Callable | None = None):
-        from .render import SceneRenderer  # the one GL backend, imported only when rendering
+        with interrupts.deferred():  # trimesh and PyOpenGL swallow exceptions raised inside their imports
+            from .render import SceneRenderer  # the one GL backend, imported only when rendering
 
         self.camera: Camera = scenario.camera
         render_camera, self._remap = render_camera_for(self.camera)
@@ -146,18 +148,20 @@ class ScenePipeline:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.close()
+        with interrupts.shielded():  # releasing the GL context must finish, even on a second Ctrl-C
+            self.close()
 
 
 class RunWriter:
     """Writes one run's per-frame outputs into a directory (the hidden one of an
-    :class:`~synth.writers.AtomicRunDir`): video, ground truth, masks, MOT and
+    :class:`~synth.outputs.OutputDir`): video, ground truth, masks, MOT and
     KITTI rows, optional PNG frames and preview.  Streams: memory stays flat.
 
     The writes run on one background thread, in frame order, while the caller
     renders the next frame (the encoder and the PNG writer release the GIL); at
     most ``queue_frames`` frames wait.  An error on that thread is raised by the
-    next :meth:`write` or by :meth:`close`.
+    next :meth:`write` or by :meth:`close`.  :meth:`abort` (on an error or an
+    interrupt in the caller's thread) drops what is queued and stops the thread.
     """
 
     def __init__(self, directory: Path, camera: Camera, fps: float, options: RenderOptions = RenderOptions(),
@@ -170,6 +174,7 @@ class RunWriter:
             (directory / "frames").mkdir()
         self._files: list = []
         self._error: BaseException | None = None
+        self._aborted = False
         try:
             self._video = self._track(VideoWriter(directory / "video.mp4", camera.width, camera.height, fps,
                                                   crf=options.crf))
@@ -194,7 +199,7 @@ class RunWriter:
             out = self._queue.get()
             if out is None:
                 return
-            if self._error is None:
+            if self._error is None and not self._aborted:
                 try:
                     self._write_now(out)
                 except BaseException as exc:  # handed to the caller's thread
@@ -232,25 +237,59 @@ class RunWriter:
     def close(self) -> None:
         """Write what is queued, finish every file (flush the encoders); idempotent."""
         if self._thread is not None:
-            self._queue.put(None)
-            self._thread.join()
+            try:
+                self._queue.put(None)
+                self._thread.join()
+            except BaseException:  # an interrupt while the last frames are written
+                self.abort()
+                raise
             self._thread = None
         try:
             self._raise_pending()
         finally:
             self._close_files()
 
+    def abort(self) -> None:
+        """Stop now: drop the queued frames, let the thread finish the frame in hand
+        and end, close the files (their content is discarded with the partial run)."""
+        with interrupts.shielded():
+            self._aborted = True
+            if self._thread is not None:
+                while True:
+                    try:
+                        self._queue.get_nowait()
+                    except queue.Empty:
+                        break
+                self._queue.put(None)
+                self._thread.join()
+                self._thread = None
+            self._error = None
+            try:
+                self._close_files()
+            except Exception:  # a half-written encoder may fail to flush: the files are discarded anyway
+                pass
+
+
+#: The top-level names a run holds (``frames/``, ``preview.mp4`` only with their options).
+RUN_NAMES = ("camera.json", "scenario.resolved.yaml", "video.mp4", "ground_truth.jsonl", RUN_MARKER, "masks/",
+             "gt/", "kitti/")
+
 
 def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOptions = RenderOptions(),
-                    renderer_factory: Callable | None = None) -> Path:
+                    renderer_factory: Callable | None = None, overwrite: bool = False) -> Path:
     """Render ``scenario`` into ``out_dir`` (atomically) and return the path.
 
     Writes video.mp4, camera.json, ground_truth.jsonl, masks/NNNNNN.png,
     gt/gt.txt (MOTChallenge), kitti/label_02/0000.txt, scenario.resolved.yaml,
-    run.json; optionally frames/NNNNNN.png and preview.mp4.
+    run.json, manifest.json; optionally frames/NNNNNN.png and preview.mp4.
+
+    An existing ``out_dir`` is refused unless it is empty or a previous run holding
+    nothing else but nested outputs (``tracks/``), which are kept; ``overwrite``
+    replaces only synth's own files and keeps the others (:class:`synth.outputs.OutputDir`).
     """
     camera = scenario.camera
-    atomic = AtomicRunDir(out_dir)
+    planned = RUN_NAMES + (("frames/",) if options.frames_png else ()) + (("preview.mp4",) if options.preview else ())
+    atomic = OutputDir(out_dir, "synth-run", overwrite=overwrite, planned=planned)
     t_start = time.perf_counter()
     with atomic as tmp:
         write_json(tmp / "camera.json", camera.to_json_dict(fps=scenario.fps))
@@ -268,7 +307,10 @@ def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOpti
                                        unit="frame", disable=None, leave=False)
                 for world in frames_iter:
                     writer.write(pipeline.frame(world))
-            finally:
+            except BaseException:
+                writer.abort()
+                raise
+            else:
                 writer.close()
             platform = pipeline.platform
         write_json(tmp / RUN_MARKER, {

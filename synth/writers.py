@@ -1,4 +1,4 @@
-"""Output writers: the atomic run directory, H.264 video, JSONL ground truth,
+"""Output writers: H.264 video, JSONL ground truth,
 16-bit instance masks, MOTChallenge and KITTI-tracking labels.
 
 The only module that touches codecs.
@@ -7,9 +7,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
-import uuid
 from fractions import Fraction
 from pathlib import Path
 from typing import IO, Any
@@ -17,7 +14,9 @@ from typing import IO, Any
 import cv2
 import numpy as np
 
-__all__ = ["OutputError", "AtomicRunDir", "VideoWriter", "JsonlWriter", "write_mask", "mot_rows", "kitti_rows",
+from .outputs import OutputError  # re-exported: the writers raise it too
+
+__all__ = ["OutputError", "VideoWriter", "JsonlWriter", "write_mask", "mot_rows", "kitti_rows",
            "write_json", "RUN_MARKER", "KITTI_TYPES", "read_video_frames"]
 
 #: The file that marks a finished run directory.
@@ -29,56 +28,8 @@ KITTI_TYPES = {"sedan": "Car", "hatchback": "Car", "suv": "Car", "pickup": "Car"
 MOT_CLASS_CAR = 3
 
 
-class OutputError(RuntimeError):
-    """The output cannot be written where asked."""
-
-
 def write_json(path: Path, data: Any) -> None:
     path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
-
-
-class AtomicRunDir:
-    """Write a run into a hidden sibling directory, then move it into place.
-
-    An interrupted or failed render leaves no directory that looks complete: the
-    partial directory is removed on error, and a finished run always holds
-    ``run.json``.  An existing target is replaced only if it is itself a finished
-    run (holds ``run.json``) or empty; anything else is refused before any work.
-    """
-
-    def __init__(self, target: str | Path):
-        self.target = Path(target)
-        if self.target.exists():
-            if not self.target.is_dir():
-                raise OutputError(f"{self.target}: exists and is not a directory")
-            if any(self.target.iterdir()) and not (self.target / RUN_MARKER).exists():
-                raise OutputError(f"{self.target}: exists, is not empty and is not a synth run (no {RUN_MARKER}); "
-                                  "refusing to overwrite it")
-        parent = self.target.parent
-        try:
-            parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(f"{parent}: cannot create the output's parent directory ({exc.strerror})") from None
-        self.tmp = parent / f".{self.target.name}.partial-{uuid.uuid4().hex[:8]}"
-
-    def __enter__(self) -> Path:
-        try:
-            self.tmp.mkdir()
-        except OSError as exc:
-            raise OutputError(f"{self.target}: cannot write the run there ({exc.strerror})") from None
-        return self.tmp
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if exc_type is not None:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            return
-        old = None
-        if self.target.exists():
-            old = self.target.parent / f".{self.target.name}.old-{uuid.uuid4().hex[:8]}"
-            os.replace(self.target, old)
-        os.replace(self.tmp, self.target)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
 
 
 class VideoWriter:

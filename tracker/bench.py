@@ -18,7 +18,10 @@ from typing import Sequence
 from .eval.evaluate import _jsonable, evaluate, write_metrics
 from .eval.groundtruth import EvalError, read_ground_truth
 from .eval.report import html_report, markdown_table, overlay_video, plot_per_frame
-from .io import InputError, atomic_output_dir, read_tracks
+from synth import interrupts
+from synth.outputs import OutputDir
+
+from .io import InputError, read_tracks
 from .methods import method_names
 from .runner import track_sequence
 
@@ -45,16 +48,50 @@ def ensure_rendered(scenario_file: Path, run_dir: Path, extra_args: Sequence[str
     if not scenario_file.is_file():
         raise BenchError(f"{scenario_file}: scenario file not found")
     cmd = synth_command() + ["render", str(scenario_file), "-o", str(run_dir), *extra_args]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
-    if proc.returncode != 0:
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
-        raise BenchError(f"{scenario_file}: `{' '.join(cmd)}` failed (exit {proc.returncode}): " + " | ".join(tail))
+    returncode, out, err = _run_child(cmd, timeout_s)
+    if returncode is None:
+        raise BenchError(f"{scenario_file}: `{' '.join(cmd)}` did not finish within {timeout_s:g} s; stopped it")
+    if returncode != 0:
+        tail = (err or out).strip().splitlines()[-5:]
+        raise BenchError(f"{scenario_file}: `{' '.join(cmd)}` failed (exit {returncode}): " + " | ".join(tail))
     return run_dir
 
 
+def _run_child(cmd: list[str], timeout_s: float) -> tuple[int | None, str, str]:
+    """Run ``cmd``; (exit status or None on timeout, stdout, stderr).  Interrupted here
+    (SIGINT, SIGTERM) or past the timeout, the child gets SIGTERM first — it then
+    removes its partial output — and SIGKILL only if it has not ended 10 s later."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        out, err = proc.communicate(timeout=timeout_s)
+        return proc.returncode, out, err
+    except subprocess.TimeoutExpired:
+        _stop_child(proc)
+        return None, "", ""
+    except BaseException:
+        _stop_child(proc)
+        raise
+
+
+def _stop_child(proc: subprocess.Popen) -> None:
+    with interrupts.shielded():
+        if proc.poll() is None:
+            proc.terminate()
+        try:
+            proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+
+
 def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, runs_dir: Path, out_dir: Path,
-              scenario_dir: Path = Path("scenarios"), overlays: bool = True, render_args: Sequence[str] = ()) -> Path:
-    """Run the bench; returns the path of ``index.html``."""
+              scenario_dir: Path = Path("scenarios"), overlays: bool = True, render_args: Sequence[str] = (),
+              overwrite: bool = False) -> Path:
+    """Run the bench; returns the path of ``index.html``.
+
+    ``out_dir`` is checked before any work: an existing one is replaced only if it
+    is a previous report holding nothing else, or with ``overwrite`` (then only
+    the bench's own files are replaced; :class:`synth.outputs.OutputDir`)."""
     if not scenarios:
         scenarios = sorted(p.stem for p in Path(scenario_dir).glob("*.yaml"))
         if not scenarios:
@@ -64,7 +101,9 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
         if m not in method_names():
             raise BenchError(f"unknown method {m!r}; registered: {', '.join(method_names())}")
     results, plots, videos = [], {}, {}
-    with atomic_output_dir(out_dir) as tmp:
+    output = OutputDir(out_dir, "tracker-bench", overwrite=overwrite,
+                       planned=("index.md", "index.html", "bench.json", "tracks/", "plots/", "overlays/"))
+    with output as tmp:
         for dname in ("tracks", "plots", "overlays"):
             (tmp / dname).mkdir()
         for scen in scenarios:

@@ -3,16 +3,13 @@ camera) and the tracks files it writes (docs/tracks-format.md).
 
 This is the only tracker module that touches codecs (OpenCV's FFmpeg reader).
 Every user-facing failure raises :class:`InputError` naming the file and the
-problem; outputs are written into a temporary sibling directory that is renamed
-into place only when complete (:func:`atomic_output_dir`).
+problem; outputs are written through :class:`synth.outputs.OutputDir` (atomic,
+never deleting what the tool did not write).
 """
 from __future__ import annotations
 
-import contextlib
 import json
 import os
-import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator, Sequence as SequenceT
@@ -25,7 +22,7 @@ from synth.camera import Camera, CameraError
 from .track import Track, TrackFormatError
 
 __all__ = [
-    "InputError", "Sequence", "TrackFrame", "atomic_output_dir", "write_tracks", "read_tracks",
+    "InputError", "Sequence", "TrackFrame", "write_tracks", "read_tracks",
     "VideoWriter", "VIDEO_NAME", "CAMERA_NAME", "TRACKS_JSONL", "TRACKS_MOT", "RUN_JSON",
 ]
 
@@ -126,28 +123,6 @@ def _load_camera(path: Path) -> tuple[Camera, float | None]:
 
 
 # -------------------------------------------------------------------------- output
-@contextlib.contextmanager
-def atomic_output_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a fresh temporary directory beside ``path``; on success it replaces
-    ``path`` (an existing directory there is removed), on error it is deleted and
-    ``path`` is left as it was."""
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
-    try:
-        yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    old = None
-    if target.exists():
-        old = target.parent / f".{target.name}.old-{os.getpid()}"
-        os.rename(target, old)
-    os.rename(tmp, target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-
-
 @dataclass(frozen=True)
 class TrackFrame:
     """The tracks of one frame: ``frame`` is the 0-based video frame."""
@@ -158,7 +133,7 @@ class TrackFrame:
 
 def write_tracks(out_dir: Path, frames: SequenceT[TrackFrame], run_info: dict[str, Any]) -> None:
     """Write ``tracks.jsonl``, ``tracks.txt`` (MOTChallenge) and ``run.json`` into
-    ``out_dir`` (use inside :func:`atomic_output_dir`)."""
+    ``out_dir`` (the partial directory of a :class:`synth.outputs.OutputDir`)."""
     out_dir = Path(out_dir)
     with open(out_dir / TRACKS_JSONL, "w") as fj, open(out_dir / TRACKS_MOT, "w") as fm:
         for tf in frames:

@@ -8,7 +8,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from .io import Sequence, TrackFrame, atomic_output_dir, write_tracks
+from synth.outputs import OutputDir
+
+from .io import RUN_JSON, TRACKS_JSONL, TRACKS_MOT, Sequence, TrackFrame, write_tracks
 from .methods import create_method, params_as_dict
 
 __all__ = ["RunResult", "track_sequence"]
@@ -31,16 +33,21 @@ class RunResult:
 
 
 def track_sequence(run_dir: str | os.PathLike[str], method: str, out_dir: str | os.PathLike[str] | None = None,
-                   overrides: Mapping[str, Any] | None = None) -> RunResult:
+                   overrides: Mapping[str, Any] | None = None, overwrite: bool = False) -> RunResult:
     """Track ``run_dir``'s video with ``method`` and write tracks.jsonl, tracks.txt
     and run.json into ``out_dir`` (default ``run_dir/tracks/<method>``).
 
-    All checks (input, parameters) happen before anything is written, and the
-    output directory appears only when complete.
+    All checks (input, parameters, the output directory) happen before anything
+    is written, and the output appears only when complete.  An existing output is
+    replaced only if it is a previous tracks output holding nothing else (its
+    metrics go with it), or with ``overwrite`` (then only the tracker's own files
+    are replaced); anything else is refused (:class:`synth.outputs.OutputDir`).
     """
     seq = Sequence(run_dir)
     tracker = create_method(method, seq.camera, seq.fps, overrides)
     out = Path(out_dir) if out_dir is not None else seq.run_dir / "tracks" / method
+    output = OutputDir(out, "tracker-tracks", overwrite=overwrite, planned=(TRACKS_JSONL, TRACKS_MOT, RUN_JSON),
+                       replaces=("tracker-tracks", "tracker-metrics"))
     frames: list[TrackFrame] = []
     t_update = 0.0
     t0 = time.perf_counter()
@@ -67,6 +74,6 @@ def track_sequence(run_dir: str | os.PathLike[str], method: str, out_dir: str | 
         "outputs_3d": tracker.outputs_3d,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
     }
-    with atomic_output_dir(out) as tmp:
+    with output as tmp:
         write_tracks(tmp, frames, info)
     return RunResult(out, method, n, fps, fps_all, tuple(frames))

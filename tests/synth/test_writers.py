@@ -1,34 +1,9 @@
-"""Writers: atomic run directory, H.264 video, masks, MOTChallenge rows."""
+"""Writers: H.264 video, masks, MOTChallenge rows."""
 import cv2
 import numpy as np
 import pytest
 
-from synth.writers import AtomicRunDir, OutputError, VideoWriter, mot_rows, read_video_frames, write_mask
-
-
-def test_atomic_dir_leaves_nothing_on_failure(tmp_path):
-    target = tmp_path / "run"
-    with pytest.raises(RuntimeError):
-        with AtomicRunDir(target) as tmp:
-            (tmp / "half.txt").write_text("x")
-            raise RuntimeError("interrupted")
-    assert not target.exists() and list(tmp_path.iterdir()) == []
-
-
-def test_atomic_dir_replaces_a_finished_run_but_not_other_data(tmp_path):
-    target = tmp_path / "run"
-    with AtomicRunDir(target) as tmp:
-        (tmp / "run.json").write_text("{}")
-        (tmp / "a.txt").write_text("1")
-    with AtomicRunDir(target) as tmp:
-        (tmp / "run.json").write_text("{}")
-    assert sorted(p.name for p in target.iterdir()) == ["run.json"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
-    other = tmp_path / "precious"
-    other.mkdir()
-    (other / "thesis.tex").write_text("…")
-    with pytest.raises(OutputError, match="not a synth run"):
-        AtomicRunDir(other)
+from synth.writers import OutputError, VideoWriter, mot_rows, read_video_frames, write_mask
 
 
 def test_h264_video_reads_back_with_opencv(tmp_path):
@@ -75,16 +50,6 @@ def test_mot_rows_convention():
     # pixel columns 10..29 → 1-based left 11, width 20
     assert rows[0] == "1,4,11.00,21.00,20.00,30.00,1,3,0.5000"
     assert rows[1].split(",")[6] == "0"  # totally occluded: ignored by MOT evaluation
-
-
-def test_unwritable_target_is_a_clear_error(tmp_path):
-    blocker = tmp_path / "file"
-    blocker.write_text("x")
-    with pytest.raises(OutputError, match="not a directory"):
-        AtomicRunDir(blocker)
-    with pytest.raises(OutputError, match="cannot"):
-        with AtomicRunDir("/proc/synth-test-run"):
-            pass
 
 
 def test_kitti_rows_have_17_columns_and_camera_frame_location():

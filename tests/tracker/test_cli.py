@@ -14,7 +14,7 @@ def test_methods_lists_one_line_each(capsys):
 def test_run_then_eval(passing_run, tmp_path, capsys):
     out = tmp_path / "tracks" / "kalman2d"
     assert main(["run", str(passing_run), "--method", "kalman2d", "-o", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["run.json", "tracks.jsonl", "tracks.txt"]
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "run.json", "tracks.jsonl", "tracks.txt"]
     info = json.loads((out / "run.json").read_text())
     assert info["method"] == "kalman2d" and info["frames"] == 40 and info["fps"] > 0
     assert info["parameters"]["detector"]["method"] == "mog2"

@@ -5,7 +5,7 @@ import shutil
 import numpy as np
 import pytest
 
-from tracker.io import InputError, Sequence, TrackFrame, atomic_output_dir, read_tracks, write_tracks
+from tracker.io import InputError, Sequence, TrackFrame, read_tracks, write_tracks
 from tracker.track import Track, TrackFormatError
 from _synthetic_run import make_camera, write_video
 
@@ -124,22 +124,3 @@ def test_track_validation():
         Track(0, (0, 0, 1, 1))
     with pytest.raises(TrackFormatError, match="occlusion"):
         Track(1, (0, 0, 1, 1), occlusion="hidden")
-
-
-def test_atomic_output_dir_leaves_nothing_on_error(tmp_path):
-    target = tmp_path / "out"
-    with pytest.raises(RuntimeError):
-        with atomic_output_dir(target) as tmp:
-            (tmp / "half.txt").write_text("x")
-            raise RuntimeError("boom")
-    assert not target.exists() and list(tmp_path.iterdir()) == []
-
-
-def test_atomic_output_dir_replaces(tmp_path):
-    target = tmp_path / "out"
-    target.mkdir()
-    (target / "old.txt").write_text("old")
-    with atomic_output_dir(target) as tmp:
-        (tmp / "new.txt").write_text("new")
-    assert sorted(p.name for p in target.iterdir()) == ["new.txt"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]

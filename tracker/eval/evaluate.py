@@ -9,7 +9,9 @@ from typing import Any
 import numpy as np
 from tabulate import tabulate
 
-from ..io import RUN_JSON, InputError, TrackFrame, atomic_output_dir, read_tracks
+from synth.outputs import OutputDir
+
+from ..io import RUN_JSON, InputError, TrackFrame, read_tracks
 from ..track import OCCLUSION_STATES
 from .groundtruth import EvalError, GroundTruth, read_ground_truth
 from .matching import match_frames, occlusion_confusion, reid_after_total_occlusion, vertex_error
@@ -148,15 +150,17 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def write_metrics(result: dict[str, Any], out_dir: str | os.PathLike[str]) -> Path:
-    """Write metrics.json and metrics.md into ``out_dir`` (both appear together or not at all)."""
+def write_metrics(result: dict[str, Any], out_dir: str | os.PathLike[str], overwrite: bool = False) -> Path:
+    """Write metrics.json and metrics.md into ``out_dir`` (both appear together or not at all).
+
+    They go beside whatever ``out_dir`` holds (the tracks, by default); a previous
+    metrics.json / metrics.md there is replaced only if this tool wrote it (or with
+    ``overwrite``, if it is unchanged otherwise), a user's is refused
+    (:class:`synth.outputs.OutputDir`).
+    """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    staging = out / ".metrics-staging"
-    with atomic_output_dir(staging) as tmp:
+    with OutputDir(out, "tracker-metrics", overwrite=overwrite, planned=(METRICS_JSON, METRICS_MD),
+                   beside_others=True) as tmp:
         (tmp / METRICS_JSON).write_text(json.dumps(_jsonable(result), indent=1) + "\n")
         (tmp / METRICS_MD).write_text(metrics_table(result) + "\n")
-    for name in (METRICS_JSON, METRICS_MD):
-        os.replace(staging / name, out / name)
-    staging.rmdir()
     return out / METRICS_JSON
