@@ -60,7 +60,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     result = evaluate(args.run_dir, args.tracks_dir, min_visible_fraction=args.min_visible_fraction)
     out = Path(args.output) if args.output else Path(args.tracks_dir)
-    path = write_metrics(result, out, overwrite=args.overwrite)
+    path = write_metrics(result, out, overwrite=args.overwrite, beside_tracks=not args.output)
     print(metrics_table(result))
     print(f"→ {path}")
     return 0

@@ -150,17 +150,19 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def write_metrics(result: dict[str, Any], out_dir: str | os.PathLike[str], overwrite: bool = False) -> Path:
+def write_metrics(result: dict[str, Any], out_dir: str | os.PathLike[str], overwrite: bool = False,
+                  beside_tracks: bool = True) -> Path:
     """Write metrics.json and metrics.md into ``out_dir`` (both appear together or not at all).
 
-    They go beside whatever ``out_dir`` holds (the tracks, by default); a previous
-    metrics.json / metrics.md there is replaced only if this tool wrote it (or with
-    ``overwrite``, if it is unchanged otherwise), a user's is refused
-    (:class:`synth.outputs.OutputDir`).
+    ``beside_tracks``: ``out_dir`` is the tracks directory they score, and its
+    other files (those of another tracker, too) do not block them; otherwise
+    ``out_dir`` must be new, empty or a previous metrics output.  A previous
+    metrics.json / metrics.md is replaced only if this tool wrote it; a user's is
+    refused (:class:`synth.outputs.OutputDir`).
     """
     out = Path(out_dir)
     with OutputDir(out, "tracker-metrics", overwrite=overwrite, planned=(METRICS_JSON, METRICS_MD),
-                   beside_others=True) as tmp:
+                   beside_others=beside_tracks) as tmp:
         (tmp / METRICS_JSON).write_text(json.dumps(_jsonable(result), indent=1) + "\n")
         (tmp / METRICS_MD).write_text(metrics_table(result) + "\n")
     return out / METRICS_JSON
