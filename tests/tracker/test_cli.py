@@ -1,6 +1,10 @@
-"""The `tracker` command: run → eval end to end, errors and exit codes."""
+"""The `tracker` command: run → eval end to end, errors and exit codes, output safety."""
 import json
+import os
 import shutil
+from pathlib import Path
+
+import pytest
 
 from tracker.cli import main
 
@@ -64,3 +68,92 @@ def test_eval_without_ground_truth(passing_run, tmp_path, capsys):
     assert main(["run", str(run), "--method", "kalman2d", "-o", str(out)]) == 0
     assert main(["eval", str(run), str(out)]) == 2
     assert "ground_truth.jsonl: file not found" in capsys.readouterr().err
+
+
+# ---------------------------------------------- outputs: never delete what the tool did not write
+def _tree(root: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture()
+def run_copy(passing_run, tmp_path) -> Path:
+    """A run of the user's (a copy: the cases below would destroy it if the rule broke)."""
+    run = tmp_path / "runs" / "passing"
+    shutil.copytree(passing_run, run)
+    return run
+
+
+@pytest.mark.parametrize("where", ["user dir", "the run", "the run's parent", "a user's file"])
+def test_run_output_that_is_not_the_trackers_is_refused(run_copy, where, capsys):
+    keep = run_copy.parent / "keep"
+    keep.mkdir()
+    (keep / "thesis.tex").write_text("years of work")
+    (run_copy.parent / "afile").write_text("mine")
+    out = {"user dir": keep, "the run": run_copy, "the run's parent": run_copy.parent,
+           "a user's file": run_copy.parent / "afile"}[where]
+    before = _tree(run_copy.parent)
+    assert main(["run", str(run_copy), "-m", "kalman2d", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"tracker run: error: {out}" in err and "nothing was changed" in err
+    assert _tree(run_copy.parent) == before and sorted(os.listdir(run_copy.parent)) == ["afile", "keep", "passing"]
+
+
+def test_run_with_overwrite_adds_beside_a_users_files_and_removes_none(run_copy):
+    keep = run_copy.parent / "keep"
+    keep.mkdir()
+    (keep / "thesis.tex").write_text("years of work")
+    assert main(["run", str(run_copy), "-m", "kalman2d", "-o", str(keep), "--overwrite"]) == 0
+    assert sorted(os.listdir(keep)) == ["manifest.json", "run.json", "thesis.tex", "tracks.jsonl", "tracks.txt"]
+    assert (keep / "thesis.tex").read_text() == "years of work"
+    before = _tree(run_copy)
+    assert main(["run", str(run_copy), "-m", "klt", "-o", str(run_copy), "--overwrite"]) == 0
+    after = _tree(run_copy)
+    assert all(after[k] == v for k, v in before.items()) and "tracks.jsonl" in after  # added, none removed
+
+
+def test_rerun_replaces_its_own_tracks_but_keeps_a_users_note(run_copy, capsys):
+    out = run_copy / "tracks" / "kalman2d"
+    assert main(["run", str(run_copy), "-m", "kalman2d"]) == 0
+    assert main(["eval", str(run_copy), str(out)]) == 0
+    assert main(["run", str(run_copy), "-m", "kalman2d"]) == 0  # its own output: replaced, stale metrics dropped
+    assert sorted(os.listdir(out)) == ["manifest.json", "run.json", "tracks.jsonl", "tracks.txt"]
+    (out / "notes.txt").write_text("mine")
+    capsys.readouterr()
+    assert main(["run", str(run_copy), "-m", "kalman2d"]) == 2
+    assert "notes.txt" in capsys.readouterr().err
+    assert main(["run", str(run_copy), "-m", "kalman2d", "--overwrite"]) == 0
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_eval_output_rules(run_copy, tmp_path, capsys):
+    out = run_copy / "tracks" / "kalman2d"
+    assert main(["run", str(run_copy), "-m", "kalman2d"]) == 0
+    keep = tmp_path / "keep"
+    keep.mkdir()
+    (keep / "metrics.json").write_text("a user's metrics")
+    for extra in ([], ["--overwrite"]):
+        assert main(["eval", str(run_copy), str(out), "-o", str(keep), *extra]) == 2
+    assert _tree(keep) == {"metrics.json": b"a user's metrics"}
+    # beside a foreign tracker's files (no manifest): the default output, the tracks directory, is fine
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    shutil.copy(out / "tracks.jsonl", theirs / "tracks.jsonl")
+    assert main(["eval", str(run_copy), str(theirs)]) == 0
+    assert main(["eval", str(run_copy), str(theirs)]) == 0  # its own metrics: replaced
+    assert sorted(os.listdir(theirs)) == ["manifest.json", "metrics.json", "metrics.md", "tracks.jsonl"]
+
+
+def test_bench_into_a_users_directory_is_refused_before_any_work(run_copy, tmp_path, capsys):
+    keep = tmp_path / "keep"
+    keep.mkdir()
+    (keep / "index.html").write_text("my site")
+    argv = ["bench", "--scenarios", "passing", "--runs", str(run_copy.parent), "--methods", "kalman2d",
+            "--no-overlays", "-o", str(keep)]
+    assert main(argv) == 2
+    assert "holds files tracker bench did not write (index.html)" in capsys.readouterr().err
+    assert main(argv + ["--overwrite"]) == 2  # index.html is the user's: never written over
+    assert _tree(keep) == {"index.html": b"my site"}
+    report = tmp_path / "report"
+    assert main(argv[:-1] + [str(report)]) == 0
+    assert main(argv[:-1] + [str(report)]) == 0  # its own report: replaced
+    assert (report / "manifest.json").is_file() and not [n for n in os.listdir(tmp_path) if n.startswith(".")]
