@@ -64,6 +64,7 @@ MANIFEST_FORMAT = "traffic-synth outputs manifest 1"
 KINDS = {
     "synth-run": "synth render",
     "tracker-tracks": "tracker run",
+    "tracker-detections": "tracker detect",
     "tracker-metrics": "tracker eval",
     "tracker-bench": "tracker bench",
 }

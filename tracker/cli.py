@@ -1,8 +1,11 @@
 """``tracker``: run, evaluate and compare vehicle trackers.
 
     tracker methods
-    tracker run RUN_DIR --method NAME [-o OUT_DIR] [--param KEY=VALUE ...] [--overwrite]
-    tracker eval RUN_DIR TRACKS_DIR [-o OUT_DIR] [--min-visible-fraction F] [--overwrite]
+    tracker detectors
+    tracker detect RUN_DIR [-o DETS_DIR] [--detector NAME] [--param KEY=VALUE ...] [--overwrite]
+                   [--noise S] [--miss P] [--fp N] [--merge P] [--fragment P] [--seed N]   (oracle)
+    tracker run RUN_DIR --method NAME [-o OUT_DIR] [--detections DETS_DIR] [--param KEY=VALUE ...] [--overwrite]
+    tracker eval RUN_DIR TRACKS [-o OUT_DIR] [--min-visible-fraction F] [--overwrite]
     tracker bench [--scenarios NAME ...] [--methods NAME ...] [--runs DIR] -o REPORT_DIR [--overwrite]
 
 Errors (unusable input, an unknown method or parameter, tracks that do not
@@ -22,7 +25,8 @@ import sys
 from pathlib import Path
 
 from .io import InputError
-from .methods import ParamError, get_method, method_names
+from .methods import REGISTRY as METHODS
+from .methods import ParamError, PluginError, get_method, method_names
 
 __all__ = ["main"]
 
@@ -37,10 +41,52 @@ def _parse_kv(items: list[str]) -> dict[str, str]:
     return out
 
 
+def _list(registry, flag) -> int:
+    """One line per usable component; a plugin that cannot be used: its problem on stderr, status 2."""
+    problems = registry.check()
+    for name in registry.names():
+        try:
+            cls = registry.get(name)
+        except PluginError:
+            continue
+        print(f"{name:<10} {cls.summary}{flag(cls)}")
+    for p in problems:
+        print(f"tracker: error: {p}", file=sys.stderr)
+    return 2 if problems else 0
+
+
 def _cmd_methods(args: argparse.Namespace) -> int:
-    for name in method_names():
-        cls = get_method(name)
-        print(f"{name:<10} {cls.summary}")
+    return _list(METHODS, lambda cls: " [tracks given detections only]" if cls.needs_detections
+                 else (" [--detections]" if cls.accepts_detections else ""))
+
+
+def _cmd_detectors(args: argparse.Namespace) -> int:
+    from .detectors import REGISTRY as DETECTORS
+
+    return _list(DETECTORS, lambda cls: "")
+
+
+#: ``tracker detect`` shortcuts for oracle parameters (flag → parameter(s)).
+_ORACLE_FLAGS = {"noise": ("position_noise", "scale_noise"), "position_noise": ("position_noise",),
+                 "scale_noise": ("scale_noise",), "miss": ("miss",), "fp": ("fp",), "merge": ("merge",),
+                 "fragment": ("fragment",), "seed": ("seed",)}
+
+
+def _cmd_detect(args: argparse.Namespace) -> int:
+    with interrupts.deferred():
+        from .runner import detect_sequence
+
+    overrides = _parse_kv(args.param)
+    given = [f for f in _ORACLE_FLAGS if getattr(args, f) is not None]
+    if given and args.detector != "oracle":
+        raise ParamError(f"--{given[0].replace('_', '-')}: an oracle parameter; the detector is {args.detector!r} "
+                         "(add --detector oracle)")
+    for flag in given:
+        for key in _ORACLE_FLAGS[flag]:
+            overrides[key] = str(getattr(args, flag))
+    res = detect_sequence(args.run_dir, args.detector, args.output, overrides, overwrite=args.overwrite)
+    gt = " — made from the GROUND TRUTH (an evaluation tool)" if res.uses_ground_truth else ""
+    print(f"{res.detector}: {res.n_frames} frames, {res.n_detections} detections{gt} → {res.out_dir}")
     return 0
 
 
@@ -48,7 +94,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     with interrupts.deferred():  # a library swallowing an exception inside its import cannot lose the signal
         from .runner import track_sequence
 
-    res = track_sequence(args.run_dir, args.method, args.output, _parse_kv(args.param), overwrite=args.overwrite)
+    res = track_sequence(args.run_dir, args.method, args.output, _parse_kv(args.param), overwrite=args.overwrite,
+                         detections=args.detections)
     print(f"{res.method}: {res.n_frames} frames, {res.fps:.1f} frames/s ({res.fps_with_decode:.1f} with decoding) "
           f"→ {res.out_dir}")
     return 0
@@ -58,8 +105,9 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     with interrupts.deferred():
         from .eval import evaluate, metrics_table, write_metrics
 
-    result = evaluate(args.run_dir, args.tracks_dir, min_visible_fraction=args.min_visible_fraction)
-    out = Path(args.output) if args.output else Path(args.tracks_dir)
+    result = evaluate(args.run_dir, args.tracks, min_visible_fraction=args.min_visible_fraction)
+    tracks = Path(args.tracks)
+    out = Path(args.output) if args.output else (tracks if tracks.is_dir() else tracks.parent)
     path = write_metrics(result, out, overwrite=args.overwrite, beside_tracks=not args.output)
     print(metrics_table(result))
     print(f"→ {path}")
@@ -83,21 +131,53 @@ _OVERWRITE_HELP = "replace the tool's own previous files in the output even if i
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tracker", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("methods", help="list the registered tracking methods").set_defaults(func=_cmd_methods)
+    sub.add_parser("methods", help="list the registered tracking methods (built in and plugins)"
+                   ).set_defaults(func=_cmd_methods)
+    sub.add_parser("detectors", help="list the registered detectors (built in and plugins)"
+                   ).set_defaults(func=_cmd_detectors)
+
+    d = sub.add_parser(
+        "detect", help="detect vehicles in a run directory, per frame, apart from any tracker",
+        description="Write detections.jsonl, det.txt (MOTChallenge) and detect.json.  --detector oracle is an "
+                    "EVALUATION TOOL: it reads the run's ground truth (ground_truth.jsonl) and degrades its visible "
+                    "boxes in seeded ways (--noise, --miss, --fp, --merge, --fragment, --seed); its output says so.")
+    d.add_argument("run_dir", help="a run directory (video.mp4 + camera.json; ground_truth.jsonl for oracle)")
+    d.add_argument("-o", "--output", help="output directory (default RUN_DIR/detections/DETECTOR)")
+    d.add_argument("--detector", "-d", default="mog2",
+                   help="a registered detector (see `tracker detectors`; default mog2)")
+    d.add_argument("--param", "-p", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a detector parameter, e.g. var_threshold=30 (mog2) or touch_px=2 (oracle)")
+    d.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
+    g = d.add_argument_group("oracle (reads the ground truth)")
+    g.add_argument("--noise", type=float, help="σ of position and size noise, as a fraction of the box size")
+    g.add_argument("--position-noise", type=float, dest="position_noise", help="σ of position noise only")
+    g.add_argument("--scale-noise", type=float, dest="scale_noise", help="σ of size noise only")
+    g.add_argument("--miss", type=float, help="probability that a vehicle's box is missed")
+    g.add_argument("--fp", type=float, help="mean false-positive boxes per frame")
+    g.add_argument("--merge", type=float, help="probability that touching vehicles' boxes merge into one")
+    g.add_argument("--fragment", type=float, help="probability that a box is split in two")
+    g.add_argument("--seed", type=int, help="seed of every draw (default 0); same seed → same detections")
+    d.set_defaults(func=_cmd_detect)
 
     r = sub.add_parser("run", help="track a run directory (video.mp4 + camera.json)")
     r.add_argument("run_dir")
     r.add_argument("--method", "-m", required=True, help="a registered method (see `tracker methods`)")
     r.add_argument("-o", "--output", help="output directory (default RUN_DIR/tracks/METHOD)")
     r.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
+    r.add_argument("--detections", metavar="DETS_DIR",
+                   help="track these detections (a `tracker detect` output) instead of the method's own detector; "
+                        "default output RUN_DIR/tracks/METHOD+DETS_NAME")
     r.add_argument("--param", "-p", action="append", default=[], metavar="KEY=VALUE",
                    help="override a method parameter, e.g. gate_chi2=12 or detector.var_threshold=30")
     r.set_defaults(func=_cmd_run)
 
     e = sub.add_parser("eval", help="score tracks against the run's ground truth")
     e.add_argument("run_dir")
-    e.add_argument("tracks_dir")
-    e.add_argument("-o", "--output", help="where metrics.json and metrics.md go (default TRACKS_DIR)")
+    e.add_argument("tracks", metavar="TRACKS",
+                   help="a tracks directory (tracks.jsonl), a tracks.jsonl, or a MOTChallenge text file "
+                        "(tracks.txt or any tracker's MOT17-format file)")
+    e.add_argument("-o", "--output",
+                   help="where metrics.json and metrics.md go (default TRACKS, or the directory holding it)")
     e.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     e.add_argument("--min-visible-fraction", type=float, default=0.0,
                    help="vehicles less visible than this are don't care (default 0: score every visible one)")
@@ -130,7 +210,7 @@ def _main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (InputError, ParamError, EvalError, OutputError) as exc:
+    except (InputError, ParamError, EvalError, OutputError, PluginError) as exc:
         print(f"tracker {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

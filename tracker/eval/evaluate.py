@@ -11,7 +11,8 @@ from tabulate import tabulate
 
 from synth.outputs import OutputDir
 
-from ..io import RUN_JSON, InputError, TrackFrame, read_tracks
+from ..io import RUN_JSON, TRACKS_JSONL, TRACKS_MOT, InputError, TrackFrame, read_tracks
+from ..mot import looks_like_jsonl, read_mot_tracks
 from ..track import OCCLUSION_STATES
 from .groundtruth import EvalError, GroundTruth, read_ground_truth
 from .matching import match_frames, occlusion_confusion, reid_after_total_occlusion, vertex_error
@@ -72,21 +73,44 @@ def evaluate_frames(gt: GroundTruth, tracks: list[TrackFrame], tracks_name: str 
     return result
 
 
-def evaluate(run_dir: str | os.PathLike[str], tracks_dir: str | os.PathLike[str], **kwargs) -> dict[str, Any]:
-    """Evaluate ``tracks_dir/tracks.jsonl`` against ``run_dir/ground_truth.jsonl``."""
+def tracks_file(tracks: str | os.PathLike[str]) -> tuple[Path, str]:
+    """The file a TRACKS argument names and its format (``"jsonl"`` or ``"mot"``): a directory
+    → its tracks.jsonl (else its tracks.txt); a file → JSONL if named ``.jsonl`` or starting
+    with ``{``, else MOTChallenge text."""
+    path = Path(tracks)
+    if path.is_dir():
+        if (path / TRACKS_JSONL).is_file() or not (path / TRACKS_MOT).is_file():
+            return path / TRACKS_JSONL, "jsonl"
+        return path / TRACKS_MOT, "mot"
+    if not path.is_file():
+        raise EvalError(f"{path}: not found (expected a tracks directory, a {TRACKS_JSONL} or a MOTChallenge "
+                        "text file)")
+    return path, "jsonl" if looks_like_jsonl(path) else "mot"
+
+
+def evaluate(run_dir: str | os.PathLike[str], tracks: str | os.PathLike[str], **kwargs) -> dict[str, Any]:
+    """Evaluate ``tracks`` — a tracks directory, a tracks.jsonl or a MOTChallenge text file
+    (:func:`tracks_file`) — against ``run_dir/ground_truth.jsonl``."""
     gt = read_ground_truth(Path(run_dir))
+    path, fmt = tracks_file(tracks)
     try:
-        tracks = read_tracks(tracks_dir)
+        frames = read_tracks(path) if fmt == "jsonl" else read_mot_tracks(path, len(gt))
     except InputError as exc:
         raise EvalError(str(exc)) from None
-    tracks_path = Path(tracks_dir)
-    result = evaluate_frames(gt, tracks, str(tracks_path), **kwargs)
-    run_json = (tracks_path if tracks_path.is_dir() else tracks_path.parent) / RUN_JSON
+    result = evaluate_frames(gt, frames, str(tracks), **kwargs)
+    result["tracks_format"] = {"jsonl": "tracks.jsonl", "mot": "MOTChallenge text"}[fmt]
+    run_json = path.parent / RUN_JSON
     if run_json.is_file():
-        info = json.loads(run_json.read_text())
-        result["method"] = info.get("method")
-        result["fps"] = info.get("fps")
-        result["fps_with_decode"] = info.get("fps_with_decode")
+        try:
+            info = json.loads(run_json.read_text())
+        except ValueError:
+            info = None
+        if isinstance(info, dict):
+            result["method"] = info.get("method")
+            result["fps"] = info.get("fps")
+            result["fps_with_decode"] = info.get("fps_with_decode")
+            if info.get("detections"):
+                result["detections"] = info["detections"]
     return result
 
 
@@ -98,6 +122,15 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _detections_line(result: dict[str, Any]) -> list[str]:
+    d = result.get("detections")
+    if not d:
+        return []
+    gt = (" — **made from the ground truth** (oracle: an evaluation tool; these figures measure tracking "
+          "given detections of a known quality)") if d.get("uses_ground_truth") else ""
+    return [f"tracked on the detections of `{d.get('detector')}` in `{d.get('dir')}`{gt}", ""]
+
+
 def metrics_table(result: dict[str, Any]) -> str:
     """The Markdown summary of one evaluation."""
     o = result["overall"]
@@ -105,6 +138,7 @@ def metrics_table(result: dict[str, Any]) -> str:
     lines = [f"# Evaluation of {result.get('method') or result['tracks']}", "",
              f"ground truth: `{result['ground_truth']}`, {result['frames']} frames; scored states "
              f"{', '.join(result['scoring']['scored_states'])} (totally occluded = don't care)", "",
+             *_detections_line(result),
              tabulate([[_fmt(o[k]) for k in keys]], headers=keys, tablefmt="github"), "",
              "## By ground-truth occlusion state", ""]
     rows = [[s] + [_fmt(result["by_occlusion"][s].get(k)) for k in STATE_FIELDS] for s in OCCLUSION_STATES]

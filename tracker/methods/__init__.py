@@ -1,8 +1,10 @@
 """The registry of tracking methods: name → :class:`~tracker.methods.base.Method` subclass.
 
 Only methods that really work are registered (``tracker methods`` lists them).
-A new method subclasses :class:`Method`, sets ``name``/``summary``/``Params``
+A built-in method subclasses :class:`Method`, sets ``name``/``summary``/``Params``
 and is added with :func:`register` in its module; import the module here.
+Other packages add methods through the entry-point group
+``traffic_synth.methods`` (docs/extending.md).
 """
 from __future__ import annotations
 
@@ -10,31 +12,25 @@ from typing import Any, Mapping
 
 from synth.camera import Camera
 
+from ..plugins import METHODS_GROUP, PluginError, Registry
 from .base import Method, ParamError, params_as_dict, parse_params
 
-__all__ = ["Method", "ParamError", "register", "method_names", "get_method", "create_method", "params_as_dict"]
+__all__ = ["Method", "ParamError", "PluginError", "register", "method_names", "get_method", "create_method",
+           "params_as_dict", "REGISTRY"]
 
-_REGISTRY: dict[str, type[Method]] = {}
-
-
-def register(cls: type[Method]) -> type[Method]:
-    """Class decorator: add a method to the registry under ``cls.name``."""
-    if cls.name in _REGISTRY and _REGISTRY[cls.name] is not cls:
-        raise ValueError(f"method {cls.name!r} is registered twice ({_REGISTRY[cls.name].__name__}, {cls.__name__})")
-    _REGISTRY[cls.name] = cls
-    return cls
+REGISTRY: Registry = Registry("method", Method, METHODS_GROUP, ParamError)
+#: Class decorator: add a built-in method to the registry under ``cls.name``.
+register = REGISTRY.register
 
 
 def method_names() -> list[str]:
-    """Names of the registered methods, in registration order."""
-    return list(_REGISTRY)
+    """Names of the built-in methods in registration order, then those of installed plugins."""
+    return REGISTRY.names()
 
 
 def get_method(name: str) -> type[Method]:
-    try:
-        return _REGISTRY[name]
-    except KeyError:
-        raise ParamError(f"unknown method {name!r}; registered: {', '.join(_REGISTRY) or 'none'}") from None
+    """The method class registered as ``name`` (built in, or an entry point of ``traffic_synth.methods``)."""
+    return REGISTRY.get(name)
 
 
 def create_method(name: str, camera: Camera, fps: float, overrides: Mapping[str, Any] | None = None) -> Method:

@@ -2,7 +2,10 @@
 
 A method is constructed once per sequence from the calibrated camera, the
 frame rate and a frozen ``Params`` dataclass, and is then fed every frame in
-order through :meth:`Method.update`.  3-D methods (kcmk3d, pf3d, plates,
+order through :meth:`Method.update`.  A method that can track given detections
+(``tracker run --detections DETS_DIR``, made by ``tracker detect``) sets
+``accepts_detections`` and takes them as ``update(frame_bgr, detections)``; one
+that tracks only given detections also sets ``needs_detections``.  3-D methods (kcmk3d, pf3d, plates,
 features) plug in behind the same interface: :class:`~tracker.track.Track`
 carries pose, shape, vertices and an occlusion class.
 """
@@ -19,6 +22,9 @@ from synth.camera import Camera
 
 from ..track import Track
 
+if typing.TYPE_CHECKING:
+    from ..detections import FrameDetections
+
 __all__ = ["Method", "ParamError", "parse_params", "params_as_dict"]
 
 
@@ -31,7 +37,9 @@ class Method(abc.ABC):
 
     Subclasses set the class attributes ``name`` (the registry key),
     ``summary`` (one line for ``tracker methods``), ``outputs_3d`` and
-    ``Params`` (a frozen dataclass whose defaults are the method's defaults).
+    ``Params`` (a frozen dataclass whose defaults are the method's defaults);
+    ``accepts_detections`` (it can track given detections) and
+    ``needs_detections`` (it tracks nothing else: it has no detector of its own).
     """
 
     name: ClassVar[str]
@@ -39,6 +47,8 @@ class Method(abc.ABC):
     Params: ClassVar[type]
     outputs_3d: ClassVar[bool] = False
     outputs_occlusion: ClassVar[bool] = False
+    accepts_detections: ClassVar[bool] = False
+    needs_detections: ClassVar[bool] = False
 
     def __init__(self, camera: Camera, fps: float, params: Any = None):
         if not (isinstance(fps, (int, float)) and fps > 0):
@@ -51,13 +61,18 @@ class Method(abc.ABC):
         self.dt = 1.0 / self.fps
 
     @abc.abstractmethod
-    def update(self, frame_bgr: np.ndarray) -> list[Track]:
+    def update(self, frame_bgr: np.ndarray, detections: "FrameDetections | None" = None) -> list[Track]:
         """Advance the tracker by one frame.
 
         Contract: call once for every frame of the video, in order, starting at
         frame 0, even when nothing moves (the background model and the motion
         model advance with each call); ``frame_bgr`` is ``(height, width, 3)
-        uint8`` matching the camera.  Returns the confirmed tracks of *this*
+        uint8`` matching the camera.  ``detections``: this frame's given
+        detections (:class:`tracker.detections.FrameDetections`), passed only
+        to a method with ``accepts_detections``, for every frame or for none —
+        then the method tracks them instead of running its own detector; None:
+        the method detects by itself (a ``needs_detections`` method is never
+        called without them).  Returns the confirmed tracks of *this*
         frame (possibly empty), ids unique within the frame and stable over a
         track's life.  Tentative tracks are never returned.
         """

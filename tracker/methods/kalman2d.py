@@ -3,7 +3,8 @@ constant-velocity Kalman filter per vehicle.
 
 Per frame (top to bottom, SORT-like):
 
-1. detect blobs (background subtraction, :mod:`tracker.detect`);
+1. detect blobs (background subtraction, :mod:`tracker.detect`) — or take the
+   given detections' boxes as the blobs (``tracker run --detections``);
 2. predict every track (F, Q of :mod:`tracker.kalman`);
 3. merge *fragments*: blobs lying mostly inside one confirmed track's predicted
    box and no other's are one vehicle split by an occluder;
@@ -42,6 +43,7 @@ from synth.camera import Camera
 from ..association import (GATE_CHI2_2DOF_99, IdCounter, LifeCycle, LifeCycleParams, assign,
                            box_overlap_fraction)
 from ..detect import BlobDetector, DetectorParams
+from ..detections import FrameDetections, boxes_to_blobs
 from ..ground import GroundPlane
 from ..kalman import KalmanBank, MotionParams, measurement_noise
 from ..track import Track
@@ -135,10 +137,11 @@ class Kalman2D(Method):
     name = "kalman2d"
     summary = "background-subtraction blobs + ground-plane constant-velocity Kalman filter, Hungarian on Mahalanobis"
     Params = Kalman2DParams
+    accepts_detections = True
 
     def __init__(self, camera: Camera, fps: float, params: Kalman2DParams | None = None):
         super().__init__(camera, fps, params)
-        self.detector = BlobDetector(camera, self.params.detector, self.fps)
+        self.detector = BlobDetector(camera, self.params.detector, self.fps)  # unused with given detections
         self.ground = GroundPlane(camera)
         self._ids = IdCounter()
         # the tracks, struct of arrays: row i of each is track i
@@ -203,8 +206,10 @@ class Kalman2D(Method):
         return np.stack([u, v], axis=-1)
 
     # -- the loop ---------------------------------------------------------------
-    def update(self, frame_bgr: np.ndarray) -> list[Track]:
-        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks."""
+    def update(self, frame_bgr: np.ndarray, detections: FrameDetections | None = None) -> list[Track]:
+        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks.
+        With ``detections`` (given for every frame) their boxes replace the blobs of step 1;
+        a merged group is split by its box (the box's pixels stand for the blob's mask)."""
         P = self.params
         self._kf.predict()  # x⁻ = F x;  P⁻ = F P Fᵀ + Q  (every track)
         n_tr = len(self._life)
@@ -219,7 +224,10 @@ class Kalman2D(Method):
         # ghost healing spares confirmed vehicles, except those born on the first frames, whose
         # blobs carry their own ghost (where they stood in the frame that initialised the model)
         spare = confirmed & (self._birth_frame > P.detector.warmup_frames + 1)
-        det = self.detector(frame_bgr, pred_box[slow] if slow.any() else None, pred_box[spare])
+        if detections is None:
+            det = self.detector(frame_bgr, pred_box[slow] if slow.any() else None, pred_box[spare])
+        else:  # given detections: their boxes are the blobs (no feedback to a background model)
+            det = boxes_to_blobs(detections, self.camera, self.ground)
         self._frame += 1
         det_box = det.bbox_px.copy()
         n_det = len(det)

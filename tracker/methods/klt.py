@@ -3,7 +3,8 @@ vehicles by the foreground blobs.
 
 Per frame:
 
-1. detect blobs (:mod:`tracker.detect`);
+1. detect blobs (:mod:`tracker.detect`) — or take the given detections' boxes
+   as the blobs, each box's pixels its mask (``tracker run --detections``);
 2. track every feature point with ``cv2.calcOpticalFlowPyrLK`` forward and back
    (a point survives if the forward–backward error is under ``fb_max_px``);
    a point off the foreground for more than ``off_fg_frames`` frames is dropped;
@@ -30,6 +31,8 @@ from synth.camera import Camera
 
 from ..association import IdCounter, LifeCycle, LifeCycleParams, assign, box_iou, box_overlap_fraction
 from ..detect import BlobDetector, Detections, DetectorParams
+from ..detections import FrameDetections, boxes_to_blobs
+from ..ground import GroundPlane
 from ..track import Track
 from . import register
 from .base import Method
@@ -123,10 +126,12 @@ class KLT(Method):
     name = "klt"
     summary = "pyramidal Lucas–Kanade feature points (Shi–Tomasi), grouped into vehicles by foreground blobs"
     Params = KLTParams
+    accepts_detections = True
 
     def __init__(self, camera: Camera, fps: float, params: KLTParams | None = None):
         super().__init__(camera, fps, params)
-        self.detector = BlobDetector(camera, self.params.detector, self.fps)
+        self.detector = BlobDetector(camera, self.params.detector, self.fps)  # unused with given detections
+        self._ground = GroundPlane(camera)
         self._ids = IdCounter()
         self._uids = IdCounter()
         self._tracks: dict[int, _Track] = {}
@@ -180,11 +185,13 @@ class KLT(Method):
         self._off = np.concatenate([self._off, np.zeros(len(new), np.int64)])
 
     # -- the loop -------------------------------------------------------------------
-    def update(self, frame_bgr: np.ndarray) -> list[Track]:
-        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks."""
+    def update(self, frame_bgr: np.ndarray, detections: FrameDetections | None = None) -> list[Track]:
+        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks.
+        With ``detections`` (given for every frame) their boxes replace the blobs: a box's
+        pixels are its blob (points are seeded in it, owned by it, dropped off every box)."""
         P = self.params
         grey = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY)
-        det = self.detector(frame_bgr)
+        det = self.detector(frame_bgr) if detections is None else boxes_to_blobs(detections, self.camera, self._ground)
         disp = self._flow(grey)
         lost = np.isnan(disp[:, 0])
         self._keep_points(~lost)
