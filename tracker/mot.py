@@ -15,7 +15,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from synth.writers import _mot_box
+from synth import writers
 
 from .io import InputError, TrackFrame
 from .track import Track, TrackFormatError
@@ -29,7 +29,7 @@ MOT_COLUMNS = ("frame", "id", "bb_left", "bb_top", "bb_width", "bb_height", "con
 def to_mot_box(bbox_px: Sequence[float]) -> tuple[float, float, float, float]:
     """``[x1, y1, x2, y2]`` (OpenCV pixel coordinates) → MOTChallenge ``(bb_left, bb_top, w, h)``,
     exactly as gt.txt is written (:func:`synth.writers._mot_box`)."""
-    return tuple(float(v) for v in _mot_box(tuple(bbox_px)))
+    return tuple(float(v) for v in writers._mot_box(tuple(bbox_px)))
 
 
 def _offset() -> tuple[float, float]:
