@@ -3,29 +3,37 @@
 For each scenario a run directory ``RUNS/NAME`` is used, rendered first with
 ``synth render scenarios/NAME.yaml -o RUNS/NAME`` (a subprocess) when it
 does not exist.  Every method tracks it, is evaluated, and the report
-directory receives ``index.md``, ``index.html``, ``bench.json``, per-scenario
-plots, overlay videos and each method's tracks and metrics.
+directory receives ``index.html`` (a static page: the table, links to every
+method's metrics, plots, the overlay videos, the run's metadata), ``index.md``,
+``bench.json`` (the figures and the metadata), per-scenario plots, overlay
+videos and each method's tracks and metrics.  Paths inside the report are
+relative to it, so it can be moved or served as it is.
 """
 from __future__ import annotations
 
+import datetime as _dt
 import json
+import shlex
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Sequence
 
 from .eval.evaluate import _jsonable, evaluate, write_metrics
 from .eval.groundtruth import EvalError, read_ground_truth
-from .eval.report import html_report, markdown_table, overlay_video, plot_per_frame
+from .eval.page import html_page, result_files
+from .eval.report import markdown_table, overlay_video, plot_per_frame
 from synth import interrupts
 from synth.outputs import OutputDir
 
-from .io import InputError, read_tracks
+from .io import RUN_JSON, InputError, read_tracks
 from .methods import method_names
+from .provenance import command_line, run_metadata
 from .runner import track_sequence
 
-__all__ = ["BenchError", "run_bench", "ensure_rendered", "synth_command"]
+__all__ = ["BenchError", "run_bench", "ensure_rendered", "render_command", "synth_command"]
 
 
 class BenchError(InputError):
@@ -43,11 +51,11 @@ def synth_command() -> list[str]:
 
 def ensure_rendered(scenario_file: Path, run_dir: Path, extra_args: Sequence[str] = (), timeout_s: float = 3600) -> Path:
     """Render ``scenario_file`` into ``run_dir`` unless it already holds a run."""
-    if (run_dir / "video.mp4").is_file() and (run_dir / "ground_truth.jsonl").is_file():
+    if _is_run(run_dir):
         return run_dir
     if not scenario_file.is_file():
         raise BenchError(f"{scenario_file}: scenario file not found")
-    cmd = synth_command() + ["render", str(scenario_file), "-o", str(run_dir), *extra_args]
+    cmd = render_command(scenario_file, run_dir, extra_args)
     returncode, out, err = _run_child(cmd, timeout_s)
     if returncode is None:
         raise BenchError(f"{scenario_file}: `{' '.join(cmd)}` did not finish within {timeout_s:g} s; stopped it")
@@ -86,12 +94,17 @@ def _stop_child(proc: subprocess.Popen) -> None:
 
 def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, runs_dir: Path, out_dir: Path,
               scenario_dir: Path = Path("scenarios"), overlays: bool = True, render_args: Sequence[str] = (),
-              overwrite: bool = False) -> Path:
+              overwrite: bool = False, progress: bool | None = None, command: str | None = None) -> Path:
     """Run the bench; returns the path of ``index.html``.
 
     ``out_dir`` is checked before any work: an existing one is replaced only if it
     is a previous report holding nothing else, or with ``overwrite`` (then only
-    the bench's own files are replaced; :class:`synth.outputs.OutputDir`)."""
+    the bench's own files are replaced; :class:`synth.outputs.OutputDir`).
+
+    ``progress``: a progress bar on stderr (None: only on a terminal), and the
+    address of the partial report page, which fills in as scenarios finish.
+    ``command``: the command line recorded in the report (default: this process's).
+    """
     if not scenarios:
         scenarios = sorted(p.stem for p in Path(scenario_dir).glob("*.yaml"))
         if not scenarios:
@@ -100,38 +113,118 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
     for m in methods:
         if m not in method_names():
             raise BenchError(f"unknown method {m!r}; registered: {', '.join(method_names())}")
-    results, plots, videos = [], {}, {}
+    meta = run_metadata(command or command_line(None, "tracker"))
+    t0 = time.perf_counter()
+    results, files, runs = [], [], {}
     output = OutputDir(out_dir, "tracker-bench", overwrite=overwrite,
                        planned=("index.md", "index.html", "bench.json", "tracks/", "plots/", "overlays/"))
-    with output as tmp:
+    with output as tmp, _progress_bar(len(scenarios) * len(methods), progress) as bar:
         for dname in ("tracks", "plots", "overlays"):
             (tmp / dname).mkdir()
+        _write_page(tmp, results, files, scenarios, meta, runs, (0, bar.total))
+        if not bar.disable:
+            bar.write(f"tracker bench: partial report (fills in as scenarios finish): {tmp / 'index.html'}",
+                      file=sys.stderr)
         for scen in scenarios:
-            run_dir = ensure_rendered(Path(scenario_dir) / f"{scen}.yaml", Path(runs_dir) / scen, render_args)
+            run_dir = Path(runs_dir) / scen
+            bar.set_postfix_str(f"{scen}: rendering" if not _is_run(run_dir) else scen)
+            rendered = None if _is_run(run_dir) else shlex.join(
+                render_command(Path(scenario_dir) / f"{scen}.yaml", run_dir, render_args))
+            ensure_rendered(Path(scenario_dir) / f"{scen}.yaml", run_dir, render_args)
+            runs[scen] = _run_info(run_dir, rendered)
             gt = read_ground_truth(run_dir)
             scen_results = []
             for m in methods:
-                tdir = tmp / "tracks" / scen / m
+                f = result_files(scen, m, overlays)
+                tdir = tmp / f["tracks_dir"]
+                bar.set_postfix_str(f"{scen}/{m}: tracking")
                 res = track_sequence(run_dir, m, tdir)
+                bar.set_postfix_str(f"{scen}/{m}: scoring")
                 r = evaluate(run_dir, tdir)
                 r["scenario"] = scen
+                r["tracks"] = str(Path(out_dir) / f["tracks_dir"])  # the final place, not the partial directory
                 write_metrics(r, tdir)
                 scen_results.append(r)
+                files.append(f)
                 if overlays:
-                    rel = f"overlays/{scen}__{m}.mp4"
-                    overlay_video(tmp / rel, run_dir, gt, list(res.frames))
-                    videos.setdefault(scen, []).append(rel)
+                    bar.set_postfix_str(f"{scen}/{m}: overlay video")
+                    overlay_video(tmp / f["overlay"], run_dir, gt, list(res.frames))
+                bar.update(1)
             plot_per_frame(tmp / "plots" / f"{scen}.png", scen, scen_results)
-            plots[scen] = f"plots/{scen}.png"
             results += scen_results
-        notes = ("HOTA/CLEAR/Identity from TrackEval on box IoU ≥ 0.5 against bbox_visible; totally occluded "
-                 "vehicles are don't care (docs/evaluation.md). Recall per occlusion state; 'recall total' scores "
-                 "the amodal box of totally occluded vehicles. fps: the method's update() only, measured in this bench.")
-        md = ["# Tracker bench", "", notes, "", markdown_table(results), ""]
-        for scen in plots:
-            md += [f"## {scen}", "", f"![{scen}]({plots[scen]})", ""] + [f"- [{v}]({v})" for v in videos.get(scen, [])] + [""]
-        (tmp / "index.md").write_text("\n".join(md))
-        (tmp / "index.html").write_text(html_report("Tracker bench", results, plots, videos, notes))
-        slim = [{k: v for k, v in r.items() if k != "per_frame"} for r in results]
-        (tmp / "bench.json").write_text(json.dumps(_jsonable(slim), indent=1) + "\n")
+            if scen != scenarios[-1]:
+                _write_page(tmp, results, files, scenarios, meta, runs, (bar.n, bar.total))
+        bar.set_postfix_str("writing the report")
+        meta["finished"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        meta["wall_s"] = round(time.perf_counter() - t0, 1)
+        _write_page(tmp, results, files, scenarios, meta, runs, None)
+        (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta))
+        slim = []
+        for r, f in zip(results, files):
+            row = {k: v for k, v in r.items() if k != "per_frame"}
+            row["tracks"] = f["tracks_dir"]
+            row["files"] = f
+            slim.append(row)
+        bench = {"bench": "tracker-bench", "paths": "relative to this report's directory, except run directories",
+                 "metadata": meta, "runs": runs, "results": slim}
+        (tmp / "bench.json").write_text(json.dumps(_jsonable(bench), indent=1) + "\n")
     return Path(out_dir) / "index.html"
+
+
+NOTES = ("HOTA/CLEAR/Identity from TrackEval on box IoU ≥ 0.5 against bbox_visible; totally occluded "
+         "vehicles are don't care (docs/evaluation.md). Recall per occlusion state; 'recall total' scores "
+         "the amodal box of totally occluded vehicles. fps: the method's update() only, measured in this bench.")
+
+
+def _is_run(run_dir: Path) -> bool:
+    return (run_dir / "video.mp4").is_file() and (run_dir / "ground_truth.jsonl").is_file()
+
+
+def render_command(scenario_file: Path, run_dir: Path, extra_args: Sequence[str] = ()) -> list[str]:
+    """The ``synth render`` command that :func:`ensure_rendered` runs."""
+    return synth_command() + ["render", str(scenario_file), "-o", str(run_dir), *extra_args]
+
+
+def _run_info(run_dir: Path, rendered_with: str | None) -> dict:
+    """What a run directory says about itself (synth's run.json), its path, and the render command
+    when this bench rendered it."""
+    try:
+        info = json.loads((run_dir / RUN_JSON).read_text())
+    except (OSError, ValueError):
+        info = {}
+    info = info if isinstance(info, dict) else {}
+    info["run_dir"] = str(run_dir)
+    if rendered_with:
+        info["rendered_with"] = rendered_with
+    return info
+
+
+def _progress_bar(total: int, enabled: bool | None):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="tracker bench", unit="run", file=sys.stderr,
+                disable=None if enabled is None else not enabled, dynamic_ncols=True)
+
+
+def _write_page(tmp: Path, results, files, scenarios, meta, runs, progress) -> None:
+    page = html_page("Tracker bench", results, files, scenarios, NOTES, meta, runs, progress)
+    part = tmp / ".index.html.part"
+    part.write_text(page)
+    part.replace(tmp / "index.html")  # a reader of the partial page never sees half of it
+
+
+def _markdown(results, files, scenarios, meta) -> str:
+    git = meta.get("git")
+    m = meta["machine"]
+    md = ["# Tracker bench", "", NOTES, "", markdown_table(results), "",
+          f"`{meta['command']}` — {meta['started']}, {meta['wall_s']} s; "
+          f"source {git['commit'] + (' (dirty)' if git['dirty'] else '') if git else 'not a git tree'}; "
+          f"{m['cpu']}, {m['cores_usable']} cores, {m['os']}, {m['python']}. Details: bench.json, index.html.", ""]
+    for scen in scenarios:
+        md += [f"## {scen}", "", f"![{scen}](plots/{scen}.png)", ""]
+        for r, f in zip(results, files):
+            if r["scenario"] == scen:
+                md.append(f"- {r['method']}: [metrics.json]({f['metrics_json']}), [metrics.md]({f['metrics_md']})"
+                          + (f", [overlay]({f['overlay']})" if f.get("overlay") else ""))
+        md.append("")
+    return "\n".join(md)

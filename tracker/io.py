@@ -203,12 +203,13 @@ def read_tracks(path: str | os.PathLike[str]) -> list[TrackFrame]:
 
 
 class VideoWriter:
-    """H.264 mp4 writer (PyAV / libx264, yuv420p) for overlay videos; BGR frames in."""
+    """H.264 mp4 writer (PyAV / libx264, yuv420p, faststart) for overlay videos; BGR frames in."""
 
     def __init__(self, path: str | os.PathLike[str], fps: float, width: int, height: int):
         import av
 
-        self._container = av.open(str(path), "w")
+        # faststart: the index (moov) before the data, so a browser plays it while it loads
+        self._container = av.open(str(path), "w", options={"movflags": "+faststart"})
         self._stream = self._container.add_stream("libx264", rate=max(1, int(round(fps))))
         # yuv420p needs even sizes
         self._stream.width, self._stream.height = width - width % 2, height - height % 2

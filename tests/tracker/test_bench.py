@@ -18,7 +18,7 @@ def test_bench_report(passing_run, tmp_path):
     for m in ("kalman2d", "klt"):
         assert (report / "overlays" / f"syn__{m}.mp4").stat().st_size > 1000
         assert (report / "tracks" / "syn" / m / "metrics.json").is_file()
-    rows = json.loads((report / "bench.json").read_text())
+    rows = json.loads((report / "bench.json").read_text())["results"]
     assert [(r["scenario"], r["method"]) for r in rows] == [("syn", "kalman2d"), ("syn", "klt")]
     assert all(r["fps"] > 0 for r in rows)
     assert "| syn" in (report / "index.md").read_text()

@@ -1,9 +1,7 @@
 """Bench report pieces: the comparison table, per-frame error plots (matplotlib,
-Agg) and overlay videos of tracks against ground truth."""
+Agg) and overlay videos of tracks against ground truth (the page: :mod:`.page`)."""
 from __future__ import annotations
 
-import html
-import os
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -16,7 +14,7 @@ from ..io import TrackFrame, VideoWriter
 from ..track import OCCLUSION_STATES
 from .groundtruth import GroundTruth
 
-__all__ = ["TABLE_COLUMNS", "table_rows", "markdown_table", "html_report", "plot_per_frame", "overlay_video"]
+__all__ = ["TABLE_COLUMNS", "table_rows", "markdown_table", "plot_per_frame", "overlay_video"]
 
 TABLE_COLUMNS = ("scenario", "method", "HOTA", "DetA", "AssA", "MOTA", "IDF1", "IDSW", "Frag",
                  "recall normal", "recall partial", "recall total (amodal)", "IDSW partial",
@@ -48,24 +46,6 @@ def table_rows(results: Sequence[dict[str, Any]]) -> list[list[str]]:
 
 def markdown_table(results: Sequence[dict[str, Any]]) -> str:
     return tabulate(table_rows(results), headers=TABLE_COLUMNS, tablefmt="github")
-
-
-def html_report(title: str, results: Sequence[dict[str, Any]], plots: dict[str, str], videos: dict[str, list[str]],
-                notes: str) -> str:
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in TABLE_COLUMNS)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in table_rows(results))
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>",
-             "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
-             "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}</style></head><body>",
-             f"<h1>{html.escape(title)}</h1><p>{html.escape(notes)}</p>",
-             f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"]
-    for scen, png in plots.items():
-        parts.append(f"<h2>{html.escape(scen)}</h2><img src='{html.escape(png)}' style='max-width:100%'>")
-        for v in videos.get(scen, []):
-            parts.append(f"<p><a href='{html.escape(v)}'>{html.escape(os.path.basename(v))}</a></p>"
-                         f"<video src='{html.escape(v)}' controls width='480'></video>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
 
 
 def plot_per_frame(path: Path, scenario: str, results: Sequence[dict[str, Any]]) -> None:
