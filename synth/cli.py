@@ -3,6 +3,7 @@
     synth list [DIR]
     synth render SCENARIO.yaml -o OUT_DIR [--frames] [--preview] [--platform egl|osmesa] [--seed N]
                  [--resolution WxH] [--duration S] [--overwrite]
+    synth --version
 
 Errors (a malformed scenario, an unusable output directory, no GL platform)
 print one message naming the file and the problem and exit with status 2.
@@ -11,7 +12,7 @@ partial output (docs/reliability.md).
 """
 from __future__ import annotations
 
-from . import interrupts
+from . import __version__, interrupts
 
 interrupts.install_for_console(__name__, "synth")  # first: a Ctrl-C while the imports below load is reported
 
@@ -96,12 +97,15 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="synth", description="Synthetic traffic scenes with exact 3-D ground truth")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__} (traffic-synth)")
     sub = p.add_subparsers(dest="command", required=True)
     pl = sub.add_parser("list", help="the scenarios shipped in scenarios/, one line each")
-    pl.add_argument("directory", nargs="?", default=str(DEFAULT_SCENARIO_DIR))
+    pl.add_argument("directory", metavar="DIR", nargs="?", default=str(DEFAULT_SCENARIO_DIR),
+                    help="a directory of scenario YAML files (default: the shipped scenarios/)")
     pl.set_defaults(func=_cmd_list)
     pr = sub.add_parser("render", help="render a scenario into a run directory")
-    pr.add_argument("scenario", help="scenario YAML file")
+    pr.add_argument("scenario", metavar="SCENARIO.yaml",
+                    help="scenario YAML file (see `synth list` and docs/scenarios.md)")
     pr.add_argument("-o", "--output", required=True, help="run directory to write (atomically)")
     pr.add_argument("--overwrite", action="store_true",
                     help="replace synth's own files in OUT_DIR even if it holds others (those are kept)")

@@ -6,7 +6,8 @@
                    [--noise S] [--miss P] [--fp N] [--merge P] [--fragment P] [--seed N]   (oracle)
     tracker run RUN_DIR --method NAME [-o OUT_DIR] [--detections DETS_DIR] [--param KEY=VALUE ...] [--overwrite]
     tracker eval RUN_DIR TRACKS [-o OUT_DIR] [--min-visible-fraction F] [--overwrite]
-    tracker bench [--scenarios NAME ...] [--methods NAME ...] [--runs DIR] -o REPORT_DIR [--overwrite]
+    tracker bench [--scenarios NAME ...] [--methods NAME ...] [--runs DIR] -o REPORT_DIR [--overwrite] [-q]
+    tracker --version
 
 Errors (unusable input, an unknown method or parameter, tracks that do not
 match the ground truth, an output directory that holds someone else's files)
@@ -16,6 +17,7 @@ status 130 / 143 (docs/reliability.md).
 """
 from __future__ import annotations
 
+from synth import __version__ as synth_version
 from synth import interrupts
 
 interrupts.install_for_console(__name__, "tracker")  # first: a Ctrl-C while the imports below load is reported
@@ -118,9 +120,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     with interrupts.deferred():
         from .bench import run_bench
 
+    from .provenance import command_line
+
     report = run_bench(scenarios=args.scenarios, methods=args.methods, runs_dir=Path(args.runs),
                        out_dir=Path(args.output), scenario_dir=Path(args.scenario_dir), overlays=not args.no_overlays,
-                       render_args=args.render_arg, overwrite=args.overwrite)
+                       render_args=args.render_arg, overwrite=args.overwrite, progress=False if args.quiet else None,
+                       command=command_line(args.argv, "tracker"))
     print(f"→ {report}")
     return 0
 
@@ -130,6 +135,7 @@ _OVERWRITE_HELP = "replace the tool's own previous files in the output even if i
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tracker", description=__doc__.split("\n\n")[0])
+    p.add_argument("--version", action="version", version=f"%(prog)s {synth_version} (traffic-synth)")
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("methods", help="list the registered tracking methods (built in and plugins)"
                    ).set_defaults(func=_cmd_methods)
@@ -141,7 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Write detections.jsonl, det.txt (MOTChallenge) and detect.json.  --detector oracle is an "
                     "EVALUATION TOOL: it reads the run's ground truth (ground_truth.jsonl) and degrades its visible "
                     "boxes in seeded ways (--noise, --miss, --fp, --merge, --fragment, --seed); its output says so.")
-    d.add_argument("run_dir", help="a run directory (video.mp4 + camera.json; ground_truth.jsonl for oracle)")
+    d.add_argument("run_dir", metavar="RUN_DIR",
+                   help="a run directory (video.mp4 + camera.json; ground_truth.jsonl for oracle)")
     d.add_argument("-o", "--output", help="output directory (default RUN_DIR/detections/DETECTOR)")
     d.add_argument("--detector", "-d", default="mog2",
                    help="a registered detector (see `tracker detectors`; default mog2)")
@@ -160,7 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.set_defaults(func=_cmd_detect)
 
     r = sub.add_parser("run", help="track a run directory (video.mp4 + camera.json)")
-    r.add_argument("run_dir")
+    r.add_argument("run_dir", metavar="RUN_DIR",
+                   help="a run directory (video.mp4 + camera.json), e.g. from `synth render`")
     r.add_argument("--method", "-m", required=True, help="a registered method (see `tracker methods`)")
     r.add_argument("-o", "--output", help="output directory (default RUN_DIR/tracks/METHOD)")
     r.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
@@ -172,7 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_cmd_run)
 
     e = sub.add_parser("eval", help="score tracks against the run's ground truth")
-    e.add_argument("run_dir")
+    e.add_argument("run_dir", metavar="RUN_DIR",
+                   help="the run directory whose ground_truth.jsonl scores the tracks")
     e.add_argument("tracks", metavar="TRACKS",
                    help="a tracks directory (tracks.jsonl), a tracks.jsonl, or a MOTChallenge text file "
                         "(tracks.txt or any tracker's MOT17-format file)")
@@ -191,6 +200,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--render-arg", action="append", default=[], metavar="ARG",
                    help="extra argument for `synth render` (repeat), e.g. --render-arg=--resolution=640x480")
     b.add_argument("--no-overlays", action="store_true", help="skip the overlay videos")
+    b.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar (it is shown only on a terminal anyway)")
     b.add_argument("-o", "--output", required=True, help="report directory")
     b.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     b.set_defaults(func=_cmd_bench)
@@ -208,6 +219,7 @@ def _main(argv: list[str] | None = None) -> int:
     from .eval.groundtruth import EvalError
 
     args = build_parser().parse_args(argv)
+    args.argv = list(argv) if argv is not None else sys.argv[1:]  # the command, as recorded by `tracker bench`
     try:
         return args.func(args)
     except (InputError, ParamError, EvalError, OutputError, PluginError) as exc:
