@@ -1,19 +1,30 @@
 # make demo   — set up a fresh machine, render the demo scenario, run and score the baseline tracker
-# make test   — set up if needed, run the whole test suite
+# make test   — set up if needed (also Chromium for the browser test), run the whole test suite
 SHELL := /bin/bash
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
+TEST_SYSTEM_PACKAGES := chromium
 
-.PHONY: demo test bench system-deps venv clean
+.PHONY: demo test bench system-deps test-system-deps venv clean
+
+# apt_install(packages, what, extra apt-get options): install the missing ones when root, else print the command
+define apt_install
+	@missing=""; for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then echo "installing$$missing"; apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(3) $$missing >/dev/null; \
+	  else echo "$(2) missing:$$missing — run: sudo apt-get install $(3)$$missing"; fi; \
+	fi
+endef
 
 system-deps:
-	@missing=""; for p in $(SYSTEM_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
-	if [ -n "$$missing" ]; then \
-	  if [ "$$(id -u)" = 0 ]; then echo "installing$$missing"; apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; \
-	  else echo "OpenGL platform packages missing:$$missing — run: sudo apt-get install$$missing"; fi; \
-	fi
+	$(call apt_install,$(SYSTEM_PACKAGES),OpenGL platform packages,)
+
+# Debian's chromium for the bench page's browser test (tests/tracker/test_bench_page.py, driven by
+# Playwright from requirements.txt; skipped without it).  ~125 MB, ~45 s on a fresh machine.
+test-system-deps:
+	$(call apt_install,$(TEST_SYSTEM_PACKAGES),the browser test's Chromium,--no-install-recommends)
 
 $(STAMP): pyproject.toml requirements.txt
 	python3 -m venv $(VENV)
@@ -33,7 +44,7 @@ demo: venv
 	$(VENV)/bin/tracker eval runs/demo runs/demo/tracks/kalman2d
 	@echo "outputs: runs/demo (video.mp4, preview.mp4, ground_truth.jsonl, masks/, gt/gt.txt), runs/demo/tracks/kalman2d (tracks.jsonl, metrics.json)"
 
-test: venv
+test: venv test-system-deps
 	$(PY) -m pytest -q
 
 bench: venv

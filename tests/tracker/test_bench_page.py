@@ -139,7 +139,8 @@ _PLAY_EVERY_VIDEO = """async () => {
   for (const v of document.querySelectorAll('video')) {
     v.muted = true;
     let error = null;
-    try { await v.play(); } catch (e) { error = String(e); }
+    const late = new Promise((_, fail) => setTimeout(() => fail(new Error('play() did not settle in 5 s')), 5000));
+    try { await Promise.race([v.play(), late]); } catch (e) { error = String(e); }
     const t0 = performance.now();
     while (!error && v.currentTime <= 0 && performance.now() - t0 < 5000) {
       await new Promise(r => setTimeout(r, 50));
@@ -175,3 +176,23 @@ def test_the_page_in_a_headless_browser(browser, report, served, how, tmp_path):
     page.screenshot(path=str(tmp_path / "report.png"), full_page=True)
     page.close()
     assert problems == []
+
+
+def test_progress_on_stderr_and_the_partial_page(passing_run, tmp_path, capsys):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    shutil.copytree(passing_run, runs / "syn")
+    run_bench(["syn"], ["kalman2d"], runs, tmp_path / "report", scenario_dir=tmp_path, overlays=False, progress=True)
+    err = capsys.readouterr().err
+    assert "tracker bench" in err and "1/1" in err and "partial report" in err and "index.html" in err
+    assert not list(tmp_path.glob(".*partial*"))  # gone once finished
+    page = (tmp_path / "report" / "index.html").read_text()
+    assert "http-equiv='refresh'" not in page and "<video" not in page
+
+
+def test_the_partial_page_says_how_far_the_bench_got():
+    from tracker.eval.page import html_page
+
+    meta = {"command": "tracker bench -o r", "started": "2026-01-01T00:00:00+00:00", "machine": {}, "versions": {}}
+    page = html_page("Tracker bench", [], [], ["a", "b"], "notes", meta, {}, progress=(1, 4))
+    assert "http-equiv='refresh'" in page and "1 of 4 runs done" in page and page.count("not done yet") == 2
