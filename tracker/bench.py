@@ -118,10 +118,11 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
     results, files, runs = [], [], {}
     output = OutputDir(out_dir, "tracker-bench", overwrite=overwrite,
                        planned=("index.md", "index.html", "bench.json", "tracks/", "plots/", "overlays/"))
-    with output as tmp, _progress_bar(len(scenarios) * len(methods), progress) as bar:
+    n_runs = len(scenarios) * len(methods)
+    with output as tmp, _progress_bar(n_runs, progress) as bar:
         for dname in ("tracks", "plots", "overlays"):
             (tmp / dname).mkdir()
-        _write_page(tmp, results, files, scenarios, meta, runs, (0, bar.total))
+        _write_page(tmp, results, files, scenarios, meta, runs, (0, n_runs))
         if not bar.disable:
             bar.write(f"tracker bench: partial report (fills in as scenarios finish): {tmp / 'index.html'}",
                       file=sys.stderr)
@@ -153,7 +154,7 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
             plot_per_frame(tmp / "plots" / f"{scen}.png", scen, scen_results)
             results += scen_results
             if scen != scenarios[-1]:
-                _write_page(tmp, results, files, scenarios, meta, runs, (bar.n, bar.total))
+                _write_page(tmp, results, files, scenarios, meta, runs, (len(results), n_runs))
         bar.set_postfix_str("writing the report")
         meta["finished"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
         meta["wall_s"] = round(time.perf_counter() - t0, 1)
