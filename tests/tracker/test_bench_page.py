@@ -25,6 +25,9 @@ import pytest
 
 from tracker.bench import run_bench
 
+#: a scenario name that must be percent-encoded in a link
+SCEN = "pass #1"
+
 BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 
 
@@ -45,9 +48,9 @@ def report(passing_run, tmp_path_factory) -> Path:
     base = tmp_path_factory.mktemp("bench_page")
     runs = base / "runs"
     runs.mkdir()
-    shutil.copytree(passing_run, runs / "syn")
-    index = run_bench(["syn"], ["kalman2d", "klt"], runs, base / "written", scenario_dir=base, progress=False,
-                      command="tracker bench --scenarios syn --methods kalman2d klt")
+    shutil.copytree(passing_run, runs / SCEN)
+    index = run_bench([SCEN], ["kalman2d", "klt"], runs, base / "written", scenario_dir=base, progress=False,
+                      command="tracker bench --scenarios 'pass #1' --methods kalman2d klt")
     moved = base / "moved" / "report"
     shutil.copytree(index.parent, moved)
     return moved
@@ -69,16 +72,16 @@ class _Refs(HTMLParser):
 def test_every_link_is_relative_and_reaches_a_file_in_the_report(report):
     parser = _Refs()
     parser.feed((report / "index.html").read_text())
-    local = [r for r in parser.refs if not r.startswith(("#", "data:"))]
+    local = [unquote(r) for r in parser.refs if not r.startswith(("#", "data:"))]
     assert local, "the page links nothing"
-    for ref in local:
+    for ref in (r for r in parser.refs if not r.startswith(("#", "data:"))):
         parts = urlsplit(ref)
         assert not parts.scheme and not parts.netloc and not ref.startswith("/"), ref
         target = (report / unquote(parts.path)).resolve()
         assert target.is_relative_to(report.resolve()) and target.is_file(), ref
     # each method's metrics, and each overlay, is linked
     for m in ("kalman2d", "klt"):
-        for f in (f"tracks/syn/{m}/metrics.json", f"tracks/syn/{m}/metrics.md", f"overlays/syn__{m}.mp4"):
+        for f in (f"tracks/{SCEN}/{m}/metrics.json", f"tracks/{SCEN}/{m}/metrics.md", f"overlays/{SCEN}__{m}.mp4"):
             assert f in local
 
 
@@ -89,10 +92,10 @@ def test_no_temporary_path_in_the_report(report):
             text = path.read_text()
             assert ".partial-" not in text, path
     bench = json.loads((report / "bench.json").read_text())
-    assert [r["tracks"] for r in bench["results"]] == ["tracks/syn/kalman2d", "tracks/syn/klt"]
-    assert bench["results"][0]["files"]["metrics_json"] == "tracks/syn/kalman2d/metrics.json"
+    assert [r["tracks"] for r in bench["results"]] == [f"tracks/{SCEN}/kalman2d", f"tracks/{SCEN}/klt"]
+    assert bench["results"][0]["files"]["metrics_json"] == f"tracks/{SCEN}/kalman2d/metrics.json"
     meta = bench["metadata"]
-    assert meta["command"] == "tracker bench --scenarios syn --methods kalman2d klt"
+    assert meta["command"] == "tracker bench --scenarios 'pass #1' --methods kalman2d klt"
     assert meta["versions"]["traffic-synth"] and meta["versions"]["numpy"] and meta["machine"]["cores_logical"] >= 1
     assert meta["finished"] >= meta["started"] and meta["wall_s"] > 0
 
@@ -181,8 +184,8 @@ def test_the_page_in_a_headless_browser(browser, report, served, how, tmp_path):
 def test_progress_on_stderr_and_the_partial_page(passing_run, tmp_path, capsys):
     runs = tmp_path / "runs"
     runs.mkdir()
-    shutil.copytree(passing_run, runs / "syn")
-    run_bench(["syn"], ["kalman2d"], runs, tmp_path / "report", scenario_dir=tmp_path, overlays=False, progress=True)
+    shutil.copytree(passing_run, runs / SCEN)
+    run_bench([SCEN], ["kalman2d"], runs, tmp_path / "report", scenario_dir=tmp_path, overlays=False, progress=True)
     err = capsys.readouterr().err
     assert "tracker bench" in err and "1/1" in err and "partial report" in err and "index.html" in err
     assert not list(tmp_path.glob(".*partial*"))  # gone once finished

@@ -8,6 +8,7 @@ the page in its partial directory says how far it got and reloads itself.
 from __future__ import annotations
 
 import html
+from urllib.parse import quote
 from typing import Any, Mapping, Sequence
 
 from .report import TABLE_COLUMNS, table_rows
@@ -39,6 +40,11 @@ def _e(text: Any) -> str:
     return html.escape(str(text), quote=True)
 
 
+def _url(path: str) -> str:
+    """A report-relative path as an attribute value: percent-encoded (a scenario may be named ``a #1``)."""
+    return _e(quote(path))
+
+
 def result_files(scenario: str, method: str, overlays: bool) -> dict[str, str]:
     """The report-relative paths of one (scenario, method)'s files."""
     tracks = f"tracks/{scenario}/{method}"
@@ -55,7 +61,7 @@ _LINKS = (("metrics_json", "metrics.json"), ("metrics_md", "metrics.md"), ("trac
 
 
 def _links(files: Mapping[str, str], which: Sequence[str] = tuple(k for k, _ in _LINKS)) -> str:
-    return " · ".join(f"<a href='{_e(files[k])}'>{_e(label)}</a>" for k, label in _LINKS
+    return " · ".join(f"<a href='{_url(files[k])}'>{_e(label)}</a>" for k, label in _LINKS
                       if k in which and k in files)
 
 
@@ -174,14 +180,14 @@ def html_page(title: str, results: Sequence[dict[str, Any]], files: Sequence[Map
             continue
         plot = entries[0][1].get("plot")
         if plot:
-            parts.append(f"<img class='plot' src='{_e(plot)}' alt='per-frame errors on {_e(scen)}'>")
+            parts.append(f"<img class='plot' src='{_url(plot)}' alt='per-frame errors on {_e(scen)}'>")
         vids = [(r, f) for r, f in entries if f.get("overlay")]
         if vids:
             parts.append("<div class='videos'>")
             for r, f in vids:
                 parts.append("<figure><video controls muted loop playsinline preload='auto'>"
-                             f"<source src='{_e(f['overlay'])}' type='video/mp4'></video>"
-                             f"<figcaption>{_e(r['method'])} — <a href='{_e(f['overlay'])}'>video</a> · "
+                             f"<source src='{_url(f['overlay'])}' type='video/mp4'></video>"
+                             f"<figcaption>{_e(r['method'])} — <a href='{_url(f['overlay'])}'>video</a> · "
                              f"{_links(f)}</figcaption></figure>")
             parts.append("</div>")
     parts += ["<h2 id='run'>This run</h2>", _meta_list(meta, runs), "</body></html>"]
