@@ -119,8 +119,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     with interrupts.deferred():
         from .bench import run_bench
-
-    from .provenance import command_line
+        from .provenance import command_line
 
     report = run_bench(scenarios=args.scenarios, methods=args.methods, runs_dir=Path(args.runs),
                        out_dir=Path(args.output), scenario_dir=Path(args.scenario_dir), overlays=not args.no_overlays,
