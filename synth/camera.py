@@ -15,11 +15,48 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["Camera", "CameraError", "look_at_rotation", "intrinsics_from_fov"]
+__all__ = ["Camera", "CameraError", "look_at_rotation", "intrinsics_from_fov", "read_json_file"]
 
 
 class CameraError(ValueError):
     """A camera is malformed (singular K, bad R, missing field …)."""
+
+
+#: The largest image side a camera may have (pixels).
+MAX_IMAGE_SIDE_PX = 65536
+#: The largest JSON file :func:`read_json_file` reads (bytes); camera.json is about 1 kB.
+MAX_JSON_BYTES = 1 << 20
+
+
+def _reject_constant(name: str) -> float:
+    raise ValueError(f"{name} is not JSON (write a finite number)")
+
+
+def read_json_file(path: Path, what: str, error: type[Exception], max_bytes: int = MAX_JSON_BYTES) -> Any:
+    """The JSON value of a small file (camera.json, run.json), strictly: UTF-8, at
+    most ``max_bytes``, no NaN/Infinity, no nesting past Python's recursion limit.
+    Any failure raises ``error`` naming the file."""
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(max_bytes + 1)
+    except FileNotFoundError:
+        raise error(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise error(f"{path}: a directory (expected the {what} file)") from None
+    except OSError as exc:
+        raise error(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if len(raw) > max_bytes:
+        raise error(f"{path}: larger than {max_bytes} bytes (expected a small {what} file)")
+    try:
+        return json.loads(raw.decode("utf-8"), parse_constant=_reject_constant)
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: not UTF-8 text (undecodable byte at offset {exc.start})") from None
+    except json.JSONDecodeError as exc:
+        raise error(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+    except ValueError as exc:  # NaN / Infinity
+        raise error(f"{path}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise error(f"{path}: not valid JSON here (nested too deeply)") from None
 
 
 def _as_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
@@ -94,8 +131,10 @@ class Camera:
         dist = _as_array("dist", self.dist, (5,))
         for name in ("width", "height"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v <= 0:
-                raise CameraError(f"camera {name!r}: expected a positive whole number of pixels, found {v!r}")
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 0 < v <= MAX_IMAGE_SIDE_PX:
+                shown = v if not isinstance(v, (int, np.integer)) or abs(v) < 10 ** 30 else "a huge number"
+                raise CameraError(f"camera {name!r}: expected a whole number of pixels in [1, {MAX_IMAGE_SIDE_PX}], "
+                                  f"found {str(shown)[:60]!r}")
             object.__setattr__(self, name, int(v))
         if abs(K[2, 0]) > 1e-12 or abs(K[2, 1]) > 1e-12 or abs(K[2, 2] - 1.0) > 1e-12 or abs(K[1, 0]) > 1e-12:
             raise CameraError(f"camera 'K': expected an upper-triangular matrix with K[2] = [0, 0, 1], found {K.tolist()}")
@@ -194,7 +233,7 @@ class Camera:
         yd = (uv[..., 1] - K[1, 2]) / K[1, 1]
         xd = (uv[..., 0] - K[0, 2] - K[0, 1] * yd) / K[0, 0]
         xy_d = np.stack([xd, yd], axis=-1)
-        if not self.has_distortion:
+        if not self.has_distortion or xy_d.size == 0:  # no points: nothing to iterate (nanmax of none fails)
             return xy_d
         # Fixed-point / Newton iteration: find x with distort(x) = x_d.
         xy = xy_d.copy()
@@ -207,10 +246,18 @@ class Camera:
                 d = np.zeros(2)
                 d[j] = h
                 J[..., :, j] = (self.distort_normalized(xy + d) - self.distort_normalized(xy)) / h
-            step = np.linalg.solve(J, err[..., None])[..., 0]
+            try:
+                step = np.linalg.solve(J, err[..., None])[..., 0]
+            except np.linalg.LinAlgError:  # a singular J somewhere (a fold of the lens model): NaN there
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
+                    step = np.stack([J[..., 1, 1] * err[..., 0] - J[..., 0, 1] * err[..., 1],
+                                     J[..., 0, 0] * err[..., 1] - J[..., 1, 0] * err[..., 0]], axis=-1) / det[..., None]
+                    step = np.where(np.isfinite(step), step, np.nan)
             xy = xy - step
-            if np.nanmax(np.abs(step)) < 1e-12:
-                break
+            with np.errstate(invalid="ignore"):
+                if not np.any(np.abs(step) >= 1e-12):  # converged (or NaN) everywhere
+                    break
         return xy
 
     def pixel_rays_world(self, uv_px: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -275,10 +322,4 @@ class Camera:
     def load(cls, path: str | Path) -> "Camera":
         """Read camera.json (errors name the file and the field)."""
         path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise CameraError(f"{path}: file not found") from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise CameraError(f"{path}: not valid JSON ({exc})") from None
-        return cls.from_json_dict(data, source=str(path))
+        return cls.from_json_dict(read_json_file(path, "camera.json", CameraError), source=str(path))

@@ -10,14 +10,15 @@ print one message naming the file and the problem and exit with status 2.
 from __future__ import annotations
 
 import argparse
-import dataclasses
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from .camera import Camera, CameraError
-from .scenario import Scenario, ScenarioError, list_scenarios, load_scenario
+from .budget import budget_from_env, check_budget
+from .camera import CameraError
+from .scenario import Scenario, ScenarioError, list_scenarios, load_scenario, scenario_from_dict
 from .writers import OutputError
 
 __all__ = ["main", "apply_overrides"]
@@ -26,47 +27,60 @@ DEFAULT_SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def _parse_resolution(text: str) -> tuple[int, int]:
+    """``WIDTHxHEIGHT`` → (width, height); only the form is checked here, the
+    values like the file's ``resolution`` (by :func:`apply_overrides`)."""
     try:
         w, h = (int(x) for x in text.lower().split("x"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--resolution: expected WIDTHxHEIGHT such as 320x240, found {text!r}")
-    if w <= 0 or h <= 0 or w % 2 or h % 2:
-        raise argparse.ArgumentTypeError(f"--resolution: expected positive even sizes, found {text!r}")
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 320x240, found {text[:60]!r}")
     return w, h
+
+
+#: Scenario fields a flag overrides: errors in them name the flag.
+_FLAG_OF_FIELD = {"resolution[0]": "--resolution (width)", "resolution[1]": "--resolution (height)",
+                  "resolution": "--resolution", "duration_s": "--duration"}
 
 
 def apply_overrides(scenario: Scenario, resolution: tuple[int, int] | None = None,
                     duration_s: float | None = None) -> Scenario:
     """A scenario at another resolution (K scaled with the image, pixel centres
-    kept: c' = (c + ½)·s − ½) and/or cut to a shorter duration."""
-    changes: dict = {}
-    resolved = dict(scenario.resolved)
-    if resolution is not None and resolution != (scenario.width, scenario.height):
-        w, h = resolution
-        sx, sy = w / scenario.width, h / scenario.height
-        K = np.array(scenario.camera.K, dtype=np.float64)
-        K[0, 0] *= sx
-        K[0, 1] *= sx
-        K[1, 1] *= sy
-        K[0, 2] = (K[0, 2] + 0.5) * sx - 0.5
-        K[1, 2] = (K[1, 2] + 0.5) * sy - 0.5
-        cam = scenario.camera
-        changes["camera"] = Camera(K=K, R=cam.R, t=cam.t, width=w, height=h, dist=cam.dist)
-        changes["width"], changes["height"] = w, h
-        resolved["resolution"] = [w, h]
-        cam_spec = dict(resolved.get("camera", {}))
-        for key in ("hfov_deg", "fx", "fy", "cx", "cy"):
-            cam_spec.pop(key, None)
-        cam_spec["K"] = K.tolist()
-        resolved["camera"] = cam_spec
-    if duration_s is not None:
-        if not duration_s > 0:
-            raise ScenarioError(scenario.source, "--duration", "a positive number of seconds", duration_s)
-        changes["duration_s"] = min(duration_s, scenario.duration_s)
-        resolved["duration_s"] = changes["duration_s"]
-    if not changes:
+    kept: c' = (c + ½)·s − ½) and/or cut to a shorter duration.
+
+    The new values are checked exactly like the file's keys — the resolved
+    scenario is validated again with them — and an error names the flag
+    (``--resolution``, ``--duration``) with what the key allows.
+    """
+    if resolution is None and duration_s is None:
         return scenario
-    return dataclasses.replace(scenario, resolved=resolved, **changes)
+    resolved = dict(scenario.resolved)
+    if resolution is not None and tuple(resolution) != (scenario.width, scenario.height):
+        w, h = resolution
+        resolved["resolution"] = [w, h]
+        sane = all(isinstance(v, int) and not isinstance(v, bool) and 0 < v <= 10 ** 6 for v in (w, h))
+        if sane:  # (otherwise the resolution check below refuses it before the camera is read)
+            sx, sy = w / scenario.width, h / scenario.height
+            K = np.array(scenario.camera.K, dtype=np.float64)
+            K[0, 0] *= sx
+            K[0, 1] *= sx
+            K[1, 1] *= sy
+            K[0, 2] = (K[0, 2] + 0.5) * sx - 0.5
+            K[1, 2] = (K[1, 2] + 0.5) * sy - 0.5
+            cam_spec = dict(resolved.get("camera", {}))
+            for key in ("hfov_deg", "fx", "fy", "cx", "cy"):
+                cam_spec.pop(key, None)
+            cam_spec["K"] = K.tolist()
+            resolved["camera"] = cam_spec
+    if duration_s is not None:
+        finite = isinstance(duration_s, (int, float)) and not isinstance(duration_s, bool) and math.isfinite(duration_s)
+        # render only the first S seconds: a longer S is the whole scenario
+        resolved["duration_s"] = min(duration_s, scenario.duration_s) if finite else duration_s
+    try:
+        return scenario_from_dict(resolved, source=scenario.source)
+    except ScenarioError as exc:
+        flag = _FLAG_OF_FIELD.get(exc.field_path)
+        if flag is None:
+            raise
+        raise ScenarioError(exc.source, flag, exc.expected, exc.found) from None
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -80,6 +94,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario, seed=args.seed)
     scenario = apply_overrides(scenario, args.resolution, args.duration)
+    budget = budget_from_env(memory_gib=args.max_memory_gib, disk_gib=args.max_disk_gib, time_h=args.max_time_h)
+    check_budget(scenario, budget, frames_png=args.frames, preview=args.preview)  # before anything is built
     out = render_scenario(scenario, args.output, RenderOptions(
         frames_png=args.frames, preview=args.preview, platform=args.platform, progress=not args.quiet))
     print(f"wrote {out} ({scenario.n_frames} frames, {scenario.width}×{scenario.height})")
@@ -103,6 +119,11 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--resolution", type=_parse_resolution, default=None, help="override WIDTHxHEIGHT (K scales)")
     pr.add_argument("--duration", type=float, default=None, help="render only the first S seconds")
     pr.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    for flag, var, default, what in (("--max-memory-gib", "SYNTH_MAX_MEMORY_GIB", 4, "peak memory (GiB)"),
+                                     ("--max-disk-gib", "SYNTH_MAX_DISK_GIB", 20, "disk written (GiB)"),
+                                     ("--max-time-h", "SYNTH_MAX_TIME_H", 2, "rendering time (hours)")):
+        pr.add_argument(flag, type=float, default=None, metavar="N",
+                        help=f"budget: refuse a render estimated past N {what} (default {default}, or ${var})")
     pr.set_defaults(func=_cmd_render)
     return p
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,25 +20,73 @@ import yaml
 from .camera import Camera, CameraError, intrinsics_from_fov
 from .motion import MotionError, PathMotion
 from .plates import PLATE_STYLES, random_plate_text
+from .safe_yaml import DEFAULT_YAML_LIMITS, YamlLimitError, YamlLimits, load_bounded
 from .vehicle import SHAPE_PARAMETERS, VEHICLE_TYPES, ShapeError, VehicleShape, preset, sample_shape
 
 __all__ = [
     "ScenarioError", "Scenario", "Road", "Occluder", "Lighting", "VehicleSpec", "Trajectory",
     "Waypoint", "OCCLUDER_KINDS", "ROAD_KINDS", "DIRECTIONS", "ROUTE_KINDS", "COLOR_PALETTE",
-    "load_scenario", "scenario_from_dict", "list_scenarios", "lane_point",
+    "load_scenario", "scenario_from_dict", "list_scenarios", "lane_point", "SCHEMA_LIMITS",
 ]
 
 ROAD_KINDS = ("straight", "intersection")
 OCCLUDER_KINDS = ("sign", "pole", "tree", "wall", "building", "parked_truck")
 
 
+#: Longest ``found`` value and field path shown in a message (characters).
+_MAX_SHOWN = 60
+
+
+def _short_repr(value: Any, limit: int = _MAX_SHOWN, _depth: int = 0) -> str:
+    """``repr(value)`` cut to about ``limit`` characters, built piece by piece: a
+    value's size (a huge string, a list repeated by YAML aliases) never matters."""
+    if isinstance(value, str):
+        text = repr(value[:limit])
+        return text if len(value) <= limit else text[:-1] + "..." + text[-1]
+    if isinstance(value, bool) or value is None:
+        return repr(value)
+    if isinstance(value, int):
+        if value.bit_length() > 3 * limit:  # str() of a huge int is slow (and refused past 4300 digits)
+            return f"<a whole number of about {int(value.bit_length() * 0.30103) + 1} digits>"
+        text = repr(value)
+        return text if len(text) <= limit else text[:limit - 3] + "..."
+    if isinstance(value, (list, tuple, dict)):
+        if _depth >= 4:
+            return "[...]" if not isinstance(value, dict) else "{...}"
+        items = value.items() if isinstance(value, dict) else value
+        opener, closer = ("{", "}") if isinstance(value, dict) else (("[", "]") if isinstance(value, list) else ("(", ")"))
+        parts, used = [], 1
+        for item in items:
+            if used > limit:
+                parts.append("...")
+                break
+            if isinstance(value, dict):
+                k, v = item
+                piece = f"{_short_repr(k, limit, _depth + 1)}: {_short_repr(v, limit, _depth + 1)}"
+            else:
+                piece = _short_repr(item, limit, _depth + 1)
+            parts.append(piece)
+            used += len(piece) + 2
+        text = opener + ", ".join(parts) + closer
+        return text if len(text) <= limit + 5 else text[:limit] + "..." + closer
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _cut(text: str, limit: int) -> str:
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 class ScenarioError(ValueError):
     """A scenario file is malformed.  ``str(err)`` is the whole user-facing message:
-    ``<file>: <field.path>: expected <what>, found <what>``."""
+    ``<file>: <field.path>: expected <what>, found <what>``.  A long field path or
+    value is shortened before it is formatted (the message stays a line or two)."""
 
     def __init__(self, source: str, field_path: str, expected: str, found: Any):
         self.source, self.field_path, self.expected, self.found = source, field_path, expected, found
-        super().__init__(f"{source}: {field_path}: expected {expected}, found {found!r}")
+        shown = _cut(str(found), 16 * _MAX_SHOWN) if isinstance(found, _Text) else _short_repr(found)
+        super().__init__(f"{_cut(str(source), 4 * _MAX_SHOWN)}: {_cut(field_path, 4 * _MAX_SHOWN)}: "
+                         f"expected {_cut(expected, 8 * _MAX_SHOWN)}, found {shown}")
 
 
 @dataclass(frozen=True)
@@ -200,9 +249,26 @@ _PAINT_WEIGHTS: dict[str, float] = {
 # Independent random streams of one vehicle: default_rng([seed, vehicle_index, stream]).
 _STREAM_SHAPE, _STREAM_COLOR, _STREAM_STYLE, _STREAM_PLATE = 0, 1, 2, 3
 
-_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-_PLATE_RE = re.compile(r"^[A-Z0-9](?:[A-Z0-9 -]{0,10}[A-Z0-9])?$")
+# Matched whole (re.fullmatch: a trailing newline is not allowed, as ``$`` would).
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+_PLATE_RE = re.compile(r"[A-Z0-9](?:[A-Z0-9 -]{0,10}[A-Z0-9])?")
 _MAX_COORD_M = 10_000.0
+
+
+@dataclass(frozen=True)
+class _SchemaLimits:
+    """Sizes the schema allows (docs/scenarios.md, docs/reliability.md "Budgets")."""
+
+    max_vehicles: int = 1000
+    max_occluders: int = 1000
+    max_waypoints: int = 1000  # per trajectory
+    max_path_m: float = 20_000.0  # per trajectory: the sum of the distances between its waypoints
+    max_description_chars: int = 1000
+    max_vehicle_id: int = 65535  # masks are 16-bit PNGs of the ids
+    max_distortion_margin: float = 2.0  # render margin, in image sizes, that lens distortion may need
+
+
+SCHEMA_LIMITS = _SchemaLimits()
 
 # Occluder size keys each kind takes, with their defaults (metres).
 _OCCLUDER_SIZES: dict[str, dict[str, float]] = {
@@ -242,12 +308,10 @@ def _found(value: Any) -> _Text:
     """Describe a wrong value: its short repr and its YAML type."""
     kinds = {str: "a string", bool: "a boolean", int: "an integer", float: "a number", list: "a list",
              dict: "a mapping", type(None): "null"}
-    text = repr(value)
-    if len(text) > 60:
-        text = text[:57] + "..."
+    text = _short_repr(value)
     kind = kinds.get(type(value), type(value).__name__)
     hint = ""
-    if isinstance(value, str):
+    if isinstance(value, str) and len(value) <= 100:
         try:
             float(value)
             hint = "; write numbers unquoted, and exponents with a dot (1.0e3, not 1e3)"
@@ -281,7 +345,7 @@ class _Reader:
             if not isinstance(key, str):
                 self.fail(path, f"string keys (one of {', '.join(known)})", _found(key))
             if key not in known:
-                close = difflib.get_close_matches(key, known, n=1)
+                close = difflib.get_close_matches(key, known, n=1) if len(key) < 100 else []
                 hint = f"did you mean {close[0]!r}? " if close else ""
                 self.fail(_join(path, key), f"a known key ({hint}known: {', '.join(known)})",
                           _Text(f"unknown key {key!r}"))
@@ -295,7 +359,10 @@ class _Reader:
         expected = "a number" + _range_text(lo, hi, lo_open, hi_open)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(path, expected, _found(value))
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:  # an int past float's range
+            v = math.copysign(math.inf, value)
         if not math.isfinite(v):
             self.fail(path, "a finite number" + _range_text(lo, hi, lo_open, hi_open), value)
         if lo is not None and (v < lo or (lo_open and v == lo)) or hi is not None and (v > hi or (hi_open and v == hi)):
@@ -315,14 +382,25 @@ class _Reader:
             self.fail(path, "true or false", _found(value))
         return value
 
-    def string(self, value: Any, path: str, pattern: re.Pattern | None = None, what: str = "a string") -> str:
-        if not isinstance(value, str) or (pattern is not None and not pattern.match(value)):
+    def string(self, value: Any, path: str, pattern: re.Pattern | None = None, what: str = "a string",
+               max_chars: int | None = None) -> str:
+        if not isinstance(value, str) or (pattern is not None and not pattern.fullmatch(value)):
             self.fail(path, what, _found(value))
+        if max_chars is not None and len(value) > max_chars:
+            self.fail(path, f"{what} of at most {max_chars} characters", _Text(f"{len(value)} characters"))
+        return value
+
+    def items(self, value: Any, path: str, what: str, max_items: int, min_items: int = 0) -> list:
+        """A list of ``min_items`` to ``max_items`` entries."""
+        if not isinstance(value, list) or len(value) < min_items:
+            self.fail(path, what, _found(value))
+        if len(value) > max_items:
+            self.fail(path, f"{what} of at most {max_items} entries", _Text(f"{len(value)} entries"))
         return value
 
     def choice(self, value: Any, path: str, choices: tuple[str, ...] | list[str]) -> str:
         if not isinstance(value, str) or value not in choices:
-            close = difflib.get_close_matches(value, choices, n=1) if isinstance(value, str) else []
+            close = difflib.get_close_matches(value, choices, n=1) if isinstance(value, str) and len(value) < 100 else []
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             self.fail(path, f"one of {', '.join(choices)}{hint}", _found(value) if not isinstance(value, str) else value)
         return value
@@ -335,7 +413,7 @@ class _Reader:
     def rgb(self, value: Any, path: str) -> tuple[float, float, float]:
         if isinstance(value, str):
             if value not in COLOR_PALETTE:
-                close = difflib.get_close_matches(value, list(COLOR_PALETTE), n=1)
+                close = difflib.get_close_matches(value, list(COLOR_PALETTE), n=1) if len(value) < 100 else []
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
                 self.fail(path, f"[r, g, b] in 0..1 or a colour name: {', '.join(COLOR_PALETTE)}{hint}", value)
             return COLOR_PALETTE[value]
@@ -452,6 +530,7 @@ def _turn_waypoints(road, came_from, turn, lane, to_lane, radius_m, turn_speed, 
 # -- the parser -----------------------------------------------------------------
 _TOP_REQUIRED = ("name", "duration_s", "camera", "vehicles")
 _TOP_OPTIONAL = ("description", "seed", "fps", "resolution", "road", "lighting", "occluders")
+_MAX_SEED = 2 ** 63 - 1
 
 
 def scenario_from_dict(data: Any, source: str = "<memory>", seed: int | None = None) -> Scenario:
@@ -477,14 +556,14 @@ def scenario_from_dict(data: Any, source: str = "<memory>", seed: int | None = N
     if data is None:
         r.fail("", "a mapping of scenario fields (name, duration_s, camera, vehicles, ...)", _Text("an empty document"))
     top = r.mapping(data, "", _TOP_REQUIRED, _TOP_OPTIONAL)
-    name = r.string(top["name"], "name", _NAME_RE, "a name of letters, digits, '_', '-', '.'")
-    description = r.string(top.get("description", ""), "description")
-    if seed is not None:
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            r.fail("seed (argument)", "a whole number ≥ 0", _found(seed))
-        seed = int(seed)
+    name = r.string(top["name"], "name", _NAME_RE, "a name of 1–64 letters, digits, '_', '-', '.' (starting "
+                    "with a letter or digit)")
+    description = r.string(top.get("description", ""), "description",
+                           max_chars=SCHEMA_LIMITS.max_description_chars)
+    if seed is not None:  # the caller's override (synth render --seed) is checked like the file's key
+        seed = r.integer(int(seed) if isinstance(seed, np.integer) else seed, "--seed", lo=0, hi=_MAX_SEED)
     else:
-        seed = r.integer(top.get("seed", 0), "seed", lo=0, hi=2 ** 63 - 1)
+        seed = r.integer(top.get("seed", 0), "seed", lo=0, hi=_MAX_SEED)
     fps = r.number(top.get("fps", 30), "fps", lo=0.0, hi=240.0, lo_open=True)
     duration_s = r.number(top["duration_s"], "duration_s", lo=0.0, hi=3600.0, lo_open=True)
     if round(duration_s * fps) < 1:
@@ -501,13 +580,9 @@ def scenario_from_dict(data: Any, source: str = "<memory>", seed: int | None = N
     road, road_out = _parse_road(r, top.get("road", {}), "road")
     camera, camera_out = _parse_camera(r, top["camera"], "camera", width, height)
     lighting, lighting_out = _parse_lighting(r, top.get("lighting", {}), "lighting")
-    occ_in = top.get("occluders", [])
-    if not isinstance(occ_in, list):
-        r.fail("occluders", "a list of occluders", _found(occ_in))
+    occ_in = r.items(top.get("occluders", []), "occluders", "a list of occluders", SCHEMA_LIMITS.max_occluders)
     occ_parsed = [_parse_occluder(r, o, _join("occluders", i)) for i, o in enumerate(occ_in)]
-    veh_in = top["vehicles"]
-    if not isinstance(veh_in, list):
-        r.fail("vehicles", "a list of vehicles", _found(veh_in))
+    veh_in = r.items(top["vehicles"], "vehicles", "a list of vehicles", SCHEMA_LIMITS.max_vehicles)
     vehicles, vehicles_out = _parse_vehicles(r, veh_in, seed, road)
 
     resolved = _plain({
@@ -596,9 +671,47 @@ def _parse_camera(r: _Reader, data: Any, path: str, width: int, height: int) -> 
         text = str(exc)
         sub = "K" if "'K'" in text else ("dist" if "'dist'" in text else "")
         r.fail(_join(path, sub) if sub else path, f"a valid camera ({text})", _Text("the values above"))
+    if camera.has_distortion:
+        _check_distortion(r, camera, _join(path, "dist"), dist)
     out = {"position": position, "look_at": look_at, "up": up, "K": [[float(v) for v in row] for row in K],
            "dist": dist}
     return camera, out
+
+
+def _check_distortion(r: _Reader, camera: Camera, path: str, dist: list[float]) -> None:
+    """The renderer draws a pinhole image on a canvas enlarged by the margin the
+    distortion needs (synth.lens) and resamples it: the distortion must be
+    invertible over the image and the margin at most ``max_distortion_margin``
+    image sizes.  Checked on the image's border and a 65 × 65 grid inside (the
+    whole image is checked again when rendering)."""
+    W, H = camera.width, camera.height
+    u = np.linspace(0.0, W - 1.0, min(W, 257))
+    v = np.linspace(0.0, H - 1.0, min(H, 257))
+    border = np.concatenate([np.stack([u, np.zeros_like(u)], -1), np.stack([u, np.full_like(u, H - 1.0)], -1),
+                             np.stack([np.zeros_like(v), v], -1), np.stack([np.full_like(v, W - 1.0), v], -1)])
+    gu, gv = np.meshgrid(np.linspace(0.0, W - 1.0, 65), np.linspace(0.0, H - 1.0, 65))
+    uv = np.concatenate([border, np.stack([gu.ravel(), gv.ravel()], -1)])
+    with np.errstate(all="ignore"):
+        xy = camera.undistort_pixels(uv)
+        K = camera.K
+        # pinhole pixels the output pixels look at: u_r = fx x + s y + cx, v_r = fy y + cy
+        ur = K[0, 0] * xy[:, 0] + K[0, 1] * xy[:, 1] + K[0, 2]
+        vr = K[1, 1] * xy[:, 1] + K[1, 2]
+        # and back: distort(undistort(uv)) must give uv again
+        back = camera.distort_normalized(xy)
+        ub = K[0, 0] * back[:, 0] + K[0, 1] * back[:, 1] + K[0, 2]
+        vb = K[1, 1] * back[:, 1] + K[1, 2]
+    expected = (f"a lens distortion the renderer can invert over the image, with a render margin of at most "
+                f"{SCHEMA_LIMITS.max_distortion_margin:g}× the image size")
+    if not (np.all(np.isfinite(ur)) and np.all(np.isfinite(vr))
+            and np.all(np.abs(ub - uv[:, 0]) < 0.01) and np.all(np.abs(vb - uv[:, 1]) < 0.01)):
+        r.fail(path, expected, _Text(f"{_short_repr(dist)}: not invertible at some pixels"))
+    mx = max(0.0, -float(ur.min()), float(ur.max()) - (W - 1))
+    my = max(0.0, -float(vr.min()), float(vr.max()) - (H - 1))
+    lim = SCHEMA_LIMITS.max_distortion_margin
+    if mx > lim * W - 2 or my > lim * H - 2:
+        r.fail(path, expected, _Text(f"{_short_repr(dist)}: it needs a margin of {mx:.0f}×{my:.0f} px around "
+                                     f"{W}×{H}"))
 
 
 def _parse_lighting(r: _Reader, data: Any, path: str) -> tuple[Lighting, dict]:
@@ -661,7 +774,7 @@ def _parse_vehicles(r: _Reader, items: list, seed: int, road: Road) -> tuple[lis
         m = r.mapping(item, path, ("type", "trajectory"),
                       ("id", "shape", "random_shape", "color", "plate", "plate_style"))
         vtype = r.choice(m["type"], _join(path, "type"), VEHICLE_TYPES)
-        vid = r.integer(m["id"], _join(path, "id"), lo=1, hi=10 ** 6) if "id" in m else i + 1
+        vid = r.integer(m["id"], _join(path, "id"), lo=1, hi=SCHEMA_LIMITS.max_vehicle_id) if "id" in m else i + 1
         if vid in ids:
             r.fail(_join(path, "id"), f"an id unique in the scenario (vehicles[{ids[vid]}] has id {vid})", vid)
         ids[vid] = i
@@ -748,9 +861,8 @@ def _parse_trajectory(r: _Reader, data: Any, path: str, road: Road) -> tuple[Tra
         points = _parse_route(r, m, path, road, speed)
         wp_path = _join(path, "route")
     else:
-        items = m["waypoints"]
-        if not isinstance(items, list) or len(items) < 2:
-            r.fail(_join(path, "waypoints"), "a list of at least 2 waypoints", _found(items))
+        items = r.items(m["waypoints"], _join(path, "waypoints"), "a list of at least 2 waypoints",
+                        SCHEMA_LIMITS.max_waypoints, min_items=2)
         points = [_parse_waypoint(r, w, _join(_join(path, "waypoints"), k), road) for k, w in enumerate(items)]
         wp_path = _join(path, "waypoints")
     for k in range(1, len(points)):
@@ -758,6 +870,12 @@ def _parse_trajectory(r: _Reader, data: Any, path: str, road: Road) -> tuple[Tra
         if gap < 0.05:
             r.fail(_join(wp_path, k), "a point at least 0.05 m from the previous waypoint",
                    [points[k][0], points[k][1]])
+    # The path is sampled every 5 cm (synth.motion): its length bounds the samples, and so the memory.
+    length_m = sum(math.hypot(points[k][0] - points[k - 1][0], points[k][1] - points[k - 1][1])
+                   for k in range(1, len(points)))
+    if length_m > SCHEMA_LIMITS.max_path_m:
+        r.fail(wp_path, f"a path of at most {SCHEMA_LIMITS.max_path_m:g} m (the sum of the distances between the "
+               "waypoints)", _Text(f"{length_m:.6g} m"))
     waypoints = tuple(Waypoint(x_m=x, y_m=y, speed_mps=v, stop_s=s) for x, y, v, s in points)
     try:  # the motion must build; the checks above make this a safety net
         PathMotion(np.array([p[:2] for p in points]), speed_mps=speed, start_s=start, accel_mps2=accel,
@@ -856,41 +974,36 @@ def _parse_route(r: _Reader, m: dict, path: str, road: Road, cruise: float) -> l
 
 
 # -- files ------------------------------------------------------------------------
-class _StrictLoader(yaml.SafeLoader):
-    """PyYAML's safe loader (plain data only: no python/* tags) that also
-    rejects a key given twice in one mapping (PyYAML keeps the last silently)."""
+def _read_yaml(path: Path, limits: YamlLimits = DEFAULT_YAML_LIMITS) -> Any:
+    """The document of a scenario file, read within ``limits`` (synth.safe_yaml):
+    size first, then nodes, aliases, depth and scalars while composing."""
+    import stat
 
-
-def _construct_strict_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    seen: set = set()
-    for key_node, _ in node.value:
-        if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
-            continue
-        key = (key_node.tag, key_node.value)
-        if key in seen:
-            raise yaml.constructor.ConstructorError("while reading a mapping", node.start_mark,
-                                                    f"the key {key_node.value!r} given twice", key_node.start_mark)
-        seen.add(key)
-    return loader.construct_mapping(node, deep=deep)
-
-
-_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_strict_mapping)
-
-
-def _read_yaml(path: Path) -> Any:
     source = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fh.fileno()).st_mode):
+                raise ScenarioError(source, "<file>", "a regular scenario file", _Text("a device, pipe or socket"))
+            raw = fh.read(limits.max_bytes + 1)
     except FileNotFoundError:
         raise ScenarioError(source, "<file>", "an existing scenario file", _Text("no such file")) from None
     except IsADirectoryError:
         raise ScenarioError(source, "<file>", "a scenario file", _Text("a directory")) from None
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(source, "<file>", "UTF-8 text", _Text(f"undecodable byte at offset {exc.start}")) from None
     except OSError as exc:
         raise ScenarioError(source, "<file>", "a readable file", _Text(exc.strerror or str(exc))) from None
+    if len(raw) > limits.max_bytes:
+        raise ScenarioError(source, "<file>", f"a scenario file of at most {limits.max_bytes} bytes",
+                            _Text(f"{os.path.getsize(path)} bytes"))
     try:
-        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(source, "<file>", "UTF-8 text", _Text(f"undecodable byte at offset {exc.start}")) from None
+    try:
+        return load_bounded(text, limits)
+    except YamlLimitError as exc:
+        mark = exc.problem_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "<yaml>"
+        raise ScenarioError(source, where, exc.expected, _Text(exc.found)) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "<yaml>"

@@ -9,6 +9,7 @@ into place only when complete (:func:`atomic_output_dir`).
 from __future__ import annotations
 
 import contextlib
+import itertools
 import json
 import os
 import shutil
@@ -20,7 +21,7 @@ from typing import Any, Iterator, Sequence as SequenceT
 import cv2
 import numpy as np
 
-from synth.camera import Camera, CameraError
+from synth.camera import Camera, CameraError, read_json_file
 
 from .track import Track, TrackFormatError
 
@@ -111,16 +112,21 @@ class Sequence:
             cap.release()
 
 
+#: The highest frame rate camera.json may give (frames per second).
+MAX_FPS = 1000.0
+
+
 def _load_camera(path: Path) -> tuple[Camera, float | None]:
+    data = read_json_file(path, CAMERA_NAME, InputError)  # one strict read: size, UTF-8, no NaN, depth
     try:
-        camera = Camera.load(path)
+        camera = Camera.from_json_dict(data, source=str(path))
     except CameraError as exc:
         msg = str(exc)
         raise InputError(msg if str(path) in msg else f"{path}: {msg}") from None
-    fps = json.loads(path.read_text()).get("fps")
+    fps = data.get("fps")
     if fps is not None:
-        if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not fps > 0:
-            raise InputError(f"{path}: 'fps': expected a positive number, found {fps!r}")
+        if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not 0 < fps <= MAX_FPS:
+            raise InputError(f"{path}: 'fps': expected a number in (0, {MAX_FPS:g}], found {str(fps)[:60]}")
         fps = float(fps)
     return camera, fps
 
@@ -172,6 +178,15 @@ def write_tracks(out_dir: Path, frames: SequenceT[TrackFrame], run_info: dict[st
     (out_dir / RUN_JSON).write_text(json.dumps(run_info, indent=2) + "\n")
 
 
+#: The longest line a JSONL frame file may have (bytes): a frame of a thousand
+#: vehicles with every ground-truth field is about 3 MB.
+MAX_LINE_BYTES = 64 << 20
+
+
+def _reject_constant(name: str) -> float:
+    raise ValueError(f"{name} is not JSON (write a finite number, or null)")
+
+
 def iter_frame_objects(path: Path, list_key: str, error: type[Exception], missing_hint: str = ""):
     """The per-frame objects of a JSONL file of frames (ground truth, tracks).
 
@@ -183,20 +198,37 @@ def iter_frame_objects(path: Path, list_key: str, error: type[Exception], missin
     if not path.is_file():
         raise error(f"{path}: file not found{missing_hint}")
     expected = 0
-    with open(path) as fh:
-        for lineno, line in enumerate(fh, 1):
+    try:
+        fh = open(path, "rb")
+    except OSError as exc:
+        raise error(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    with fh:
+        for lineno in itertools.count(1):
+            raw = fh.readline(MAX_LINE_BYTES + 1)
+            if not raw:
+                break
+            where = f"{path}:{lineno}"
+            if len(raw) > MAX_LINE_BYTES:
+                raise error(f"{where}: a line longer than {MAX_LINE_BYTES} bytes (expected one frame per line)")
+            try:
+                line = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise error(f"{where}: not UTF-8 text (undecodable byte at column {exc.start + 1})") from None
             if not line.strip():
                 continue
-            where = f"{path}:{lineno}"
             try:
-                obj = json.loads(line)
+                obj = json.loads(line, parse_constant=_reject_constant)
             except json.JSONDecodeError as exc:
                 raise error(f"{where}: not valid JSON ({exc.msg})") from None
+            except ValueError as exc:  # NaN / Infinity, or an integer of thousands of digits
+                raise error(f"{where}: not valid JSON ({exc})") from None
+            except RecursionError:
+                raise error(f"{where}: not valid JSON here (nested too deeply)") from None
             if not isinstance(obj, dict) or "frame" not in obj or list_key not in obj:
                 raise error(f"{where}: expected an object with 'frame' and '{list_key}'")
             k = obj["frame"]
             if isinstance(k, bool) or not isinstance(k, int) or k != expected:
-                raise error(f"{where}: 'frame': expected {expected} (frames consecutive from 0), found {k!r}")
+                raise error(f"{where}: 'frame': expected {expected} (frames consecutive from 0), found {str(k)[:60]}")
             if not isinstance(obj[list_key], list):
                 raise error(f"{where}: '{list_key}': expected a list")
             expected += 1

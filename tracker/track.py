@@ -25,13 +25,35 @@ class TrackFormatError(ValueError):
     """A track (or its JSON form) is malformed; the message names the field."""
 
 
+#: The largest track id (ids are written as int64).
+MAX_TRACK_ID = 2 ** 63 - 1
+
+
+def _shown(value: Any, limit: int = 60) -> str:
+    """A value for a message, cut to ``limit`` characters (never the whole of a huge one)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
+        return "a whole number of more than 60 digits"
+    if isinstance(value, (list, tuple, dict, str)) and len(value) > limit:
+        value = value[:limit] if not isinstance(value, dict) else dict(list(value.items())[:8])
+        text = repr(value)
+        return (text[:limit] + " ...") if len(text) > limit else text + " ..."
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + " ..."
+
+
 def _finite_tuple(name: str, value: Any, n: int) -> tuple[float, ...]:
     try:
-        out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise TrackFormatError(f"track {name!r}: expected {n} numbers, found {value!r}") from None
-    if len(out) != n or not all(math.isfinite(v) for v in out):
-        raise TrackFormatError(f"track {name!r}: expected {n} finite numbers, found {value!r}")
+        items = None if isinstance(value, (str, bytes, dict)) else list(value)
+    except TypeError:
+        items = None
+    if items is None or len(items) != n or any(isinstance(v, (bool, str, bytes)) for v in items):
+        raise TrackFormatError(f"track {name!r}: expected {n} numbers, found {_shown(value)}")
+    try:
+        out = tuple(float(v) for v in items)
+    except (TypeError, ValueError, OverflowError):
+        raise TrackFormatError(f"track {name!r}: expected {n} numbers, found {_shown(value)}") from None
+    if not all(math.isfinite(v) for v in out):
+        raise TrackFormatError(f"track {name!r}: expected {n} finite numbers, found {_shown(value)}")
     return out
 
 
@@ -64,27 +86,35 @@ class Track:
     occlusion: str | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.id, bool) or not isinstance(self.id, (int, np.integer)) or self.id < 1:
-            raise TrackFormatError(f"track 'id': expected a whole number ≥ 1, found {self.id!r}")
+        if isinstance(self.id, bool) or not isinstance(self.id, (int, np.integer)) or not 1 <= self.id <= MAX_TRACK_ID:
+            raise TrackFormatError(f"track 'id': expected a whole number in [1, 2^63 − 1], found {_shown(self.id)}")
         object.__setattr__(self, "id", int(self.id))
         bbox = _finite_tuple("bbox", self.bbox, 4)
         if not (bbox[2] > bbox[0] and bbox[3] > bbox[1]):
             raise TrackFormatError(f"track {self.id} 'bbox': expected x2 > x1 and y2 > y1, found {list(bbox)}")
         object.__setattr__(self, "bbox", bbox)
-        object.__setattr__(self, "score", float(self.score))
+        score = self.score
+        if isinstance(score, bool) or not isinstance(score, (int, float, np.integer, np.floating)) \
+                or not 0.0 <= float(score) <= 1.0:
+            raise TrackFormatError(f"track {self.id} 'score': expected a number in [0, 1], found {_shown(score)}")
+        object.__setattr__(self, "score", float(score))
         for name in ("ground_xy_m", "velocity_mps"):
             v = getattr(self, name)
             if v is not None:
                 object.__setattr__(self, name, _finite_tuple(name, v, 2))
         if self.vertices_world is not None:
-            V = np.asarray(self.vertices_world, dtype=np.float64)
+            try:
+                V = np.asarray(self.vertices_world, dtype=np.float64)
+            except (TypeError, ValueError, OverflowError):
+                raise TrackFormatError(f"track {self.id} 'vertices_world': expected (16, 3) finite metres, found "
+                                       f"{_shown(self.vertices_world)}") from None
             if V.shape != (16, 3) or not np.all(np.isfinite(V)):
                 raise TrackFormatError(f"track {self.id} 'vertices_world': expected (16, 3) finite metres, found shape {V.shape}")
             V.setflags(write=False)
             object.__setattr__(self, "vertices_world", V)
-        if self.occlusion is not None and self.occlusion not in OCCLUSION_STATES:
+        if self.occlusion is not None and not (isinstance(self.occlusion, str) and self.occlusion in OCCLUSION_STATES):
             raise TrackFormatError(f"track {self.id} 'occlusion': expected one of {', '.join(OCCLUSION_STATES)}, "
-                                   f"found {self.occlusion!r}")
+                                   f"found {_shown(self.occlusion)}")
 
     # -- JSON -----------------------------------------------------------------
     def to_json_dict(self) -> dict[str, Any]:
@@ -122,10 +152,10 @@ class Track:
                 if unknown:
                     raise TrackFormatError(f"track 'shape': unknown parameter(s) {sorted(unknown)}")
                 shape = VehicleShape.from_dict(data["shape"])
-        except (KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError, OverflowError) as exc:
             if isinstance(exc, TrackFormatError):
                 raise
-            raise TrackFormatError(f"track {data.get('id')!r} 'pose'/'shape': {exc}") from None
+            raise TrackFormatError(f"track {_shown(data.get('id'))} 'pose'/'shape': {str(exc)[:200]}") from None
         return cls(id=data["id"], bbox=data["bbox"], score=data.get("score", 1.0),
                    ground_xy_m=data.get("ground_xy_m"), velocity_mps=data.get("velocity_mps"),
                    pose=pose, shape=shape, vertices_world=data.get("vertices_world"),

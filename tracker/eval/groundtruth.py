@@ -18,6 +18,8 @@ from ..track import OCCLUSION_STATES
 __all__ = ["EvalError", "GTFrame", "GroundTruth", "read_ground_truth", "GT_NAME"]
 
 GT_NAME = "ground_truth.jsonl"
+#: Vehicle ids are 16-bit (the generator's masks are 16-bit PNGs of them).
+MAX_VEHICLE_ID = 65535
 
 
 class EvalError(ValueError):
@@ -61,16 +63,58 @@ class GroundTruth:
         return len(self.frames)
 
 
+def _shown(value) -> str:
+    text = repr(value) if not isinstance(value, (list, dict, str)) or len(value) <= 20 else \
+        f"{type(value).__name__} of {len(value)} entries"
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
 def _box(value, where: str, field: str) -> list[float]:
     if value is None:
         return [np.nan] * 4
-    try:
-        b = [float(v) for v in value]
-    except (TypeError, ValueError):
-        raise EvalError(f"{where}: {field!r}: expected [x1, y1, x2, y2] or null, found {value!r}") from None
-    if len(b) != 4:
-        raise EvalError(f"{where}: {field!r}: expected [x1, y1, x2, y2] or null, found {value!r}")
+    if not isinstance(value, list) or len(value) != 4 or not all(_is_number(v) for v in value):
+        raise EvalError(f"{where}: {field}: expected [x1, y1, x2, y2] (numbers) or null, found {_shown(value)}")
+    b = [float(v) for v in value]  # JSON numbers here are finite: NaN/Infinity are refused when the line is read
+    if not (b[2] >= b[0] and b[3] >= b[1]):
+        raise EvalError(f"{where}: {field}: expected x2 ≥ x1 and y2 ≥ y1, found {_shown(value)}")
     return b
+
+
+def _vertices(value, where: str, field: str) -> np.ndarray:
+    if value is None:
+        return np.full((16, 3), np.nan)
+    ok = isinstance(value, list) and len(value) == 16 and all(
+        isinstance(row, list) and len(row) == 3 and all(_is_number(c) for c in row) for row in value)
+    if not ok:
+        raise EvalError(f"{where}: {field}: expected 16 [x, y, z] rows of numbers (metres) or null, "
+                        f"found {_shown(value)}")
+    return np.array(value, dtype=float)
+
+
+def _vehicle(v, where: str, j: int) -> tuple:
+    """One vehicle of a frame: (id, bbox_visible, bbox_amodal, occlusion index, visible_fraction, vertices)."""
+    path = f"vehicles[{j}]"
+    if not isinstance(v, dict):
+        raise EvalError(f"{where}: {path}: expected an object with id, bbox_visible, occlusion, found {_shown(v)}")
+    for key in ("id", "bbox_visible", "occlusion"):
+        if key not in v:
+            raise EvalError(f"{where}: {path}: missing field {key!r}")
+    vid = v["id"]
+    if isinstance(vid, bool) or not isinstance(vid, int) or not 1 <= vid <= MAX_VEHICLE_ID:
+        raise EvalError(f"{where}: {path}.id: expected a whole number in [1, {MAX_VEHICLE_ID}], found {_shown(vid)}")
+    occ = v["occlusion"]
+    if not isinstance(occ, str) or occ not in OCCLUSION_STATES:
+        raise EvalError(f"{where}: {path}.occlusion: expected one of {', '.join(OCCLUSION_STATES)}, found {_shown(occ)}")
+    frac = v.get("visible_fraction")
+    if frac is not None and not (_is_number(frac) and 0.0 <= frac <= 1.0):
+        raise EvalError(f"{where}: {path}.visible_fraction: expected a number in [0, 1] or null, found {_shown(frac)}")
+    return (vid, _box(v["bbox_visible"], where, f"{path}.bbox_visible"),
+            _box(v.get("bbox_amodal"), where, f"{path}.bbox_amodal"), OCCLUSION_STATES.index(occ),
+            np.nan if frac is None else float(frac), _vertices(v.get("vertices_world"), where, f"{path}.vertices_world"))
 
 
 def read_ground_truth(path: str | os.PathLike[str]) -> GroundTruth:
@@ -85,23 +129,10 @@ def read_ground_truth(path: str | os.PathLike[str]) -> GroundTruth:
     frames: list[GTFrame] = []
     hint = f" (evaluation needs the generator's {GT_NAME})"
     for where, _, obj in iter_frame_objects(path, "vehicles", EvalError, missing_hint=hint):
-        ids, vis, amo, occ, frac, verts = [], [], [], [], [], []
-        for j, v in enumerate(obj["vehicles"]):
-            try:
-                ids.append(int(v["id"]))
-                vis.append(_box(v["bbox_visible"], where, f"vehicles[{j}].bbox_visible"))
-                amo.append(_box(v.get("bbox_amodal"), where, f"vehicles[{j}].bbox_amodal"))
-                if v["occlusion"] not in OCCLUSION_STATES:
-                    raise EvalError(f"{where}: vehicles[{j}].occlusion: expected one of "
-                                    f"{', '.join(OCCLUSION_STATES)}, found {v['occlusion']!r}")
-                occ.append(OCCLUSION_STATES.index(v["occlusion"]))
-                frac.append(float(v.get("visible_fraction", np.nan)))
-                vw = v.get("vertices_world")
-                verts.append(np.asarray(vw, dtype=float) if vw is not None else np.full((16, 3), np.nan))
-            except KeyError as exc:
-                raise EvalError(f"{where}: vehicles[{j}]: missing field {exc.args[0]!r}") from None
-            if verts[-1].shape != (16, 3):
-                raise EvalError(f"{where}: vehicles[{j}].vertices_world: expected 16×3, found {verts[-1].shape}")
+        rows = [_vehicle(v, where, j) for j, v in enumerate(obj["vehicles"])]
+        ids, vis, amo, occ, frac, verts = (list(c) for c in zip(*rows)) if rows else ([], [], [], [], [], [])
+        if len(set(ids)) != len(ids):
+            raise EvalError(f"{where}: a vehicle id occurs twice in frame {obj['frame']}: {sorted(ids)[:20]}")
         n = len(ids)
         frames.append(GTFrame(
             frame=obj["frame"], ids=np.array(ids, dtype=np.int64),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import math
 import typing
 from typing import Any, ClassVar, Mapping
 
@@ -81,9 +82,14 @@ def _convert(value: Any, annotation: Any, where: str) -> Any:
     for kind in (int, float):
         if annotation in (kind, kind.__name__):
             try:
-                return kind(value)
+                out = kind(value)
             except ValueError:
-                raise ParamError(f"{where}: expected a {kind.__name__}, found {value!r}") from None
+                raise ParamError(f"{where}: expected a {kind.__name__}, found {value[:60]!r}") from None
+            # the values reach OpenCV as C ints and doubles: finite, and ints within 32 bits
+            if kind is float and not math.isfinite(out) or kind is int and not -2 ** 31 < out < 2 ** 31:
+                bound = "a finite float" if kind is float else "an int in (−2^31, 2^31)"
+                raise ParamError(f"{where}: expected {bound}, found {value[:60]!r}")
+            return out
     return value
 
 
