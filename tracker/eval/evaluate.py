@@ -24,9 +24,15 @@ METRICS_MD = "metrics.md"
 STATE_FIELDS = ("gt_dets", "recall", "IDSW", "Frag", "IDR", "DetRe", "AssA")
 
 
+def _check_fraction(f: Any) -> None:
+    if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 <= f <= 1.0:  # NaN fails too
+        raise EvalError(f"--min-visible-fraction: expected a number in [0, 1], found {str(f)[:60]}")
+
+
 def evaluate_frames(gt: GroundTruth, tracks: list[TrackFrame], tracks_name: str = "tracks",
                     min_visible_fraction: float = 0.0, reid_window: int | None = None) -> dict[str, Any]:
     """All metrics of one sequence (see docs/evaluation.md for each figure)."""
+    _check_fraction(min_visible_fraction)
     if len(tracks) != len(gt):
         raise EvalError(f"{tracks_name}: {len(tracks)} frames, but {gt.path} has {len(gt)}: "
                         "the tracks were not made from this run's video")
@@ -72,6 +78,7 @@ def evaluate_frames(gt: GroundTruth, tracks: list[TrackFrame], tracks_name: str 
 
 def evaluate(run_dir: str | os.PathLike[str], tracks_dir: str | os.PathLike[str], **kwargs) -> dict[str, Any]:
     """Evaluate ``tracks_dir/tracks.jsonl`` against ``run_dir/ground_truth.jsonl``."""
+    _check_fraction(kwargs.get("min_visible_fraction", 0.0))  # before reading anything
     gt = read_ground_truth(Path(run_dir))
     try:
         tracks = read_tracks(tracks_dir)
