@@ -59,11 +59,20 @@ def read_json_file(path: Path, what: str, error: type[Exception], max_bytes: int
         raise error(f"{path}: not valid JSON here (nested too deeply)") from None
 
 
+def _shown(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters for a message."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int of more than 4300 digits
+        text = "<a huge number>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def _as_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise CameraError(f"camera {name!r}: expected numbers of shape {shape}, found {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise CameraError(f"camera {name!r}: expected numbers of shape {shape}, found {_shown(value)}") from None
     if arr.shape != shape:
         raise CameraError(f"camera {name!r}: expected shape {shape}, found {arr.shape}")
     if not np.all(np.isfinite(arr)):

@@ -12,7 +12,7 @@ import math
 import cv2
 import numpy as np
 
-from .camera import Camera
+from .camera import Camera, CameraError
 
 __all__ = ["DistortionRemap", "render_camera_for"]
 
@@ -39,11 +39,11 @@ class DistortionRemap:
         ur = K[0, 0] * xy[..., 0] + K[0, 1] * xy[..., 1] + K[0, 2]
         vr = K[1, 1] * xy[..., 1] + K[1, 2]
         if not (np.all(np.isfinite(ur)) and np.all(np.isfinite(vr))):
-            raise ValueError("camera 'dist': the distortion model cannot be inverted over the whole image")
+            raise CameraError("camera 'dist': the distortion model cannot be inverted over the whole image")
         mx = int(math.ceil(max(0.0, -ur.min(), ur.max() - (W - 1)))) + 2
         my = int(math.ceil(max(0.0, -vr.min(), vr.max() - (H - 1)))) + 2
         if mx > 2 * W or my > 2 * H:
-            raise ValueError(f"camera 'dist': the distortion is too strong (needs a {mx}×{my} px render margin)")
+            raise CameraError(f"camera 'dist': the distortion is too strong (needs a {mx}×{my} px render margin)")
         Kr = K.copy()
         Kr[0, 2] += mx
         Kr[1, 2] += my

@@ -362,7 +362,7 @@ class _Reader:
         try:
             v = float(value)
         except OverflowError:  # an int past float's range
-            v = math.copysign(math.inf, value)
+            v = math.inf if value > 0 else -math.inf
         if not math.isfinite(v):
             self.fail(path, "a finite number" + _range_text(lo, hi, lo_open, hi_open), value)
         if lo is not None and (v < lo or (lo_open and v == lo)) or hi is not None and (v > hi or (hi_open and v == hi)):

@@ -32,6 +32,8 @@ def tiny_run(tmp_path_factory):
 
 def _paths(node, prefix=()):
     yield prefix
+    if len(prefix) > 12:  # (a value nested 3000 deep by an earlier mutation)
+        return
     if isinstance(node, dict):
         for k, v in node.items():
             yield from _paths(v, prefix + (k,))
