@@ -14,6 +14,8 @@ from synth import cli
 from synth.camera import Camera
 from synth.scenario import SCHEMA_LIMITS, ScenarioError, _found, load_scenario, scenario_from_dict
 
+SCENARIOS_DIR = __import__("pathlib").Path(__file__).resolve().parents[2] / "scenarios"
+
 BASE = {
     "name": "t", "duration_s": 2.0,
     "camera": {"position": [-20.0, -12.0, 7.0], "look_at": [20.0, 0.0, 0.0], "hfov_deg": 55.0},

@@ -133,8 +133,14 @@ def test_fuzz_tracks_fail_cleanly(data, tiny_run, tmp_path_factory):
 
 FLAG_TEXT = st.one_of(st.text(max_size=10), st.sampled_from(
     ["nan", "inf", "-1", "2", "0", "1", "0.5", "1e-400", "1e400", "1" * 5000, "-0", "true", "x=1", "=", "9" * 30]))
-PARAM_KEYS = st.sampled_from(["gate_chi2", "min_hits", "max_age", "output_coast", "group_overlap", "detector.var_threshold",
-                              "detector.history", "detector.min_area_px", "detector.method", "detector", "nope", ""])
+def _param_keys():
+    from tracker.methods import get_method
+    from tracker.methods.base import _all_keys
+
+    return sorted(_all_keys(get_method("kalman2d").Params)) + ["detector", "nope", ""]
+
+
+PARAM_KEYS = st.sampled_from(_param_keys())
 
 
 @FUZZ
