@@ -34,7 +34,7 @@ def test_resolution_override_scales_K_and_keeps_the_view():
 
 @pytest.mark.parametrize("argv", [
     ["render", "x.yaml"],  # no -o
-    ["render", "x.yaml", "-o", "out", "--resolution", "321x240"],  # odd size
+    ["render", "x.yaml", "-o", "out", "--resolution", "321"],  # not WxH (an odd size is checked like the file: test_scenario_limits.py)
     ["render", "x.yaml", "-o", "out", "--platform", "vulkan"],  # unknown platform
 ])
 def test_argument_errors_exit_2(argv, capsys):
