@@ -67,7 +67,7 @@ def test_bad_budget_values_are_clean_errors(env, flags, where):
 def test_render_refuses_past_budget_before_writing(tmp_path, monkeypatch, capsys):
     import synth.generate
 
-    monkeypatch.setattr(synth.generate, "render_scenario", lambda *a: pytest.fail("rendered"))
+    monkeypatch.setattr(synth.generate, "render_scenario", lambda *a, **kw: pytest.fail("rendered"))
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(doc(resolution=[8192, 8192], fps=240, duration_s=3600.0)))
     assert cli.main(["render", str(path), "-o", str(tmp_path / "out")]) == 2

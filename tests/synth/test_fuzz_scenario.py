@@ -119,7 +119,7 @@ def test_fuzz_render_flags_fail_cleanly(resolution, duration, seed, budget, tmp_
     import synth.generate
 
     rendered = []
-    monkeypatch.setattr(synth.generate, "render_scenario", lambda sc, out, opts: rendered.append(sc) or out)
+    monkeypatch.setattr(synth.generate, "render_scenario", lambda sc, out, opts, **kw: rendered.append(sc) or out)
     d = tmp_path_factory.mktemp("flags", numbered=True)
     (d / "s.yaml").write_text(yaml.safe_dump(BASE))
     argv = ["render", str(d / "s.yaml"), "-o", str(d / "out"), "-q"]

@@ -154,7 +154,7 @@ def stub_render(monkeypatch):
     import synth.generate
 
     calls = []
-    monkeypatch.setattr(synth.generate, "render_scenario", lambda sc, out, opts: calls.append(sc) or out)
+    monkeypatch.setattr(synth.generate, "render_scenario", lambda sc, out, opts, **kw: calls.append(sc) or out)
     return calls
 
 
