@@ -24,7 +24,7 @@ import numpy as np
 
 from .camera import Camera, CameraError
 from .scenario import Scenario, ScenarioError, list_scenarios, load_scenario
-from .writers import OutputError
+from .outputs import OutputError
 
 __all__ = ["main", "apply_overrides"]
 

@@ -6,6 +6,7 @@ into a hidden directory that is moved into place only when complete.
 """
 from __future__ import annotations
 
+import os
 import queue
 import threading
 import time
@@ -26,7 +27,9 @@ from .scenario import Scenario
 from .vehicle import EDGES
 from .outputs import OutputDir
 from .world import simulate
-from .writers import RUN_MARKER, JsonlWriter, VideoWriter, kitti_rows, mot_rows, write_json, write_mask
+from .run import JsonlWriter, KittiCalib, SeqInfo, VideoWriter, gt_rows, label_rows, write_json, write_mask
+from .run import layout as L
+from .run.kitti import seqmap_text
 
 __all__ = ["RenderOptions", "ScenePipeline", "FrameOutput", "RunWriter", "render_scenario", "parts_triangles"]
 
@@ -167,22 +170,26 @@ class RunWriter:
     def __init__(self, directory: Path, camera: Camera, fps: float, options: RenderOptions = RenderOptions(),
                  queue_frames: int = 3):
         self.dir, self.camera, self.options = directory, camera, options
-        (directory / "masks").mkdir()
-        (directory / "gt").mkdir()
-        (directory / "kitti" / "label_02").mkdir(parents=True)
+        self._calib = KittiCalib.from_camera(camera)
+        (directory / L.MASKS_DIR).mkdir()
+        (directory / L.MOT_GT_DIR).mkdir()
+        for name in (L.KITTI_LABEL_TXT, L.KITTI_CALIB_TXT):
+            (directory / name).parent.mkdir(parents=True, exist_ok=True)
+        (directory / L.KITTI_CALIB_TXT).write_text(self._calib.to_text())
         if options.frames_png:
-            (directory / "frames").mkdir()
+            (directory / L.FRAMES_DIR).mkdir()
         self._files: list = []
         self._error: BaseException | None = None
         self._aborted = False
+        self.frames = 0
         try:
-            self._video = self._track(VideoWriter(directory / "video.mp4", camera.width, camera.height, fps,
+            self._video = self._track(VideoWriter(directory / L.VIDEO_MP4, camera.width, camera.height, fps,
                                                   crf=options.crf))
-            self._preview = self._track(VideoWriter(directory / "preview.mp4", camera.width, camera.height, fps)) \
+            self._preview = self._track(VideoWriter(directory / L.PREVIEW_MP4, camera.width, camera.height, fps)) \
                 if options.preview else None
-            self._gt = self._track(JsonlWriter(directory / "ground_truth.jsonl"))
-            self._mot = self._track(open(directory / "gt" / "gt.txt", "w"))
-            self._kitti = self._track(open(directory / "kitti" / "label_02" / "0000.txt", "w"))
+            self._gt = self._track(JsonlWriter(directory / L.GROUND_TRUTH_JSONL))
+            self._mot = self._track(open(directory / L.MOT_GT_TXT, "w"))
+            self._kitti = self._track(open(directory / L.KITTI_LABEL_TXT, "w"))
         except BaseException:
             self._close_files()
             raise
@@ -210,14 +217,14 @@ class RunWriter:
         k = fgt["frame"]
         self._gt.write(fgt)
         self._video.write(out.color)
-        write_mask(self.dir / "masks" / f"{k:06d}.png", out.vehicle_id)
+        write_mask(self.dir / L.mask_name(k), out.vehicle_id)
         if self.options.frames_png:
-            cv2.imwrite(str(self.dir / "frames" / f"{k:06d}.png"), cv2.cvtColor(out.color, cv2.COLOR_RGB2BGR))
+            cv2.imwrite(str(self.dir / L.frame_name(k)), cv2.cvtColor(out.color, cv2.COLOR_RGB2BGR))
         if self._preview is not None:
             self._preview.write(_draw_preview(out.color, fgt))
-        self._mot.writelines(r + "\n" for r in mot_rows(fgt))
-        cam = self.camera
-        self._kitti.writelines(r + "\n" for r in kitti_rows(fgt, cam.R, cam.t, cam.width, cam.height))
+        self._mot.writelines(r + "\n" for r in gt_rows(fgt))
+        self._kitti.writelines(r + "\n" for r in label_rows(fgt, self.camera, self._calib))
+        self.frames += 1
 
     def _raise_pending(self) -> None:
         if self._error is not None:
@@ -271,8 +278,7 @@ class RunWriter:
 
 
 #: The top-level names a run holds (``frames/``, ``preview.mp4`` only with their options).
-RUN_NAMES = ("camera.json", "scenario.resolved.yaml", "video.mp4", "ground_truth.jsonl", RUN_MARKER, "masks/",
-             "gt/", "kitti/")
+RUN_NAMES = L.RUN_NAMES
 
 
 def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOptions = RenderOptions(),
@@ -280,20 +286,23 @@ def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOpti
     """Render ``scenario`` into ``out_dir`` (atomically) and return the path.
 
     Writes video.mp4, camera.json, ground_truth.jsonl, masks/NNNNNN.png,
-    gt/gt.txt (MOTChallenge), kitti/label_02/0000.txt, scenario.resolved.yaml,
-    run.json, manifest.json; optionally frames/NNNNNN.png and preview.mp4.
+    seqinfo.ini and gt/gt.txt (MOTChallenge), kitti/label_02/0000.txt,
+    kitti/calib/0000.txt and kitti/evaluate_tracking.seqmap.training (KITTI
+    tracking), scenario.resolved.yaml, run.json, manifest.json; optionally
+    frames/NNNNNN.png and preview.mp4 (docs/ground-truth.md).
 
     An existing ``out_dir`` is refused unless it is empty or a previous run holding
     nothing else but nested outputs (``tracks/``), which are kept; ``overwrite``
     replaces only synth's own files and keeps the others (:class:`synth.outputs.OutputDir`).
     """
     camera = scenario.camera
-    planned = RUN_NAMES + (("frames/",) if options.frames_png else ()) + (("preview.mp4",) if options.preview else ())
+    planned = RUN_NAMES + ((f"{L.FRAMES_DIR}/",) if options.frames_png else ()) + \
+        ((L.PREVIEW_MP4,) if options.preview else ())
     atomic = OutputDir(out_dir, "synth-run", overwrite=overwrite, planned=planned)
     t_start = time.perf_counter()
     with atomic as tmp:
-        write_json(tmp / "camera.json", camera.to_json_dict(fps=scenario.fps))
-        (tmp / "scenario.resolved.yaml").write_text(
+        write_json(tmp / L.CAMERA_JSON, camera.to_json_dict(fps=scenario.fps))
+        (tmp / L.SCENARIO_RESOLVED).write_text(
             f"# resolved by synth {__version__} from {scenario.source} (seed {scenario.seed}):\n"
             "# every default and random choice written out; rendering this file gives the same run\n"
             + yaml.safe_dump(scenario.resolved, sort_keys=False))
@@ -313,7 +322,13 @@ def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOpti
             else:
                 writer.close()
             platform = pipeline.platform
-        write_json(tmp / RUN_MARKER, {
+        # the run directory is a MOTChallenge sequence (named as the directory) and kitti/ a KITTI-tracking folder
+        name = Path(os.path.realpath(atomic.target)).name or scenario.name
+        (tmp / L.SEQINFO_INI).write_text(SeqInfo(name=name, im_dir=L.FRAMES_DIR, frame_rate=scenario.fps,
+                                                 seq_length=writer.frames, im_width=camera.width,
+                                                 im_height=camera.height, im_ext=".png").to_ini())
+        (tmp / L.KITTI_SEQMAP).write_text(seqmap_text(writer.frames))
+        write_json(tmp / L.RUN_JSON, {
             "synth_version": __version__,
             "scenario": scenario.name,
             "source": scenario.source,

@@ -1,9 +1,10 @@
 """Input and output of the tracker: the :class:`Sequence` a method reads (video +
 camera) and the tracks files it writes (docs/tracks-format.md).
 
-This is the only tracker module that touches codecs (OpenCV's FFmpeg reader).
-Every user-facing failure raises :class:`InputError` naming the file and the
-problem; outputs are written through :class:`synth.outputs.OutputDir` (atomic,
+This is the only tracker module that reads video (OpenCV's FFmpeg reader); file
+names, the box conventions and the writers of the run format come from
+:mod:`synth.run`, shared with the generator.  Every user-facing failure raises
+:class:`InputError` naming the file and the problem; outputs are written through :class:`synth.outputs.OutputDir` (atomic,
 never deleting what the tool did not write).
 """
 from __future__ import annotations
@@ -18,19 +19,17 @@ import cv2
 import numpy as np
 
 from synth.camera import Camera, CameraError
+from synth.run import JsonlWriter, track_rows, write_json
+from synth.run.layout import CAMERA_JSON as CAMERA_NAME
+from synth.run.layout import RUN_JSON, TRACKS_JSONL, TRACKS_MOT
+from synth.run.layout import VIDEO_MP4 as VIDEO_NAME
 
 from .track import Track, TrackFormatError
 
 __all__ = [
     "InputError", "Sequence", "TrackFrame", "write_tracks", "read_tracks",
-    "VideoWriter", "VIDEO_NAME", "CAMERA_NAME", "TRACKS_JSONL", "TRACKS_MOT", "RUN_JSON",
+    "VIDEO_NAME", "CAMERA_NAME", "TRACKS_JSONL", "TRACKS_MOT", "RUN_JSON",
 ]
-
-VIDEO_NAME = "video.mp4"
-CAMERA_NAME = "camera.json"
-TRACKS_JSONL = "tracks.jsonl"
-TRACKS_MOT = "tracks.txt"
-RUN_JSON = "run.json"
 
 #: A sequence needs at least this many frames (background subtraction and any
 #: motion model need a previous frame).
@@ -135,16 +134,12 @@ def write_tracks(out_dir: Path, frames: SequenceT[TrackFrame], run_info: dict[st
     """Write ``tracks.jsonl``, ``tracks.txt`` (MOTChallenge) and ``run.json`` into
     ``out_dir`` (the partial directory of a :class:`synth.outputs.OutputDir`)."""
     out_dir = Path(out_dir)
-    with open(out_dir / TRACKS_JSONL, "w") as fj, open(out_dir / TRACKS_MOT, "w") as fm:
+    with JsonlWriter(out_dir / TRACKS_JSONL) as fj, open(out_dir / TRACKS_MOT, "w") as fm:
         for tf in frames:
-            fj.write(json.dumps({"frame": tf.frame, "tracks": [t.to_json_dict() for t in tf.tracks]},
-                                separators=(",", ":")) + "\n")
-            for t in tf.tracks:
-                x1, y1, x2, y2 = t.bbox
-                # MOTChallenge: frame (1-based), id, left, top, width, height, conf, x, y, z
-                fm.write(f"{tf.frame + 1},{t.id},{x1:.2f},{y1:.2f},{x2 - x1:.2f},{y2 - y1:.2f},"
-                         f"{t.score:.4f},-1,-1,-1\n")
-    (out_dir / RUN_JSON).write_text(json.dumps(run_info, indent=2) + "\n")
+            fj.write({"frame": tf.frame, "tracks": [t.to_json_dict() for t in tf.tracks]})
+            # MOTChallenge rows in the ground truth's pixel convention (synth.run.boxes)
+            fm.writelines(r + "\n" for r in track_rows(tf.frame, tf.tracks))
+    write_json(out_dir / RUN_JSON, run_info)
 
 
 def iter_frame_objects(path: Path, list_key: str, error: type[Exception], missing_hint: str = ""):
@@ -200,35 +195,3 @@ def read_tracks(path: str | os.PathLike[str]) -> list[TrackFrame]:
     if not frames:
         raise InputError(f"{path}: no frames")
     return frames
-
-
-class VideoWriter:
-    """H.264 mp4 writer (PyAV / libx264, yuv420p) for overlay videos; BGR frames in."""
-
-    def __init__(self, path: str | os.PathLike[str], fps: float, width: int, height: int):
-        import av
-
-        self._container = av.open(str(path), "w")
-        self._stream = self._container.add_stream("libx264", rate=max(1, int(round(fps))))
-        # yuv420p needs even sizes
-        self._stream.width, self._stream.height = width - width % 2, height - height % 2
-        self._stream.pix_fmt = "yuv420p"
-        self._stream.options = {"crf": "23", "preset": "veryfast"}
-        self._av = av
-
-    def write(self, frame_bgr: np.ndarray) -> None:
-        h, w = self._stream.height, self._stream.width
-        frame = self._av.VideoFrame.from_ndarray(np.ascontiguousarray(frame_bgr[:h, :w]), format="bgr24")
-        for packet in self._stream.encode(frame):
-            self._container.mux(packet)
-
-    def close(self) -> None:
-        for packet in self._stream.encode():
-            self._container.mux(packet)
-        self._container.close()
-
-    def __enter__(self) -> "VideoWriter":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()

@@ -33,7 +33,7 @@ NO_GL_HINTS = ("opengl", "osmesa", "egl", "gl platform", "no platform", "pyopeng
 def _key(scenario: Path, args: list[str]) -> str:
     h = hashlib.sha256(scenario.read_bytes())
     h.update(repr(args).encode())
-    for src in sorted((ROOT / "synth").glob("*.py")):
+    for src in sorted((ROOT / "synth").rglob("*.py")):
         h.update(src.read_bytes())
     return h.hexdigest()[:16]
 

@@ -99,8 +99,8 @@ def test_tracks_round_trip(tmp_path):
     back = read_tracks(tmp_path)
     assert [len(f.tracks) for f in back] == [2, 0]
     assert back[0].tracks[1].ground_xy_m == (1.0, 2.0)
-    # MOTChallenge: 1-based frame, left top width height
-    assert (tmp_path / "tracks.txt").read_text().splitlines()[1].startswith("1,2,5.00,5.00,15.00,25.00,")
+    # MOTChallenge: 1-based frame, left top width height in the ground truth's convention (bb_left = x1 + 1.5)
+    assert (tmp_path / "tracks.txt").read_text().splitlines()[1].startswith("1,2,6.500,6.500,15.000,25.000,")
 
 
 @pytest.mark.parametrize("lines, message", [

@@ -11,8 +11,10 @@ import cv2
 import numpy as np
 from tabulate import tabulate
 
+from synth.run import VideoWriter
+
 from ..io import Sequence as VideoSequence
-from ..io import TrackFrame, VideoWriter
+from ..io import TrackFrame
 from ..track import OCCLUSION_STATES
 from .groundtruth import GroundTruth
 
@@ -111,7 +113,8 @@ def overlay_video(path: Path, run_dir: Path, gt: GroundTruth, tracks: Sequence[T
     occluded vehicle) and tracks (coloured by id, labelled) drawn on each frame."""
     seq = VideoSequence(run_dir)
     total = OCCLUSION_STATES.index("total")
-    with VideoWriter(path, seq.fps, *seq.size) as out:
+    width, height = seq.size
+    with VideoWriter(path, width, height, seq.fps, crf=23, channel_order="bgr", crop_to_even=True) as out:
         for (k, frame), g, tf in zip(seq, gt.frames, tracks):
             img = frame.copy()
             for row in range(len(g.ids)):
