@@ -1,0 +1,98 @@
+"""KITTI calibration (levelled rectified frame), truncation and occlusion levels, label rows."""
+import math
+
+import numpy as np
+import pytest
+
+from synth.camera import Camera
+from synth.run import KittiCalib, label_rows, occlusion_level, rectifying_rotation, truncation_level
+
+
+@pytest.mark.parametrize("position, target", [
+    ([0.0, -20.0, 8.0], [0.0, 10.0, 0.0]),     # tilted down ~15°
+    ([-20.0, -9.0, 7.0], [30.0, 0.0, 0.0]),    # passing's camera, 7.85°
+    ([0.0, -20.0, 1.5], [0.0, 10.0, 1.5]),     # level: the rectified frame is the camera frame
+])
+def test_rectified_y_is_the_world_down_vertical_and_z_the_levelled_optical_axis(position, target):
+    cam = Camera.look_at(position, target, 640, 480, hfov_deg=60.0)
+    R0 = rectifying_rotation(cam.R)
+    assert np.allclose(R0 @ R0.T, np.eye(3)) and np.linalg.det(R0) == pytest.approx(1.0)
+    # X_rect = R0 R X_world: the world's down vertical is the rectified +Y
+    np.testing.assert_allclose(R0 @ cam.R @ [0.0, 0.0, -1.0], [0.0, 1.0, 0.0], atol=1e-12)
+    # the optical axis, levelled, is the rectified +Z
+    forward = cam.R.T @ [0.0, 0.0, 1.0]
+    level = np.array([forward[0], forward[1], 0.0]) / np.hypot(forward[0], forward[1])
+    np.testing.assert_allclose(R0 @ cam.R @ level, [0.0, 0.0, 1.0], atol=1e-12)
+    if position[2] == target[2]:
+        np.testing.assert_allclose(R0, np.eye(3), atol=1e-12)
+
+
+def test_a_camera_looking_straight_down_levels_the_images_up_direction():
+    cam = Camera.look_at([0.0, 0.0, 10.0], [0.0, 0.0, 0.0], 64, 48, hfov_deg=60.0, up_world=(0.0, 1.0, 0.0))
+    R0 = rectifying_rotation(cam.R)
+    np.testing.assert_allclose(R0 @ cam.R @ [0.0, 0.0, -1.0], [0.0, 1.0, 0.0], atol=1e-12)
+    assert np.allclose(R0 @ R0.T, np.eye(3))
+
+
+def test_calib_projects_rectified_and_world_points_like_the_camera():
+    cam = Camera.look_at([0.0, -20.0, 8.0], [0.0, 10.0, 0.0], 640, 480, hfov_deg=60.0)
+    calib = KittiCalib.from_camera(cam)
+    X = np.array([[1.0, 5.0, 0.0], [-3.0, 12.0, 1.4], [4.0, 30.0, 2.0]])
+    uv, _ = cam.project(X)
+    x_rect = (calib.R0_rect @ (cam.R @ X.T + cam.t[:, None])).T
+    q = np.hstack([x_rect, np.ones((3, 1))]) @ calib.P2.T
+    np.testing.assert_allclose(q[:, :2] / q[:, 2:], uv, atol=1e-9)
+    text = calib.to_text()
+    keys = [line.split(":")[0] for line in text.splitlines()]
+    assert keys == ["P0", "P1", "P2", "P3", "R0_rect", "Tr_velo_to_cam", "Tr_imu_to_velo"]
+    values = {line.split(":")[0]: np.array(line.split(":")[1].split(), float) for line in text.splitlines()}
+    np.testing.assert_allclose(values["P2"].reshape(3, 4), calib.P2, rtol=1e-11)
+    assert [len(values[k]) for k in keys] == [12, 12, 12, 12, 9, 12, 12]
+    assert "-0.0" not in text
+
+
+@pytest.mark.parametrize("fraction, level", [
+    (1.0, 0), (0.9, 0),            # the ground truth's "normal": fully visible
+    (0.89, 1), (0.5, 1),           # partly occluded
+    (0.49, 2), (0.01, 2), (0.0, 2)  # largely occluded, totally hidden included (never 3 "unknown")
+])
+def test_occlusion_levels(fraction, level):
+    assert occlusion_level(fraction) == level
+
+
+@pytest.mark.parametrize("xs, level", [
+    ((10.0, 50.0), 0),              # inside the 100 px wide image
+    ((-0.5, 99.5), 0),              # touching its edges exactly
+    ((-10.0, 50.0), 1),             # 10 of 60 px outside
+    ((-40.0, 20.0), 2),             # 40 of 60 px outside
+])
+def test_truncation_levels(xs, level):
+    uv = [[xs[0], 20.0], [xs[1], 20.0], [xs[0], 30.0], [xs[1], 30.0]] * 4
+    assert truncation_level(uv, 100, 80) == level
+
+
+def test_a_vertex_behind_the_camera_is_largely_truncated():
+    uv = [[10.0, 10.0]] * 15 + [[None, None]]
+    assert truncation_level(uv, 100, 80) == 2
+
+
+def test_label_row_by_hand():
+    cam = Camera.look_at([0.0, -20.0, 8.0], [0.0, 10.0, 0.0], 640, 480, hfov_deg=60.0)
+    calib = KittiCalib.from_camera(cam)
+    shape = {"length": 4.7, "width": 1.8, "clearance": 0.2, "roof_height": 1.25}
+    v = {"id": 7, "type": "sedan", "shape": shape, "pose": {"x": 1.0, "y": 5.0, "yaw": math.pi / 2},
+         "bbox_amodal": [99.5, 49.5, 199.5, 99.5], "occlusion": "partial", "visible_fraction": 0.4,
+         "vertices_image": [[150.0, 70.0]] * 16}
+    (row,) = label_rows({"frame": 3, "vehicles": [v]}, cam, calib)
+    cols = row.split()
+    assert len(cols) == 17
+    assert cols[:5] == ["3", "7", "Car", "0", "2"]  # frame, id, type, inside the image, largely occluded
+    assert [float(c) for c in cols[6:10]] == [100.0, 50.0, 199.0, 99.0]  # first and last pixel centres
+    assert [float(c) for c in cols[10:13]] == [1.45, 1.8, 4.7]  # h (ground to roof), w, l
+    # the camera looks along world +y, so rectified Z = world +y, X = world +x, Y = world down:
+    # the bottom centre (1, 5, 0) is 1 m right, 8 m below, 25 m ahead of the camera
+    np.testing.assert_allclose([float(c) for c in cols[13:16]], [1.0, 8.0, 25.0], atol=1e-4)
+    # heading along world +y = rectified +Z: (cos ry, 0, −sin ry) = (0, 0, 1) ⇒ ry = −π/2
+    assert float(cols[16]) == pytest.approx(-math.pi / 2, abs=1e-6)
+    # alpha = ry − atan2(x, z)
+    assert float(cols[5]) == pytest.approx(-math.pi / 2 - math.atan2(1.0, 25.0), abs=1e-6)
