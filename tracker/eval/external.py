@@ -79,7 +79,8 @@ def kitti_trackeval_config(gt_folder: str | os.PathLike[str], trackers_folder: s
     }
 
 
-def _evaluate(dataset, tracker: str, seq: str, cls: str, output_dir: Path) -> dict[str, float]:
+def _evaluate(dataset, tracker: str, seq: str, cls: str) -> dict[str, float]:
+    """Run TrackEval's Evaluator (quiet, nothing written) and return :data:`FIGURES` of one sequence and class."""
     evaluator = trackeval.Evaluator({
         "USE_PARALLEL": False, "BREAK_ON_ERROR": True, "LOG_ON_ERROR": None, "PRINT_RESULTS": False,
         "PRINT_CONFIG": False, "TIME_PROGRESS": False, "OUTPUT_SUMMARY": False, "OUTPUT_DETAILED": False,
@@ -108,7 +109,7 @@ def score_mot_files(run_dir: str | os.PathLike[str], tracks_txt: str | os.PathLi
         (root / "trackers" / "method" / f"{seq}.txt").symlink_to(tracks_txt)
         config = mot_trackeval_config(root / "gt", root / "trackers", [seq], ["method"])
         config["OUTPUT_FOLDER"] = str(root / "out")
-        return _evaluate(trackeval.datasets.MotChallenge2DBox(config), "method", seq, "pedestrian", root)
+        return _evaluate(trackeval.datasets.MotChallenge2DBox(config), "method", seq, "pedestrian")
 
 
 def score_kitti_files(run_dir: str | os.PathLike[str], results_txt: str | os.PathLike[str]) -> dict[str, float]:
@@ -123,4 +124,4 @@ def score_kitti_files(run_dir: str | os.PathLike[str], results_txt: str | os.Pat
         (data / f"{layout.KITTI_SEQUENCE}.txt").symlink_to(results_txt)
         config = kitti_trackeval_config(kitti_dir, root / "trackers", ["method"])
         config["OUTPUT_FOLDER"] = str(root / "out")
-        return _evaluate(trackeval.datasets.Kitti2DBox(config), "method", layout.KITTI_SEQUENCE, "car", root)
+        return _evaluate(trackeval.datasets.Kitti2DBox(config), "method", layout.KITTI_SEQUENCE, "car")
