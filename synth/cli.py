@@ -24,8 +24,8 @@ import numpy as np
 
 from .budget import budget_from_env, check_budget
 from .camera import CameraError
+from .outputs import OutputError
 from .scenario import Scenario, ScenarioError, list_scenarios, load_scenario, scenario_from_dict
-from .writers import OutputError
 
 __all__ = ["main", "apply_overrides"]
 

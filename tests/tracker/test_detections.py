@@ -6,7 +6,7 @@ import shutil
 import numpy as np
 import pytest
 
-import synth.writers
+import synth.run.boxes
 from tracker.cli import main
 from tracker.detections import read_detections
 from tracker.eval import read_ground_truth
@@ -35,18 +35,19 @@ def test_detect_writes_jsonl_and_mot_det_txt(dets, passing_run):
     boxes = [(f.frame, b) for f in run.frames for b in f.bbox_px]
     assert len(rows) == len(boxes)
     for row, (k, b) in zip(rows, boxes):
-        # frame, -1, bb_left, bb_top, w, h, conf, -1, -1, -1 — the gt.txt conversion (synth.writers._mot_box)
+        # frame, -1, bb_left, bb_top, w, h, conf, -1, -1, -1 — the gt.txt conversion (synth.run.boxes)
         assert row[0] == k + 1 and row[1] == -1 and row[7:] == [-1, -1, -1] and 0 <= row[6] <= 1
-        assert row[2:6] == pytest.approx(synth.writers._mot_box(tuple(b)), abs=0.006)
+        assert row[2:6] == pytest.approx(synth.run.boxes.mot_ltwh_from_box(b).tolist(), abs=0.0006)
 
 
 def test_det_txt_goes_through_the_one_mot_helper(monkeypatch):
-    """Changing synth.writers._mot_box (the gt.txt helper) changes det.txt rows and the reading back."""
+    """Changing the run format's MOTChallenge offset (synth.run.boxes, the gt.txt conversion)
+    changes det.txt rows and the reading back."""
     b = np.array([[10.5, 20.5, 40.5, 50.5]])
-    assert mot_box_rows(0, [-1], b, [1.0])[0].startswith("1,-1,12.00,22.00,30.00,30.00,")
+    assert mot_box_rows(0, [-1], b, [1.0])[0].startswith("1,-1,12.000,22.000,30.000,30.000,")
     assert from_mot_box(*to_mot_box(b[0])) == pytest.approx(tuple(b[0]))
-    monkeypatch.setattr(synth.writers, "_mot_box", lambda x: (x[0] + 1.0, x[1] + 1.0, x[2] - x[0], x[3] - x[1]))
-    assert mot_box_rows(0, [-1], b, [1.0])[0].startswith("1,-1,11.50,21.50,30.00,30.00,")
+    monkeypatch.setattr(synth.run.boxes, "MOT_OFFSET_PX", 1.0)
+    assert mot_box_rows(0, [-1], b, [1.0])[0].startswith("1,-1,11.500,21.500,30.000,30.000,")
     assert from_mot_box(11.5, 21.5, 30.0, 30.0) == pytest.approx(tuple(b[0]))
 
 
