@@ -1,12 +1,13 @@
 # make demo   — set up a fresh machine, render the demo scenario, run and score the baseline tracker
 # make test   — set up if needed, run the whole test suite
+# make mutants — mutation testing of the modules behind the numbers (docs/testing.md; not CI, ~40 min)
 SHELL := /bin/bash
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
 
-.PHONY: demo test bench system-deps venv clean
+.PHONY: demo test bench system-deps venv clean mutants
 
 system-deps:
 	@missing=""; for p in $(SYSTEM_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -36,8 +37,19 @@ demo: venv
 test: venv
 	$(PY) -m pytest -q
 
+# One mutmut run per module (the scenario: its seeded draws only); `mutmut results`
+# lists the survivors, `mutmut show NAME` shows one.  Working directory: mutants/.
+MUTANT_GROUPS ?= synth.vehicle.* synth.lens.* synth.raycast.* synth.motion.* synth.camera.* \
+	synth.writers.* tracker.eval.matching.* tracker.eval.scoring.* tracker.eval.evaluate.* \
+	synth.groundtruth.* synth.scenario.x__parse_vehicles__* synth.scenario.x__parse_shape__* \
+	synth.plates.x_random_plate_text__*
+mutants: venv
+	$(PY) -m pip install -q mutmut==3.10.0
+	for g in $(MUTANT_GROUPS); do $(VENV)/bin/mutmut run "$$g" || exit 1; done
+	$(VENV)/bin/mutmut results
+
 bench: venv
 	$(PY) -m synth.bench
 
 clean:
-	rm -rf runs report .cache .pytest_cache
+	rm -rf runs report .cache .pytest_cache mutants

@@ -195,3 +195,36 @@ def test_a_vehicle_behind_the_camera_hides_nothing():
     gt = frame_ground_truth(0, 0.0, [v, behind], tris, [], cam, vid, part, lambda ids: calls.append(ids))
     assert [g.id for g in gt.vehicles] == [1] and not calls
     assert gt.vehicles[0].occlusion == "normal"
+
+
+@pytest.mark.parametrize("x, y, yaw", [
+    (-3.0, -4.0, 0.0),  # right half of the image: u > H for most vertices
+    (-2.0, -5.0, 0.3),
+    (-1.0, -3.0, -0.3),
+    (4.0, 3.0, 0.0),  # left half
+    (-4.0, -6.0, 0.0),  # cut by the right border
+])
+def test_vertex_visibility_holds_in_both_directions(x, y, yaw):
+    """A vertex marked visible lies on its own mask; a vertex nothing can hide (a roof
+    vertex seen from above the roof) inside the image is marked visible; one outside is not."""
+    cam = _camera()
+    v = _vehicle(pose=Pose(x, y, yaw))
+    tris = {1: _body_triangles(v.shape)}
+    vid, part = _rasterise(cam, v, tris[1])
+    (g,) = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid, part, _only(vid)).vehicles
+    u, w = g.vertices_image[:, 0], g.vertices_image[:, 1]
+    inside = (u >= -0.5) & (u < W - 0.5) & (w >= -0.5) & (w < H - 0.5)
+    assert not np.any(g.vertex_visible & ~inside)
+    for i in np.flatnonzero(g.vertex_visible):
+        c, r = int(round(u[i])), int(round(w[i]))
+        assert np.any(vid[max(r - 1, 0):r + 2, max(c - 1, 0):c + 2] == 1), f"vertex {i} visible, not on its mask"
+    # the camera (8 m up) is above the roof (the body's highest points): nothing of the body
+    # lies between it and a roof vertex, and there is nothing else in the scene
+    assert cam.center_world[2] > g.vertices_world[12:16, 2].max()
+    roof_inside = [i for i in range(12, 16) if inside[i]]
+    assert roof_inside, "the case must show some roof vertex"
+    assert all(g.vertex_visible[i] for i in roof_inside)
+    if x < -3.5:
+        assert not inside.all()  # the border case really cuts the vehicle
+    else:
+        assert inside.all() and (u > H).any() == (x < 0)

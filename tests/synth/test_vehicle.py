@@ -26,14 +26,49 @@ def test_faces_planar_outward_and_closed(vehicle_type):
     assert len(EDGES) == 26
 
 
-def test_vertex_layout_matches_the_table():
-    s = preset("sedan")
-    V = vertices_vehicle(s)
+#: A valid shape whose 12 parameters are all different, so a vertex built from the wrong
+#: parameter (W1 for W2, H1 for H2, X1 for X3 …) lands somewhere else.
+DISTINCT = VehicleShape(length=4.6, width=1.84, roof_width=1.38, clearance=0.21, rear_height=0.71,
+                        front_height=0.57, belt_height=0.83, roof_height=1.29, windscreen_x=0.93,
+                        rear_window_x=-1.37, roof_front_x=0.31, roof_rear_x=-0.77)
+
+
+def _table_vertex(s, i):
+    """Vertex i of the parameter table of shared/design/vehicle-model.md."""
     L, W1, W2, Ta = s.length, s.width, s.roof_width, s.clearance
-    np.testing.assert_allclose(V[0], [L / 2, W1 / 2, Ta])  # front bottom left
-    np.testing.assert_allclose(V[6], [-L / 2, -W1 / 2, Ta + s.rear_height])  # rear top right
-    np.testing.assert_allclose(V[9], [s.rear_window_x, W1 / 2, Ta + s.belt_height])
-    np.testing.assert_allclose(V[15], [s.roof_front_x, -W2 / 2, Ta + s.roof_height])
+    H1, H2, H3, H4 = s.rear_height, s.front_height, s.belt_height, s.roof_height
+    X1, X2, X3, X4 = s.windscreen_x, s.rear_window_x, s.roof_front_x, s.roof_rear_x
+    return [
+        (+L / 2, +W1 / 2, Ta), (-L / 2, +W1 / 2, Ta), (-L / 2, -W1 / 2, Ta), (+L / 2, -W1 / 2, Ta),
+        (+L / 2, +W1 / 2, Ta + H2), (-L / 2, +W1 / 2, Ta + H1), (-L / 2, -W1 / 2, Ta + H1), (+L / 2, -W1 / 2, Ta + H2),
+        (X1, +W1 / 2, Ta + H3), (X2, +W1 / 2, Ta + H3), (X2, -W1 / 2, Ta + H3), (X1, -W1 / 2, Ta + H3),
+        (X3, +W2 / 2, Ta + H4), (X4, +W2 / 2, Ta + H4), (X4, -W2 / 2, Ta + H4), (X3, -W2 / 2, Ta + H4),
+    ][i]
+
+
+@pytest.mark.parametrize("shape", [DISTINCT] + [preset(t) for t in VEHICLE_TYPES],
+                         ids=["distinct"] + list(VEHICLE_TYPES))
+@pytest.mark.parametrize("i", range(16))
+def test_every_vertex_matches_the_parameter_table(shape, i):
+    np.testing.assert_allclose(vertices_vehicle(shape)[i], _table_vertex(shape, i), rtol=0, atol=1e-12)
+    # the batch path builds the same vertices (identity pose)
+    batch = vertices_world_batch(shape.as_array()[None], np.zeros((1, 3)))[0]
+    np.testing.assert_allclose(batch[i], _table_vertex(shape, i), rtol=0, atol=1e-12)
+
+
+#: Left/right partners: the mirror y → −y maps vertex i onto MIRROR[i].
+MIRROR = (3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12)
+
+
+@pytest.mark.parametrize("shape", [DISTINCT, preset("truck")], ids=["distinct", "truck"])
+def test_left_and_right_are_mirror_images(shape):
+    V = vertices_vehicle(shape)
+    mirrored = V * [1.0, -1.0, 1.0]
+    np.testing.assert_allclose(mirrored[list(MIRROR)], V, rtol=0, atol=1e-12)
+    assert np.all(V[[0, 1, 4, 5, 8, 9, 12, 13], 1] > 0)  # the left (+y) side
+    # the plates are centred, so each mirrors onto itself
+    for quad in plate_corners_vehicle(shape).values():
+        np.testing.assert_allclose(np.sort(quad[:, 1]), np.sort(-quad[:, 1]), atol=1e-12)
 
 
 @pytest.mark.parametrize("name, value, message", [

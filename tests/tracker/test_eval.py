@@ -146,3 +146,58 @@ def test_reid_looks_back_past_unmatched_partial_frames():
     r = reid_after_total_occlusion(gt, tr, match_frames(gt, tr))
     assert (r["scored"], r["reidentified"]) == (1, 1)
     assert reid_after_total_occlusion(gt, tr, match_frames(gt, tr), window=1)["scored"] == 0
+
+
+@pytest.mark.parametrize("track_box, iou, matched", [
+    ([0, 0, 10, 4.5], 0.45, False),  # below the threshold: one miss and one false positive
+    ([0, 0, 10, 5.0], 0.50, True),  # at the threshold: a match (IoU ≥ 0.5)
+    ([0, 0, 10, 5.5], 0.55, True),  # above it
+    ([0, 0, 10, 4.9], 0.49, False),  # just below
+])
+def test_iou_near_the_threshold(track_box, iou, matched):
+    gt = [gt_frame(0, [(1, A, A, "normal")])]
+    tr = frames_of([[(1, track_box)]])
+    m = trackeval_metrics(sequence_data(gt, tr))
+    assert (m["TP"], m["FN"], m["FP"]) == ((1, 0, 0) if matched else (0, 1, 1))
+    (fm,) = match_frames(gt, tr)
+    assert fm.pairs == ({0: 0} if matched else {})
+    if matched:
+        assert fm.ious[0] == pytest.approx(iou)
+        assert m["MOTP"] == pytest.approx(iou) and m["LocA"] > 0
+    res = evaluate_frames(GroundTruth("gt", tuple(gt)), tr)
+    assert res["per_frame"]["matched"] == [int(matched)]
+    assert res["per_frame"]["mean_iou"] == ([pytest.approx(iou)] if matched else [None])
+
+
+def test_a_partial_vehicle_is_scored_by_its_visible_box():
+    # half of a 25-px-long vehicle is hidden: visible box [0, 0, 10, 10], amodal [0, 0, 25, 10]
+    # (IoU between them 0.4, below the threshold).  A track at the visible box is a hit; one
+    # at the amodal box is a miss and a false positive.
+    amodal = [0, 0, 25, 10]
+    gt = [gt_frame(k, [(1, A, amodal, "partial")]) for k in range(2)]
+    at_visible = trackeval_metrics(sequence_data(gt, frames_of([[(1, A)]] * 2)))
+    at_amodal = trackeval_metrics(sequence_data(gt, frames_of([[(1, amodal)]] * 2)))
+    assert (at_visible["TP"], at_visible["FN"], at_visible["FP"]) == (2, 0, 0)
+    assert (at_amodal["TP"], at_amodal["FN"], at_amodal["FP"]) == (0, 2, 2)
+    fm = match_frames(gt, frames_of([[(1, A)]] * 2))
+    assert [f.pairs for f in fm] == [{0: 0}, {0: 0}]
+    assert match_frames(gt, frames_of([[(1, amodal)]] * 2))[0].pairs == {}
+    # a totally occluded vehicle has no visible box: it is matched by its amodal one
+    hidden = [gt_frame(0, [(1, None, amodal, "total")])]
+    assert match_frames(hidden, frames_of([[(1, amodal)]]))[0].pairs == {0: 0}
+
+
+def test_reid_id_before_is_the_last_matched_id():
+    # the vehicle is tracked as 5, then as 7 (an id switch before the occlusion), hidden,
+    # then seen again as 7: re-identified, with 7 as the id before
+    states = ["normal", "normal", "normal", "normal", "total", "total", "normal", "normal"]
+    gt = [gt_frame(k, [(1, None if s == "total" else A, A, s)]) for k, s in enumerate(states)]
+    tr = frames_of([[(5, A)], [(5, A)], [(7, A)], [(7, A)], [], [], [(7, A)], [(7, A)]])
+    r = reid_after_total_occlusion(gt, tr, match_frames(gt, tr))
+    (e,) = r["details"]
+    assert (e["id_before"], e["id_after"], e["outcome"]) == (7, 7, "same id")
+    assert (r["scored"], r["reidentified"], r["rate"]) == (1, 1, 1.0)
+    # and after the occlusion it is the first matched id that counts
+    tr2 = frames_of([[(5, A)], [(5, A)], [(7, A)], [(7, A)], [], [], [(9, A)], [(7, A)]])
+    (e2,) = reid_after_total_occlusion(gt, tr2, match_frames(gt, tr2))["details"]
+    assert (e2["id_before"], e2["id_after"], e2["outcome"]) == (7, 9, "new id")
