@@ -131,3 +131,41 @@ def test_bad_motion_is_rejected(kwargs, words):
     P = kwargs.pop("waypoints_xy")
     with pytest.raises(MotionError, match=words):
         PathMotion(P, **kwargs)
+
+
+@pytest.mark.parametrize("stop", [True, False])
+def test_speed_is_the_derivative_of_the_position_around_stops_and_starts(stop):
+    # A straight road (arc length = distance travelled) with a stop or a slow-down in the
+    # middle: braking, standing, then accelerating again at 2 m/s².
+    wps = np.array([[0.0, 0.0], [40.0, 0.0], [50.0, 0.0], [100.0, 0.0]])
+    m = PathMotion(wps, speed_mps=12.0, accel_mps2=2.0, waypoint_speeds_mps=[None, None if stop else 3.0, 12.0, None],
+                   stop_s=[0.0, 1.5 if stop else 0.0, 0.0, 0.0])
+    h = 1e-3
+    t = np.arange(0.05, m.end_s - 0.05, 0.013)
+    st, present = m.states_at(t)
+    assert present.all()
+    ahead, _ = m.states_at(t + h)
+    behind, _ = m.states_at(t - h)
+    # v(t) = dx/dt: central difference, exact for constant acceleration (O(h) where it jumps)
+    np.testing.assert_allclose((ahead[:, 0] - behind[:, 0]) / (2 * h), st[:, 3], atol=2 * 2.0 * h + 1e-6)
+    assert np.all(np.diff(st[:, 0]) >= -1e-12)  # never backwards
+    v = st[:, 3]
+    assert v.min() < (1e-9 if stop else 3.0 + 1e-6) and v.max() > 11.9  # it did slow down and speed up
+    # the position is the integral of the speed (trapezoid rule on a fine grid)
+    tt = np.linspace(0.0, m.end_s, 200001)
+    s_, _ = m.states_at(tt)
+    travelled = np.concatenate([[0.0], np.cumsum(0.5 * (s_[1:, 3] + s_[:-1, 3]) * np.diff(tt))])
+    np.testing.assert_allclose(s_[:, 0], travelled, atol=1e-4)
+
+
+def test_start_from_a_stop_is_half_a_t_squared():
+    # at rest at the first waypoint for 1 s, then accelerating at a: x = ½ a τ², v = a τ
+    m = PathMotion(np.array([[0.0, 0.0], [100.0, 0.0]]), speed_mps=10.0, accel_mps2=2.5, stop_s=[1.0, 0.0],
+                   start_s=0.5)
+    tau = np.array([0.0, 0.1, 0.37, 1.0, 2.0, 3.9])
+    st, present = m.states_at(0.5 + 1.0 + tau)
+    assert present.all()
+    np.testing.assert_allclose(st[:, 0], 0.5 * 2.5 * tau ** 2, atol=1e-9)
+    np.testing.assert_allclose(st[:, 3], 2.5 * tau, atol=1e-9)
+    still, _ = m.states_at(np.array([0.5, 1.0, 1.49]))
+    np.testing.assert_allclose(still[:, [0, 3]], 0.0, atol=1e-12)  # standing during the dwell

@@ -1,7 +1,7 @@
 """Segment–triangle occlusion."""
 import numpy as np
 
-from synth.raycast import segments_blocked
+from synth.raycast import segment_pair_hits, segments_blocked
 
 
 def test_hits_before_end_only():
@@ -14,6 +14,25 @@ def test_hits_before_end_only():
         [-1.0, -1.0, 10.0],  # through a corner ray (u = v = 0 edge case): blocked
     ])
     np.testing.assert_array_equal(segments_blocked(np.zeros(3), targets, tri), [True, False, False, False, True])
+
+
+def test_end_tolerance_is_a_distance_not_s_equal_1():
+    # A target on (or a hair behind) its own face meets the face just before s = 1 in
+    # floating point: hits within end_tolerance_m (1e-4 m) of the end do not count, hits
+    # farther before the end do.  The segments are 5 m long, oblique to the triangle.
+    tri = np.array([[[-2.0, -2.0, 5.0], [2.0, -2.0, 5.0], [0.0, 2.0, 5.0]]])
+    origin = np.array([0.7, -0.4, 0.0])
+    for beyond, blocked in [(0.0, False), (3e-5, False), (8e-5, False), (5e-4, True), (2e-3, True)]:
+        end = np.array([0.2, 0.3, 5.0]) + beyond * (np.array([0.2, 0.3, 5.0]) - origin) / 5.0
+        s = 5.0 / (end[2] - origin[2])  # where the segment meets the plane z = 5
+        assert (s < 1.0) == (beyond > 0)
+        assert segments_blocked(origin, end[None], tri)[0] == blocked, beyond
+        assert segment_pair_hits(origin, end[None], tri)[0] == blocked, beyond
+    # the tolerance is the argument's, in metres
+    end = np.array([[0.2, 0.3, 5.01]])
+    assert segments_blocked(origin, end, tri, end_tolerance_m=1e-3)[0]
+    assert not segments_blocked(origin, end, tri, end_tolerance_m=0.02)[0]
+    assert not segment_pair_hits(origin, end, tri, end_tolerance_m=0.02)[0]
 
 
 def test_empty_inputs():
