@@ -228,3 +228,39 @@ def test_vertex_visibility_holds_in_both_directions(x, y, yaw):
         assert not inside.all()  # the border case really cuts the vehicle
     else:
         assert inside.all() and (u > H).any() == (x < 0)
+
+
+@pytest.mark.parametrize("end, position", [
+    ("front", [11.0, -3.0, 3.5]),  # ahead of the vehicle (it faces +x), a little to its right
+    ("rear", [-11.0, 2.5, 3.5]),  # behind it
+])
+def test_plate_visible_fraction_counts_the_plate_pixels(end, position):
+    """Each plate's visible fraction is its pixels in the part buffer over its projected
+    area: ≈ 1 for the plate facing the camera, 0 for the one turned away."""
+    from synth.groundtruth import PART_PLATE_FRONT, PART_PLATE_REAR, polygon_area_px
+    from synth.vehicle import plate_corners_world
+
+    cam = Camera.look_at(position, [0.0, 0.0, 0.5], W, H, hfov_deg=40.0)
+    v = _vehicle()
+    tris = {1: _body_triangles(v.shape)}
+    vid, part = _rasterise(cam, v, tris[1])
+    # the plates, drawn over their faces (they stand 5 mm proud of them): the seen one only
+    plates = plate_corners_world(v.shape, v.pose)
+    code = {"front": PART_PLATE_FRONT, "rear": PART_PLATE_REAR}
+    uv, _ = cam.project(plates[end])
+    mask = np.zeros((H, W), np.uint8)
+    cv2.fillPoly(mask, [np.round(uv * 16).astype(np.int32)], 1, lineType=cv2.LINE_8, shift=4)
+    assert np.all(vid[mask > 0] == 1)  # on the vehicle's own face
+    part[mask > 0] = code[end]
+    (g,) = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid, part, _only(vid)).vehicles
+    other = "rear" if end == "front" else "front"
+    n_px = int((mask > 0).sum())
+    assert n_px > 40
+    area = polygon_area_px(cam, plates[end])
+    assert g.plate_visible_fraction[end] == pytest.approx(min(1.0, n_px / area), abs=1e-9)
+    assert g.plate_visible_fraction[end] > 0.8
+    assert g.plate_visible_fraction[other] == 0.0
+    np.testing.assert_allclose(g.plate_corners_image[end], uv, atol=1e-9)
+    # the face the plate sits on is seen too; the opposite face is not
+    k_face, k_other = (0, 6) if end == "front" else (6, 0)
+    assert g.kernel_visible_fraction[k_face] > 0.5 and g.kernel_visible_fraction[k_other] == 0.0

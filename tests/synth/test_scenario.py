@@ -446,3 +446,72 @@ def test_the_documented_example_loads():
     example = re.search(r"## Example\n\n```yaml\n(.*?)```", text, re.S).group(1)
     sc = scenario_from_dict(yaml.safe_load(example), source="docs/scenarios.md")
     assert sc.vehicles[1].shape.roof_height == 2.1 and sc.vehicles[0].plate_text == "AB-1234"
+
+
+# -- the seeded draws ---------------------------------------------------------------
+DRAWS = """\
+name: t
+duration_s: 2.0
+camera: {position: [-20.0, -12.0, 7.0], look_at: [20.0, 0.0, 0.0], hfov_deg: 55.0}
+vehicles:
+  - {type: sedan, random_shape: true, trajectory: {route: straight, direction: east, lane: 1}}
+  - {type: suv, random_shape: true, trajectory: {route: straight, direction: west, lane: 1}}
+  - {type: van, trajectory: {route: straight, direction: east, lane: 1, from_m: -40}}
+"""
+
+
+def test_golden_values_of_the_first_seeded_draws():
+    # Pinned: a change to any stream (its key [seed, vehicle index, stream], the order of
+    # the draws, the weights, the sampler) changes these.  Regenerate only on purpose,
+    # and say so: every scenario's colours, plates and shapes change with them.
+    from synth.scenario import COLOR_PALETTE
+
+    sc = scenario_from_dict(yaml.safe_load(DRAWS), seed=2024)
+    name_of = {tuple(v): k for k, v in COLOR_PALETTE.items()}
+    got = [(name_of[tuple(v.color_rgb)], v.plate_style, v.plate_text) for v in sc.vehicles]
+    assert got == [("blue", "kr", "95P 8885"), ("blue", "kr", "81F 9586"), ("black", "us", "6KWC 562")]
+    a, b, c = (v.shape.as_dict() for v in sc.vehicles)
+    assert a["length"] == pytest.approx(5.23594, abs=1e-6) and a["roof_width"] == pytest.approx(1.443027, abs=1e-6)
+    assert a["roof_rear_x"] == pytest.approx(-0.769836, abs=1e-6)
+    assert b["length"] == pytest.approx(4.338006, abs=1e-6) and b["clearance"] == pytest.approx(0.275195, abs=1e-6)
+    assert b["rear_window_x"] == pytest.approx(-2.025616, abs=1e-6)
+    assert c == preset("van").as_dict()  # no random_shape: the preset
+
+
+def test_seeded_colours_differ_between_vehicles():
+    # 50 vehicles with no given colour: the paint is drawn per vehicle (its own stream)
+    sc = load_scenario(SCENARIOS / "dense_50.yaml")
+    doc = yaml.safe_load((SCENARIOS / "dense_50.yaml").read_text())
+    drawn = [v for v, d in zip(sc.vehicles, doc["vehicles"]) if "color" not in d]
+    assert len(drawn) >= 40
+    colours = [v.color_rgb for v in drawn]
+    assert len(set(colours)) >= 8  # 12 paints, weighted: all but the rarest show up
+    # … and independently of the plate style (one stream each): some style wears several paints
+    by_style: dict[str, set] = {}
+    for v in drawn:
+        by_style.setdefault(v.plate_style, set()).add(v.color_rgb)
+    assert max(len(s) for s in by_style.values()) >= 4
+    assert len(by_style) >= 4
+    # another seed, other paints
+    other = load_scenario(SCENARIOS / "dense_50.yaml", seed=sc.seed + 1)
+    assert [v.color_rgb for v in other.vehicles] != [v.color_rgb for v in sc.vehicles]
+
+
+def test_a_generated_plate_that_collides_is_drawn_again():
+    from synth.plates import random_plate_text
+
+    doc = yaml.safe_load(DRAWS)
+    doc["vehicles"][1]["plate_style"] = "eu"
+    # vehicle 1's first draw, from its own stream [seed, 1, 3] …
+    stream = np.random.default_rng([77, 1, 3])
+    first, second = random_plate_text(stream, "eu"), random_plate_text(stream, "eu")
+    assert first != second
+    # … given to vehicle 0 explicitly: vehicle 1 must take the next draw of its stream
+    doc["vehicles"][0]["plate"] = first
+    sc = scenario_from_dict(doc, seed=77)
+    plates = [v.plate_text for v in sc.vehicles]
+    assert plates[0] == first and plates[1] == second
+    assert len(set(plates)) == len(plates)
+    # without the collision, vehicle 1 keeps its first draw
+    assert scenario_from_dict(yaml.safe_load(DRAWS.replace("suv, ", "suv, plate_style: eu, ")), seed=77) \
+        .vehicles[1].plate_text == first

@@ -111,3 +111,53 @@ def test_kalman2d_splits_the_merged_blob_of_an_overtaking_pair(overtaking_run):
         assert sum(counter.values()) >= 30, f"vehicle {vid} matched in only {sum(counter.values())} frames"
     assert len({c.most_common(1)[0][0] for c in ids.values()}) == 2
     assert {t.id for tf in frames for t in tf.tracks} == {c.most_common(1)[0][0] for c in ids.values()}
+
+
+class _ExactBlobs:
+    """A stand-in for kalman2d's blob detector: each listed vehicle's exact mask box (from the
+    run's ground truth, in the detector's pixel-index convention: x2, y2 one past the last
+    pixel) as one clean blob."""
+
+    def __init__(self, camera, gt):
+        from tracker.ground import GroundPlane
+
+        self.camera, self.gt, self.k, self.ground = camera, gt, 0, GroundPlane(camera)
+
+    def __call__(self, frame_bgr, *args, **kwargs):
+        from tracker.detect import Detections
+
+        g = self.gt.frames[self.k]
+        self.k += 1
+        W, H = self.camera.width, self.camera.height
+        b = g.bbox_visible[np.all(np.isfinite(g.bbox_visible), axis=1)] + 0.5  # pixel i spans [i, i + 1)
+        foot = np.stack([(b[:, 0] + b[:, 2] - 1) / 2, b[:, 3] - 1], axis=1)
+        labels = np.zeros((H, W), np.int32)
+        for i, (x1, y1, x2, y2) in enumerate(b.astype(int)):
+            labels[y1:y2, x1:x2] = i + 1
+        area = ((b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])).astype(np.int64)
+        return Detections(b, foot, self.ground.point(foot), area, labels, (W, H), np.ones(len(b)))
+
+
+def test_kalman2d_boxes_sit_on_the_visible_box_without_offset(tmp_path):
+    # One slow vehicle, clean blobs: the tracker's boxes (OpenCV pixel coordinates, like the
+    # ground truth) agree with bbox_visible with no systematic offset.  A half-pixel slip
+    # in the box convention biases LocA and MOTP while every IoU stays far above 0.5.
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from _synthetic_run import SynthVehicle, make_run
+    from tracker.eval.matching import match_frames
+
+    run_dir = make_run(tmp_path / "slow", [SynthVehicle(1, -10.0, -2.0, 0.0, 4.0)], n_frames=50)
+    seq = Sequence(run_dir)
+    gt = read_ground_truth(run_dir)
+    m = create_method("kalman2d", seq.camera, seq.fps, {})
+    m.detector = _ExactBlobs(seq.camera, gt)
+    frames = [TrackFrame(k, tuple(m.update(f))) for k, f in seq]
+    offsets = np.array([np.subtract(tf.tracks[ti].bbox, g.bbox_visible[row])
+                        for g, tf, fm in zip(gt.frames, frames, match_frames(gt.frames, frames))
+                        for row, ti in fm.pairs.items()])
+    assert len(offsets) >= 40  # tracked over most of the run
+    mean = offsets.mean(axis=0)
+    assert np.all(np.abs(mean) < 0.1), f"signed mean offset (x1, y1, x2, y2) = {mean} px"
