@@ -87,6 +87,68 @@ def test_invalid_parameters_are_named(name, value, message):
     assert name in str(err.value)
 
 
+@pytest.mark.parametrize("overrides, valid", [
+    # each rule at its boundary (the design: L/2 ≥ X1 ≥ X3 > X4 ≥ X2 ≥ −L/2, 0 < W2 ≤ W1, H1, H2 ≤ H3 < H4)
+    ({"windscreen_x": 2.35}, True),  # X1 = L/2
+    ({"windscreen_x": 2.35 + 1e-9}, False),
+    ({"roof_front_x": 0.90}, True),  # X3 = X1
+    ({"roof_front_x": 0.90 + 1e-9}, False),
+    ({"roof_rear_x": 0.30}, False),  # X4 = X3: strictly behind
+    ({"roof_rear_x": 0.30 - 1e-9}, True),
+    ({"rear_window_x": -0.75}, True),  # X2 = X4
+    ({"rear_window_x": -0.75 + 1e-9}, False),
+    ({"rear_window_x": -2.35}, True),  # X2 = −L/2
+    ({"rear_window_x": -2.35 - 1e-9}, False),
+    ({"roof_width": 1.80}, True),  # W2 = W1
+    ({"roof_width": 1.80 + 1e-9}, False),
+    ({"front_height": 0.78}, True),  # H2 = H3
+    ({"front_height": 0.78 + 1e-9}, False),
+    ({"rear_height": 0.78}, True),  # H1 = H3
+    ({"rear_height": 0.78 + 1e-9}, False),
+    ({"belt_height": 1.25}, False),  # H3 = H4: strictly below
+    ({"belt_height": 1.25 - 1e-9}, True),
+    ({"clearance": 0.0}, True),  # on the road
+    ({"clearance": -1e-9}, False),
+    ({"length": 0.0}, False),
+    ({"width": 0.0}, False),
+    ({"roof_width": 0.0}, False),
+    ({"rear_height": 0.0}, False),
+    ({"front_height": 0.0}, False),
+    ({"belt_height": 0.0}, False),
+    ({"roof_height": 0.0}, False),
+    ({"clearance": True}, False),  # a bool is not a number
+    ({"length": float("inf")}, False),
+    ({"width": np.float32(1.8)}, True),  # numpy numbers are numbers
+    ({"width": np.int64(2)}, True),
+])
+def test_validity_rules_at_their_boundaries(overrides, valid):
+    (name, value), = overrides.items()
+    if valid:
+        s = preset("sedan").replace(**overrides)
+        assert isinstance(getattr(s, name), float) and getattr(s, name) == float(value)
+    else:
+        with pytest.raises(ShapeError, match=f"'{name}'"):
+            preset("sedan").replace(**overrides)
+
+
+def test_shape_arrays_and_dicts_must_be_complete():
+    s = preset("sedan")
+    with pytest.raises(ShapeError, match="expected 12 values, found 11"):
+        VehicleShape.from_array(s.as_array()[:11])
+    np.testing.assert_array_equal(s.as_array(), [getattr(s, n) for n in SHAPE_PARAMETERS])
+    assert s.as_array().dtype == np.float64 and s.as_array().shape == (12,)
+    d = s.as_dict()
+    del d["roof_height"]
+    with pytest.raises(ShapeError, match="missing parameter.*roof_height"):
+        VehicleShape.from_dict(d)
+    with pytest.raises(ShapeError, match="unknown parameter.*wheelbase"):
+        VehicleShape.from_dict({**s.as_dict(), "wheelbase": 2.7})
+    assert s.vertices().shape == (16, 3)
+    assert Pose(1, 2, 0.5).as_dict() == {"x": 1.0, "y": 2.0, "yaw": 0.5}
+    with pytest.raises(ValueError, match="'yaw'"):
+        Pose(0.0, 0.0, float("nan"))
+
+
 def test_unknown_type_and_parameter():
     with pytest.raises(ShapeError, match="vehicle type"):
         preset("tank")
@@ -134,3 +196,42 @@ def test_plate_corners_on_front_and_rear_faces():
     assert plates["front"][0, 1] < 0 and plates["front"][0, 2] > plates["front"][3, 2]
     w = plate_corners_world(s, Pose(0, 0, 0))
     np.testing.assert_allclose(w["rear"], plates["rear"])
+
+
+def test_sampler_golden_draws_and_limits():
+    # pinned first draws: s ~ N(1, spread) for the size, then 12 × N(1, spread/2)
+    got = sample_shape("sedan", np.random.default_rng(0)).as_array()
+    np.testing.assert_allclose(got, [4.716689, 1.848423, 1.415, 0.198271, 0.763855, 0.575827, 0.808213,
+                                     1.232841, 0.872365, -1.285316, 0.302638, -0.70295], atol=1e-6)
+    got = sample_shape("bus", np.random.default_rng(3), spread=0.2).as_array()
+    np.testing.assert_allclose(got[:3], [13.313896, 2.525465, 2.287629], atol=1e-6)
+    assert sample_shape("van", np.random.default_rng(5), spread=0.0) == preset("van")
+    with pytest.raises(ShapeError, match=r"sample_shape\('sedan'\): no valid shape in 3 draws \(spread 5\)"):
+        sample_shape("sedan", np.random.default_rng(0), spread=5.0, max_tries=3)
+
+
+def test_batch_vertices_agree_with_the_pose_transform_at_any_yaw():
+    rng = np.random.default_rng(11)
+    shapes = [sample_shape(t, rng) for t in ("sedan", "suv", "bus", "pickup")]
+    poses = np.column_stack([rng.uniform(-20, 20, 4), rng.uniform(-20, 20, 4), rng.uniform(-np.pi, np.pi, 4)])
+    batch = vertices_world_batch(np.stack([s.as_array() for s in shapes]), poses)
+    for s, p, b in zip(shapes, poses, batch):
+        np.testing.assert_allclose(b, vertices_world(s, Pose(*p)), atol=1e-12)
+    T = Pose(*poses[0]).T_world_from_vehicle()
+    c, sn = np.cos(poses[0, 2]), np.sin(poses[0, 2])
+    np.testing.assert_allclose(T, [[c, -sn, 0, poses[0, 0]], [sn, c, 0, poses[0, 1]], [0, 0, 1, 0], [0, 0, 0, 1]])
+
+
+def test_plate_corners_are_the_documented_quads():
+    s = preset("sedan")  # roomy faces: a full 0.52 × 0.11 m plate, 6 cm above the clearance
+    p = plate_corners_vehicle(s)
+    xf, z0, z1 = s.length / 2 + 0.005, s.clearance + 0.06, s.clearance + 0.06 + 0.11
+    np.testing.assert_allclose(p["front"], [[xf, -0.26, z1], [xf, 0.26, z1], [xf, 0.26, z0], [xf, -0.26, z0]])
+    np.testing.assert_allclose(p["rear"], [[-xf, 0.26, z1], [-xf, -0.26, z1], [-xf, -0.26, z0], [-xf, 0.26, z0]])
+    # a small face narrows the plate: 80 % of the width, 60 % of the lower face height,
+    # lifted by 20 % of it
+    small = s.replace(width=0.5, roof_width=0.4, front_height=0.1, rear_height=0.12)
+    q = plate_corners_vehicle(small)["front"]
+    np.testing.assert_allclose(q[:, 1], [-0.2, 0.2, 0.2, -0.2])
+    np.testing.assert_allclose(q[:, 2], [s.clearance + 0.02 + 0.06, s.clearance + 0.02 + 0.06,
+                                         s.clearance + 0.02, s.clearance + 0.02])
