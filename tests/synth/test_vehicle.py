@@ -206,7 +206,7 @@ def test_sampler_golden_draws_and_limits():
     got = sample_shape("bus", np.random.default_rng(3), spread=0.2).as_array()
     np.testing.assert_allclose(got[:3], [13.313896, 2.525465, 2.287629], atol=1e-6)
     assert sample_shape("van", np.random.default_rng(5), spread=0.0) == preset("van")
-    with pytest.raises(ShapeError, match=r"sample_shape\('sedan'\): no valid shape in 3 draws \(spread 5\)"):
+    with pytest.raises(ShapeError, match=r"sample_shape\('sedan'\): no valid shape in 3 draws \(spread 5.0\)"):
         sample_shape("sedan", np.random.default_rng(0), spread=5.0, max_tries=3)
 
 
