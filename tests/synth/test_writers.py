@@ -105,3 +105,75 @@ def test_kitti_rows_have_17_columns_and_camera_frame_location():
     loc = np.array([float(c) for c in cols[13:16]])
     np.testing.assert_allclose(loc, cam.world_to_camera(np.array([1.0, 5.0, 0.0])), atol=1e-3)
     assert float(cols[10]) == pytest.approx(1.45) and float(cols[12]) == pytest.approx(4.7)
+
+
+@pytest.mark.parametrize("yaw, ry", [
+    (0.0, 0.0),  # heading world +x = camera +x: ry = 0
+    (np.pi / 2, -np.pi / 2),  # heading world +y = camera +z (away): ry = −π/2
+    (np.pi, np.pi),  # heading −x
+])
+def test_kitti_angles_and_occlusion_codes_on_a_level_camera(yaw, ry):
+    from synth.camera import Camera
+    from synth.writers import KITTI_TYPES, kitti_rows
+
+    # level camera at 1.5 m looking along world +y: camera x = world x, y = −(z − 1.5), z = world y
+    cam = Camera.look_at([0.0, 0.0, 1.5], [0.0, 10.0, 1.5], 640, 480, hfov_deg=60.0)
+    shape = {"length": 4.1, "width": 1.75, "clearance": 0.18, "roof_height": 1.3}
+    rows = []
+    for occlusion, fraction in [("normal", 1.0), ("partial", 0.5), ("partial", 0.49), ("total", 0.0)]:
+        rows.append({"id": 2, "type": "minivan", "shape": shape, "pose": {"x": 2.0, "y": 10.0, "yaw": yaw},
+                     "bbox_amodal": [10.5, 20.5, 30.5, 40.5], "occlusion": occlusion,
+                     "visible_fraction": fraction, "vertices_image": [[100.0, 100.0]] * 16})
+    rows.append(dict(rows[0], bbox_amodal=None))  # not in the image: no row
+    out = kitti_rows({"frame": 0, "vehicles": rows}, cam.R, cam.t, cam.width, cam.height)
+    assert len(out) == 4
+    cols = [r.split() for r in out]
+    assert [c[4] for c in cols] == ["0", "1", "2", "3"]
+    assert cols[0][:4] == ["0", "2", KITTI_TYPES["minivan"], "0.00"] and KITTI_TYPES["minivan"] == "Van"
+    got_ry = float(cols[0][16])
+    assert abs((got_ry - ry + np.pi) % (2 * np.pi) - np.pi) < 1e-4
+    # alpha = ry − atan2(x, z) of the location (2, 1.5, 10), wrapped to [−π, π)
+    alpha = (ry - np.arctan2(2.0, 10.0) + np.pi) % (2 * np.pi) - np.pi
+    assert float(cols[0][5]) == pytest.approx(alpha, abs=1e-4)
+    np.testing.assert_allclose([float(c) for c in cols[0][13:16]], [2.0, 1.5, 10.0], atol=1e-3)
+    assert [float(c) for c in cols[0][10:13]] == [1.48, 1.75, 4.1]
+    assert [float(c) for c in cols[0][6:10]] == [11.0, 21.0, 30.0, 40.0]
+
+
+def test_mot_rows_are_one_based_with_the_amodal_box_and_visibility():
+    fgt = {"frame": 41, "vehicles": [
+        {"id": 9, "bbox_amodal": [-0.5, 99.5, 3.5, 100.5], "occlusion": "normal", "visible_fraction": 0.97123},
+        {"id": 3, "bbox_amodal": None, "occlusion": "total", "visible_fraction": 0.0},
+    ]}
+    assert mot_rows(fgt) == ["42,9,1.00,101.00,4.00,1.00,1,3,0.9712"]
+
+
+def test_jsonl_and_json_writers(tmp_path):
+    import json
+
+    from synth.writers import JsonlWriter, write_json
+
+    w = JsonlWriter(tmp_path / "a.jsonl")
+    w.write({"frame": 0, "v": [1, 2]})
+    w.write({"frame": 1})
+    w.close()
+    assert (tmp_path / "a.jsonl").read_text() == '{"frame":0,"v":[1,2]}\n{"frame":1}\n'
+    write_json(tmp_path / "b.json", {"b": 1, "a": [1]})
+    text = (tmp_path / "b.json").read_text()
+    assert text.endswith("}\n") and list(json.loads(text)) == ["b", "a"] and '\n  "b": 1' in text
+
+
+def test_video_keeps_the_frame_rate_and_size(tmp_path):
+    import av
+
+    path = tmp_path / "v.mp4"
+    w = VideoWriter(path, 32, 16, 29.97)
+    for k in range(3):
+        w.write(np.full((16, 32, 3), 60 * k, np.uint8))
+    w.close()
+    assert w.frames == 3
+    with av.open(str(path)) as c:
+        s = c.streams.video[0]
+        assert (s.width, s.height) == (32, 16)
+        assert float(s.average_rate) == pytest.approx(29.97, abs=1e-3)
+        assert s.codec_context.name in ("h264", "libx264")
