@@ -201,3 +201,73 @@ def test_reid_id_before_is_the_last_matched_id():
     tr2 = frames_of([[(5, A)], [(5, A)], [(7, A)], [(7, A)], [], [], [(9, A)], [(7, A)]])
     (e2,) = reid_after_total_occlusion(gt, tr2, match_frames(gt, tr2))["details"]
     assert (e2["id_before"], e2["id_after"], e2["outcome"]) == (7, 9, "new id")
+
+
+def test_vertex_error_per_vehicle_state_and_frame():
+    # two vehicles over two frames; errors summed over the 16 vertices (eq. 6), averaged
+    # per vehicle, then over vehicles; frames without a 3-D pair read None
+    g0 = gt_frame(0, [(1, A, A, "normal"), (2, B, B, "partial")])
+    g1 = gt_frame(1, [(1, A, A, "partial"), (2, B, B, "partial")])
+    g2 = gt_frame(2, [(1, A, A, "normal")])
+    for g in (g0, g1, g2):
+        g.vertices_world[:] = 0.0
+    off = lambda d: np.zeros((16, 3)) + [d, 0, 0]  # noqa: E731
+    tr = [TrackFrame(0, (Track(1, tuple(A), vertices_world=off(0.1)), Track(2, tuple(B), vertices_world=off(0.2)))),
+          TrackFrame(1, (Track(1, tuple(A), vertices_world=off(0.3)), Track(2, tuple(B)))),
+          TrackFrame(2, (Track(1, tuple(A)),))]
+    v = vertex_error([g0, g1, g2], tr, match_frames([g0, g1, g2], tr))
+    e1, e2 = 16 * (0.1 + 0.3) / 2, 16 * 0.2  # vehicle means
+    assert v["by_vehicle_m"] == {"1": pytest.approx(e1), "2": pytest.approx(e2)}
+    assert v["mean_per_vehicle_m"] == pytest.approx((e1 + e2) / 2)
+    assert (v["vehicles"], v["pairs"]) == (2, 3)
+    assert v["by_occlusion_m"] == {"normal": pytest.approx(1.6), "partial": pytest.approx((3.2 + 4.8) / 2),
+                                   "total": None}
+    assert v["per_frame_m"] == [pytest.approx((1.6 + 3.2) / 2), pytest.approx(4.8), None]
+
+
+def test_occlusion_confusion_absent_without_states():
+    gt, tr = toy()
+    assert occlusion_confusion(gt, tr, match_frames(gt, tr)) is None
+
+
+def test_evaluation_result_table_and_files(tmp_path):
+    import json
+
+    from tracker.eval import metrics_table, write_metrics
+
+    gt, tr = toy()
+    res = evaluate_frames(GroundTruth("gt.jsonl", tuple(gt)), tr, "toy", min_visible_fraction=0.0)
+    assert res["frames"] == 5 and res["tracks"] == "toy" and res["ground_truth"] == "gt.jsonl"
+    assert res["scoring"]["iou_threshold"] == 0.5 and res["scoring"]["scored_box"] == "bbox_visible"
+    assert res["overall"]["MOTA"] == pytest.approx(0.6)
+    assert res["by_occlusion"]["normal"]["gt_dets"] == 10 and res["by_occlusion"]["partial"] == {"gt_dets": 0}
+    assert set(res["by_occlusion"]["normal"]) == {"gt_dets", "recall", "IDSW", "Frag", "IDR", "DetRe", "AssA"}
+    assert res["per_frame"] == {"gt_visible": [2] * 5, "matched": [2, 2, 2, 2, 1], "tracks": [2, 2, 2, 2, 2],
+                                "mean_iou": [1.0] * 5, "vertex_error_m": None}
+    assert res["vertex_error"] is None and res["occlusion_confusion"] is None
+    table = metrics_table(res)
+    assert table.startswith("# Evaluation of toy\n")
+    assert "| 0.600 |" in table and "5 frames" in table and "not applicable (the method outputs no 3-D" in table
+    assert "0 episode(s), 0 scored, 0 with the same id back (rate –)" in table
+    out = write_metrics(dict(res, extra=float("nan"), n=np.int64(3)), tmp_path / "m")
+    back = json.loads(out.read_text())
+    assert out.name == "metrics.json" and back["extra"] is None and back["n"] == 3
+    assert back["overall"]["MOTA"] == pytest.approx(0.6)
+    assert (tmp_path / "m" / "metrics.md").read_text() == metrics_table(dict(res, extra=None, n=3)) + "\n"
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == ["metrics.json", "metrics.md"]
+
+
+def test_min_visible_fraction_makes_faint_vehicles_dont_care():
+    # B is barely visible (fraction 0.1): with min_visible_fraction 0.2 it is don't care,
+    # so missing it is no miss and a box on it no false positive
+    gt = [GTFrame(0, np.array([1, 2]), np.array([A, B], float), np.array([A, B], float), np.array([0, 1]),
+                  np.array([1.0, 0.1]), np.full((2, 16, 3), np.nan))]
+    missed = frames_of([[(1, A)]])
+    hit = frames_of([[(1, A), (2, B)]])
+    for tr in (missed, hit):
+        m = trackeval_metrics(sequence_data(gt, tr, min_visible_fraction=0.2))
+        assert (m["gt_dets"], m["TP"], m["FN"], m["FP"]) == (1, 1, 0, 0)
+    m = trackeval_metrics(sequence_data(gt, missed))
+    assert (m["gt_dets"], m["TP"], m["FN"]) == (2, 1, 1)
+    res = evaluate_frames(GroundTruth("gt", tuple(gt)), missed, min_visible_fraction=0.2)
+    assert res["overall"]["recall"] == 1.0 and res["scoring"]["min_visible_fraction"] == 0.2
