@@ -55,3 +55,25 @@ def test_image_prefilter_gives_the_same_answer():
     fast = segments_blocked(cam.center_world, targets, triangles, targets_uv=uv_t, triangle_boxes_uv=boxes)
     assert 20 < full.sum() < 180  # a mix of blocked and clear
     np.testing.assert_array_equal(full, fast)
+
+
+def test_the_prefilter_needs_both_image_inputs_and_answers_bool():
+    tri = np.array([[[-1.0, -1.0, 5.0], [1.0, -1.0, 5.0], [0.0, 1.0, 5.0]]])
+    targets = np.array([[0.0, 0.0, 10.0], [3.0, 0.0, 10.0]])
+    uv = np.array([[100.0, 100.0], [300.0, 100.0]])
+    boxes = np.array([[90.0, 90.0, 110.0, 110.0]])
+    full = segments_blocked(np.zeros(3), targets, tri)
+    assert full.dtype == np.bool_ and full.tolist() == [True, False]
+    # one image input alone is no prefilter: the exact test decides every pair
+    np.testing.assert_array_equal(segments_blocked(np.zeros(3), targets, tri, targets_uv=uv), full)
+    np.testing.assert_array_equal(segments_blocked(np.zeros(3), targets, tri, triangle_boxes_uv=boxes), full)
+    both = segments_blocked(np.zeros(3), targets, tri, targets_uv=uv, triangle_boxes_uv=boxes)
+    assert both.dtype == np.bool_ and both.tolist() == [True, False]
+    # a box that misses the target's image point (beyond the pad) rules the pair out
+    far = np.array([[103.0, 90.0, 110.0, 110.0]])
+    assert not segments_blocked(np.zeros(3), targets, tri, targets_uv=uv, triangle_boxes_uv=far).any()
+    assert segments_blocked(np.zeros(3), targets, tri, targets_uv=uv, triangle_boxes_uv=far, pad_px=3.5)[0]
+    # u in the box, v not (and the converse)
+    for b in ([[90.0, 103.0, 110.0, 110.0]], [[90.0, 90.0, 110.0, 97.0]], [[90.0, 90.0, 97.0, 110.0]]):
+        assert not segments_blocked(np.zeros(3), targets, tri, targets_uv=uv, triangle_boxes_uv=np.array(b)).any()
+    assert segments_blocked(np.zeros(3), np.zeros((0, 3)), tri).dtype == np.bool_
