@@ -169,3 +169,43 @@ def test_start_from_a_stop_is_half_a_t_squared():
     np.testing.assert_allclose(st[:, 3], 2.5 * tau, atol=1e-9)
     still, _ = m.states_at(np.array([0.5, 1.0, 1.49]))
     np.testing.assert_allclose(still[:, [0, 3]], 0.0, atol=1e-12)  # standing during the dwell
+
+
+def test_from_trajectory_keeps_every_setting():
+    from synth.scenario import Trajectory, Waypoint
+
+    traj = Trajectory(waypoints=(Waypoint(0.0, 0.0), Waypoint(30.0, 0.0, speed_mps=4.0), Waypoint(60.0, 0.0, stop_s=0.0),
+                                 Waypoint(70.0, 0.0)), speed_mps=12.0, start_s=1.25, accel_mps2=1.5)
+    m = PathMotion.from_trajectory(traj, sample_step_m=0.2)
+    ref = PathMotion(np.array([[0.0, 0.0], [30.0, 0.0], [60.0, 0.0], [70.0, 0.0]]), speed_mps=12.0, start_s=1.25,
+                     accel_mps2=1.5, waypoint_speeds_mps=[None, 4.0, None, None], stop_s=[0, 0, 0, 0],
+                     sample_step_m=0.2)
+    assert (m.speed_mps, m.start_s, m.accel_mps2) == (12.0, 1.25, 1.5)
+    np.testing.assert_array_equal(m.profile_s, ref.profile_s)
+    np.testing.assert_array_equal(m.profile_speed_mps, ref.profile_speed_mps)
+    assert m.profile_speed_mps.min() == pytest.approx(4.0)  # the waypoint's speed
+    dv = np.diff(m.profile_speed_mps ** 2) / np.diff(m.profile_s)
+    assert np.abs(dv).max() == pytest.approx(2 * 1.5, rel=1e-6)  # v² changes at 2a: the accel bound kept
+    # the dense samples are the step's (0.2 m), not the default 0.05 m
+    assert np.median(np.diff(m.profile_s)) == pytest.approx(0.2, abs=0.01)
+
+
+def test_yaw_is_wrapped_into_minus_pi_to_pi():
+    # a path heading about −170°, then about +170°: yaw stays in (−π, π]
+    for end in ([-30.0, -5.0], [-30.0, 5.0], [-30.0, 0.0]):
+        m = PathMotion(np.array([[0.0, 0.0], end]), speed_mps=10.0)
+        _, _, yaw = m.path_at(np.linspace(0.0, m.length_m, 50))
+        assert np.all(yaw > -np.pi) and np.all(yaw <= np.pi)
+        np.testing.assert_allclose(yaw, np.arctan2(end[1], end[0]), atol=1e-9)
+
+
+def test_centripetal_knots_of_an_uneven_turn():
+    # a sharp corner with very uneven legs: the centripetal spline (knots Δt = ‖ΔP‖^½)
+    # stays close to the polyline, without the overshoot of a uniform or chordal one
+    P = np.array([[0.0, 0.0], [20.0, 0.0], [20.5, 0.5], [20.5, 20.0]])
+    m = PathMotion(P, speed_mps=5.0)
+    x, y, _ = m.path_at(np.linspace(0.0, m.length_m, 4000))
+    # measured: overshoot 0.33 m past x = 20.5 and 0.33 m below y = 0, arc 40.30 m (chordal
+    # knots: 1.97 m, 2.02 m, 41.5 m; uniform: 1.13 m, 1.09 m, 44.0 m)
+    assert x.max() < 20.5 + 0.4 and y.min() > -0.4
+    assert 40.2 < m.length_m < 40.4
