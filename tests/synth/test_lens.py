@@ -60,9 +60,12 @@ def test_remap_is_right_near_the_corners():
     ([-0.3, 0.1, 0.0, 0.0, 0.0], 0.0),  # barrel: the pinhole image must be larger than the output
     ([0.25, 0.0, 0.0, 0.0, 0.0], 0.0),  # pincushion: it is smaller (the margin stays ≥ 2 px)
     ([-0.1, 0.0, 0.004, -0.003, 0.0], 3.0),  # tangential terms and a skewed K
+    ([-0.3, 0.1, 0.0, 0.0, 0.0], "up-left"),  # principal point off the centre: one side needs more margin
+    ([-0.3, 0.1, 0.0, 0.0, 0.0], "down-right"),
 ])
 def test_remap_samples_inside_its_render_and_matches_the_projection(dist, skew):
-    K = np.array([[140.0, skew, 79.5], [0.0, 138.0, 59.5], [0.0, 0.0, 1.0]])
+    cx, cy = {"up-left": (45.0, 35.0), "down-right": (115.0, 85.0)}.get(skew, (79.5, 59.5))
+    K = np.array([[140.0, 0.0 if isinstance(skew, str) else skew, cx], [0.0, 138.0, cy], [0.0, 0.0, 1.0]])
     cam = Camera.look_at([0, -20, 8], [0, 10, 0], 160, 120, K=K, dist=dist)
     rcam, remap = render_camera_for(cam)
     mx, my = remap.margin_px

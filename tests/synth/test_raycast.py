@@ -77,3 +77,50 @@ def test_the_prefilter_needs_both_image_inputs_and_answers_bool():
     for b in ([[90.0, 103.0, 110.0, 110.0]], [[90.0, 90.0, 110.0, 97.0]], [[90.0, 90.0, 97.0, 110.0]]):
         assert not segments_blocked(np.zeros(3), targets, tri, targets_uv=uv, triangle_boxes_uv=np.array(b)).any()
     assert segments_blocked(np.zeros(3), np.zeros((0, 3)), tri).dtype == np.bool_
+
+
+def test_edges_seams_small_triangles_and_parallel_segments():
+    # two triangles sharing an edge (a quad split along its diagonal), at z = 5
+    quad = np.array([[[-1.0, -1.0, 5.0], [1.0, -1.0, 5.0], [1.0, 1.0, 5.0]],
+                     [[-1.0, -1.0, 5.0], [1.0, 1.0, 5.0], [-1.0, 1.0, 5.0]]])
+    o = np.zeros(3)
+    # through the seam (the shared diagonal), an edge, a corner: blocked, nothing leaks
+    for end in ([0.5, 0.5, 10.0], [2.0, 0.0, 10.0], [-2.0, 0.0, 10.0], [2.0, 2.0, 10.0], [0.0, -2.0, 10.0]):
+        assert segments_blocked(o, np.array([end]), quad)[0], end
+    for k in range(2):  # each triangle alone, rays through its corners and edges (u = 0, v = 0, u + v = 1)
+        for corner in quad[k]:
+            assert segment_pair_hits(o, (2 * corner)[None], quad[k][None])[0]
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            mid = (quad[k][a] + quad[k][b]) / 2
+            assert segment_pair_hits(o, (2 * mid)[None], quad[k][None])[0]
+    # a small triangle (1 cm) on a short segment: det is tiny, the hit still counts
+    tiny = np.array([[[0.0, 0.0, 0.3], [0.01, 0.0, 0.3], [0.0, 0.01, 0.3]]])
+    assert segment_pair_hits(o, np.array([[0.002, 0.002, 0.6]]), tiny)[0]
+    # a segment in the triangle's plane or parallel to it: no hit (and no arithmetic error)
+    flat = np.array([[[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 4.0, 0.0]]])
+    ends = np.array([[1.0, 1.0, 0.0], [3.0, 0.5, 0.0]])
+    np.testing.assert_array_equal(segment_pair_hits(np.array([-1.0, 1.0, 0.0]), ends, flat.repeat(2, 0)), [False, False])
+    mixed = segment_pair_hits(np.array([0.5, 0.5, -1.0]), np.array([[0.5, 0.5, 1.0], [2.5, 0.5, -1.0]]), flat.repeat(2, 0))
+    np.testing.assert_array_equal(mixed, [True, False])
+
+
+def test_end_tolerance_holds_per_segment_in_a_batch_and_on_short_segments():
+    tri = np.array([[[-2.0, -2.0, 5.0], [2.0, -2.0, 5.0], [0.0, 2.0, 5.0]]])
+    o = np.zeros(3)
+    # one long segment and a batch mate: the tolerance uses each segment's own length
+    ends = np.array([[0.0, 0.0, 5.0 + 5e-5], [0.0, 0.0, 5.0 + 5e-3], [0.0, 0.0, 40.0]])
+    np.testing.assert_array_equal(segment_pair_hits(o, ends, tri.repeat(3, 0)), [False, True, True])
+    np.testing.assert_array_equal(segments_blocked(o, ends, tri), [False, True, True])
+    # a 0.5 m segment ending 70 µm behind a face: within the 0.1 mm tolerance, not blocked
+    near = np.array([[[-1.0, -1.0, 0.5], [1.0, -1.0, 0.5], [0.0, 1.0, 0.5]]])
+    assert not segment_pair_hits(o, np.array([[0.0, 0.0, 0.5 + 7e-5]]), near)[0]
+    assert segment_pair_hits(o, np.array([[0.0, 0.0, 0.5 + 3e-4]]), near)[0]
+
+
+def test_the_prefilter_pad_is_inclusive():
+    tri = np.array([[[-1.0, -1.0, 5.0], [1.0, -1.0, 5.0], [0.0, 1.0, 5.0]]])
+    target, uv = np.array([[0.0, 0.0, 10.0]]), np.array([[100.0, 100.0]])
+    # the target's image point exactly pad_px (2) outside the box, on each side: still a candidate
+    for box in ([102.0, 90.0, 110.0, 110.0], [90.0, 90.0, 98.0, 110.0], [90.0, 102.0, 110.0, 110.0],
+                [90.0, 90.0, 110.0, 98.0]):
+        assert segments_blocked(np.zeros(3), target, tri, targets_uv=uv, triangle_boxes_uv=np.array([box]))[0], box

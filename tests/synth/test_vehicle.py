@@ -235,3 +235,10 @@ def test_plate_corners_are_the_documented_quads():
     np.testing.assert_allclose(q[:, 1], [-0.2, 0.2, 0.2, -0.2])
     np.testing.assert_allclose(q[:, 2], [s.clearance + 0.02 + 0.06, s.clearance + 0.02 + 0.06,
                                          s.clearance + 0.02, s.clearance + 0.02])
+
+
+def test_rear_window_limit_message_and_array_shapes():
+    with pytest.raises(ShapeError, match=r"'rear_window_x': expected ≥ -length/2 = -2\.35, found -2\.4"):
+        preset("sedan").replace(rear_window_x=-2.4)
+    s = preset("sedan")
+    assert VehicleShape.from_array(s.as_array().reshape(3, 4)) == s  # any shape holding 12 values
