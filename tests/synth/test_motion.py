@@ -197,6 +197,11 @@ def test_yaw_is_wrapped_into_minus_pi_to_pi():
         _, _, yaw = m.path_at(np.linspace(0.0, m.length_m, 50))
         assert np.all(yaw > -np.pi) and np.all(yaw <= np.pi)
         np.testing.assert_allclose(yaw, np.arctan2(end[1], end[0]), atol=1e-9)
+    # westbound, turning left (south): the heading passes 180° while it turns
+    m = PathMotion(np.array([[0.0, 0.0], [-20.0, 0.0], [-30.0, -10.0], [-30.0, -30.0]]), speed_mps=10.0)
+    _, _, yaw = m.path_at(np.linspace(0.0, m.length_m, 400))
+    assert np.all(yaw > -np.pi) and np.all(yaw <= np.pi)
+    assert yaw[-1] == pytest.approx(-np.pi / 2, abs=1e-6) and (yaw > 3.0).any() and (yaw < -3.0).any()
 
 
 def test_centripetal_knots_of_an_uneven_turn():
