@@ -45,7 +45,7 @@ MUTANT_GROUPS ?= synth.vehicle.* synth.lens.* synth.raycast.* synth.motion.* syn
 	synth.plates.x_random_plate_text__*
 mutants: venv
 	$(PY) -m pip install -q mutmut==3.10.0
-	for g in $(MUTANT_GROUPS); do $(VENV)/bin/mutmut run "$$g" || exit 1; done
+	set -f; for g in $(MUTANT_GROUPS); do $(VENV)/bin/mutmut run "$$g" || exit 1; done
 	$(VENV)/bin/mutmut results
 
 bench: venv
