@@ -96,3 +96,32 @@ def test_label_row_by_hand():
     assert float(cols[16]) == pytest.approx(-math.pi / 2, abs=1e-6)
     # alpha = ry − atan2(x, z)
     assert float(cols[5]) == pytest.approx(-math.pi / 2 - math.atan2(1.0, 25.0), abs=1e-6)
+
+
+@pytest.mark.parametrize("yaw, ry", [
+    (0.0, 0.0),  # heading world +x = rectified +x: ry = 0
+    (np.pi / 2, -np.pi / 2),  # heading world +y = rectified +z (away): ry = −π/2
+    (np.pi, np.pi),  # heading −x
+])
+def test_angles_and_occlusion_levels_on_a_level_camera(yaw, ry):
+    from synth.run.kitti import KITTI_TYPES
+
+    # level camera at 1.5 m looking along world +y: rectified x = world x, y = −(z − 1.5), z = world y
+    cam = Camera.look_at([0.0, 0.0, 1.5], [0.0, 10.0, 1.5], 640, 480, hfov_deg=60.0)
+    calib = KittiCalib.from_camera(cam)
+    shape = {"length": 4.1, "width": 1.75, "clearance": 0.18, "roof_height": 1.3}
+    rows = [{"id": 2, "type": "minivan", "shape": shape, "pose": {"x": 2.0, "y": 10.0, "yaw": yaw},
+             "bbox_amodal": [10.5, 20.5, 30.5, 40.5], "occlusion": occlusion, "visible_fraction": fraction,
+             "vertices_image": [[100.0, 100.0]] * 16}
+            for occlusion, fraction in [("normal", 1.0), ("partial", 0.5), ("partial", 0.49), ("total", 0.0)]]
+    cols = [r.split() for r in label_rows({"frame": 0, "vehicles": rows}, cam, calib)]
+    assert [c[4] for c in cols] == ["0", "1", "2", "2"]  # KITTI never gets 3 (unknown) from us
+    assert cols[0][:4] == ["0", "2", KITTI_TYPES["minivan"], "0"] and KITTI_TYPES["minivan"] == "Van"
+    got_ry = float(cols[0][16])
+    assert abs((got_ry - ry + np.pi) % (2 * np.pi) - np.pi) < 1e-4
+    # alpha = ry − atan2(x, z) of the location (2, 1.5, 10), wrapped to [−π, π)
+    alpha = (ry - np.arctan2(2.0, 10.0) + np.pi) % (2 * np.pi) - np.pi
+    assert abs((float(cols[0][5]) - alpha + np.pi) % (2 * np.pi) - np.pi) < 1e-4
+    np.testing.assert_allclose([float(c) for c in cols[0][13:16]], [2.0, 1.5, 10.0], atol=1e-3)
+    assert [float(c) for c in cols[0][10:13]] == [1.48, 1.75, 4.1]
+    assert [float(c) for c in cols[0][6:10]] == [11.0, 21.0, 30.0, 40.0]

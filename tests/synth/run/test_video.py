@@ -57,3 +57,34 @@ def test_bgr_frames_with_an_odd_size_are_cropped_when_asked(tmp_path):
 def test_unknown_channel_order_is_refused(tmp_path):
     with pytest.raises(ValueError, match="channel_order"):
         VideoWriter(tmp_path / "v.mp4", 64, 48, 30.0, channel_order="yuv")
+
+
+def test_jsonl_and_json_writers(tmp_path):
+    import json
+
+    from synth.run import JsonlWriter, write_json
+
+    w = JsonlWriter(tmp_path / "a.jsonl")
+    w.write({"frame": 0, "v": [1, 2]})
+    w.write({"frame": 1})
+    w.close()
+    assert (tmp_path / "a.jsonl").read_text() == '{"frame":0,"v":[1,2]}\n{"frame":1}\n'
+    write_json(tmp_path / "b.json", {"b": 1, "a": [1]})
+    text = (tmp_path / "b.json").read_text()
+    assert text.endswith("}\n") and list(json.loads(text)) == ["b", "a"] and '\n  "b": 1' in text
+
+
+def test_video_keeps_the_frame_rate_and_size(tmp_path):
+    import av
+
+    path = tmp_path / "v.mp4"
+    w = VideoWriter(path, 32, 16, 29.97)
+    for k in range(3):
+        w.write(np.full((16, 32, 3), 60 * k, np.uint8))
+    w.close()
+    assert w.frames == 3
+    with av.open(str(path)) as c:
+        s = c.streams.video[0]
+        assert (s.width, s.height) == (32, 16)
+        assert float(s.average_rate) == pytest.approx(29.97, abs=1e-3)
+        assert s.codec_context.name in ("h264", "libx264")
