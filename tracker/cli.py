@@ -6,7 +6,8 @@
                    [--noise S] [--miss P] [--fp N] [--merge P] [--fragment P] [--seed N]   (oracle)
     tracker run RUN_DIR --method NAME [-o OUT_DIR] [--detections DETS_DIR] [--param KEY=VALUE ...] [--overwrite]
     tracker eval RUN_DIR TRACKS [-o OUT_DIR] [--min-visible-fraction F] [--overwrite]
-    tracker bench [--scenarios NAME ...] [--methods NAME ...] [--runs DIR] -o REPORT_DIR [--overwrite]
+    tracker bench [--scenarios NAME ...] [--methods NAME ...] [--detectors own,mog2,oracle:low,...] [--runs DIR]
+                  -o REPORT_DIR [--overwrite]
 
 Errors (unusable input, an unknown method or parameter, tracks that do not
 match the ground truth, an output directory that holds someone else's files)
@@ -56,8 +57,26 @@ def _list(registry, flag) -> int:
 
 
 def _cmd_methods(args: argparse.Namespace) -> int:
-    return _list(METHODS, lambda cls: " [tracks given detections only]" if cls.needs_detections
-                 else (" [--detections]" if cls.accepts_detections else ""))
+    from .anchors import ANCHORS, AnchorError, import_library, library_version, missing_anchors
+
+    status = _list(METHODS, lambda cls: " [tracks given detections only]" if cls.needs_detections
+                   else (" [--detections]" if cls.accepts_detections else ""))
+    for anchor in ANCHORS:  # an installed anchor whose library does not import is unusable: say so
+        if anchor.installed:
+            try:
+                import_library(anchor.name)
+            except AnchorError as exc:
+                print(f"tracker: error: {exc}", file=sys.stderr)
+                status = 2
+    installed = sorted({f"{a.distribution} {library_version(a)}" for a in ANCHORS if a.installed})
+    if installed:
+        print(f"(anchors: {', '.join(installed)}; docs/anchors.md)")
+    missing = missing_anchors()
+    if missing:
+        print("optional anchor trackers not installed (make installs them; docs/anchors.md):")
+        for a in missing:
+            print(f"  {a.name:<10} needs {a.distribution}: {a.install}")
+    return status
 
 
 def _cmd_detectors(args: argparse.Namespace) -> int:
@@ -120,7 +139,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     report = run_bench(scenarios=args.scenarios, methods=args.methods, runs_dir=Path(args.runs),
                        out_dir=Path(args.output), scenario_dir=Path(args.scenario_dir), overlays=not args.no_overlays,
-                       render_args=args.render_arg, overwrite=args.overwrite)
+                       render_args=args.render_arg, overwrite=args.overwrite, detectors=args.detectors)
     print(f"→ {report}")
     return 0
 
@@ -185,7 +204,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="every method × scenario: one report with table, plots and overlay videos")
     b.add_argument("--scenarios", nargs="+", help="scenario names (default: every scenarios/*.yaml)")
-    b.add_argument("--methods", nargs="+", help="method names (default: all registered)")
+    b.add_argument("--methods", nargs="+",
+                   help="method names (default: every registered method that can run on the --detectors)")
+    b.add_argument("--detectors", default="own", metavar="SOURCES",
+                   help="what the methods track, comma-separated: own (each method's own detector; default), a "
+                        "detector (mog2, …: `tracker detect` once per scenario, tracked by every method that takes "
+                        "detections, the anchors among them), oracle:LEVEL (none, low, medium, high: the oracle, "
+                        "seeded; docs/evaluation.md), e.g. --detectors mog2,oracle:low,oracle:medium,oracle:high")
     b.add_argument("--runs", default="runs", help="run directories, rendered with `synth render` when missing")
     b.add_argument("--scenario-dir", default="scenarios")
     b.add_argument("--render-arg", action="append", default=[], metavar="ARG",

@@ -5,6 +5,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from tracker.anchors import ANCHORS
 from tracker.eval import evaluate_frames, read_ground_truth
 from tracker.io import Sequence, TrackFrame
 from tracker.methods import ParamError, create_method, get_method, method_names
@@ -29,7 +30,8 @@ def ids_per_vehicle(run_dir, frames):
 
 
 def test_registry_lists_only_working_methods():
-    assert method_names() == ["kalman2d", "klt"]
+    # the anchor trackers (tracker/anchors/) are registered when their library is installed
+    assert method_names() == ["kalman2d", "klt", *(a.name for a in ANCHORS if a.installed)]
     with pytest.raises(ParamError, match="unknown method 'kcmk3d'"):
         get_method("kcmk3d")
 

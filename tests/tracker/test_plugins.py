@@ -5,6 +5,7 @@ import sys
 
 import pytest
 
+from tracker.anchors import ANCHORS
 from tracker.cli import main
 from tracker.detectors import REGISTRY as DETECTORS
 from tracker.methods import REGISTRY as METHODS
@@ -107,8 +108,9 @@ def plugin(tmp_path, monkeypatch):
 
 def test_a_plugin_method_and_detector_are_listed(plugin, capsys):
     assert main(["methods"]) == 0
-    names = [l.split()[0] for l in capsys.readouterr().out.splitlines()]
-    assert names == ["kalman2d", "klt", "tinyiou"]
+    names = [l.split()[0] for l in capsys.readouterr().out.splitlines() if not l.startswith(("(", " ", "optional"))]
+    anchors = [a.name for a in ANCHORS if a.installed]  # built in when their library is installed
+    assert names == ["kalman2d", "klt", *anchors, "tinyiou"]
     assert main(["detectors"]) == 0
     assert [l.split()[0] for l in capsys.readouterr().out.splitlines()] == ["mog2", "oracle", "centre"]
     assert get_method("tinyiou").__module__ == "tiny_tracker_plugin"
@@ -159,5 +161,5 @@ def test_an_unusable_plugin_is_named_and_the_builtins_still_work(plugin, passing
 
 
 def test_unknown_method_mentions_the_entry_point_group(capsys, passing_run, tmp_path):
-    assert main(["run", str(passing_run), "-m", "sort", "-o", str(tmp_path / "x")]) == 2
+    assert main(["run", str(passing_run), "-m", "deepsort", "-o", str(tmp_path / "x")]) == 2
     assert "traffic_synth.methods" in capsys.readouterr().err

@@ -29,8 +29,19 @@ def method_names() -> list[str]:
 
 
 def get_method(name: str) -> type[Method]:
-    """The method class registered as ``name`` (built in, or an entry point of ``traffic_synth.methods``)."""
-    return REGISTRY.get(name)
+    """The method class registered as ``name`` (built in, or an entry point of ``traffic_synth.methods``);
+    for an anchor tracker whose library is not installed, the error says how to install it."""
+    try:
+        return REGISTRY.get(name)
+    except ParamError:
+        from ..anchors import AnchorError, missing_anchors
+
+        for anchor in missing_anchors():
+            if anchor.name == name:
+                raise AnchorError(f"method {name!r} is an optional anchor tracker whose library "
+                                  f"{anchor.distribution!r} is not installed; install it with: {anchor.install} "
+                                  "(`make` does; docs/anchors.md)") from None
+        raise
 
 
 def create_method(name: str, camera: Camera, fps: float, overrides: Mapping[str, Any] | None = None) -> Method:
@@ -43,3 +54,6 @@ def create_method(name: str, camera: Camera, fps: float, overrides: Mapping[str,
 
 from . import kalman2d as _kalman2d  # noqa: E402,F401  (registers kalman2d)
 from . import klt as _klt  # noqa: E402,F401  (registers klt)
+from .. import anchors as _anchors  # noqa: E402
+
+_anchors._register_installed()  # the anchor trackers whose library is installed (tracker/anchors/)
