@@ -53,6 +53,16 @@ class Registry(Generic[T]):
         self.what, self.base, self.group, self.error = what, base, group, error
         self._builtin: dict[str, T] = {}
         self._loaded: dict[str, T] = {}
+        self._deferred: list = []
+
+    def defer(self, load) -> None:
+        """Run ``load()`` (which registers built-ins, e.g. the optional anchor trackers) the first
+        time the registry is asked anything, not at import: it may import what imports the registry."""
+        self._deferred.append(load)
+
+    def _run_deferred(self) -> None:
+        while self._deferred:
+            self._deferred.pop(0)()
 
     def register(self, cls: T) -> T:
         """Class decorator: add a built-in component under ``cls.name``."""
@@ -73,15 +83,18 @@ class Registry(Generic[T]):
         """Built-in names in registration order, then the entry points' names, sorted
         (an entry point named like a built-in is listed once: the built-in wins, and
         :meth:`check` reports the clash)."""
+        self._run_deferred()
         extra = sorted(n for n in self._entry_points() if n not in self._builtin)
         return list(self._builtin) + extra
 
     def builtin_names(self) -> list[str]:
+        self._run_deferred()
         return list(self._builtin)
 
     def get(self, name: str) -> T:
         """The class registered as ``name``; raises ``error`` for an unknown name and
         :class:`PluginError` for an entry point that cannot be used."""
+        self._run_deferred()
         if name in self._builtin:
             return self._builtin[name]
         if name in self._loaded:
@@ -111,6 +124,7 @@ class Registry(Generic[T]):
     def check(self) -> list[str]:
         """Problems with the entry points of the group (load failures, clashes with
         built-ins), one message each; empty when every plugin is usable."""
+        self._run_deferred()
         problems = []
         for name, ep in sorted(self._entry_points().items()):
             if name in self._builtin:

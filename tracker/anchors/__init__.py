@@ -22,7 +22,8 @@ from types import ModuleType
 
 from ..methods.base import ParamError
 
-__all__ = ["Anchor", "ANCHORS", "AnchorError", "missing_anchors", "import_library", "library_version"]
+__all__ = ["Anchor", "ANCHORS", "AnchorError", "missing_anchors", "import_library", "library_version",
+           "register_installed"]
 
 
 class AnchorError(ParamError):
@@ -92,7 +93,7 @@ def import_library(name: str) -> ModuleType:
                           f"({type(exc).__name__}: {exc}); install it with: {anchor.install}") from exc
 
 
-def _register_installed() -> None:
+def register_installed() -> None:
     """Import the adapter modules of the installed anchors (each registers its methods)."""
     for adapter in dict.fromkeys(a.adapter for a in ANCHORS if a.installed):  # in ANCHORS' order
         importlib.import_module(adapter)

@@ -54,6 +54,12 @@ def create_method(name: str, camera: Camera, fps: float, overrides: Mapping[str,
 
 from . import kalman2d as _kalman2d  # noqa: E402,F401  (registers kalman2d)
 from . import klt as _klt  # noqa: E402,F401  (registers klt)
-from .. import anchors as _anchors  # noqa: E402
 
-_anchors._register_installed()  # the anchor trackers whose library is installed (tracker/anchors/)
+
+def _register_anchors() -> None:
+    from ..anchors import register_installed
+
+    register_installed()
+
+
+REGISTRY.defer(_register_anchors)  # the anchor trackers whose library is installed (tracker/anchors/)
