@@ -10,7 +10,10 @@ counter is still ≥ 0, including those coasting without a detection this
 frame): the box is the object's Kalman estimate of the two corners (Norfair's
 ``TrackedObject.estimate``), the id Norfair's per-tracker ``id`` (from 1), the
 score the mean score of its last detection.  An estimate whose corners cross
-(x2 ≤ x1 or y2 ≤ y1, possible while coasting) is not a box and is not reported.
+(x2 ≤ x1 or y2 ≤ y1, possible while a shrinking box coasts) is not a box and is
+not reported; Norfair logs "Incorrect bounding boxes" each time it compares
+one (about 1,500 times over the canonical scenarios' bench), and that one
+message is filtered out of its logger (:class:`_CrossedBoxFilter`).
 
 Parameters: Norfair's ``Tracker`` defaults, except the two it has no default
 for: ``distance_function="iou"`` and ``distance_threshold=0.7``, the values of
@@ -23,6 +26,7 @@ default (``OptimizedKalmanFilterFactory``).
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,6 +72,16 @@ class NorfairParams:
                              f"found {self.initialization_delay!r}")
 
 
+class _CrossedBoxFilter(logging.Filter):
+    """Drops Norfair's "Incorrect bounding boxes" warning (a crossed estimate; see the module docstring)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith("Incorrect bounding boxes")
+
+
+_FILTER = _CrossedBoxFilter()
+
+
 @register
 class Norfair(Method):
     name = "norfair"
@@ -79,6 +93,9 @@ class Norfair(Method):
     def __init__(self, camera, fps, params=None):
         super().__init__(camera, fps, params)
         norfair = import_library(self.name)
+        logger = logging.getLogger("norfair.distances")
+        if _FILTER not in logger.filters:
+            logger.addFilter(_FILTER)
         p = self.params
         self._Detection = norfair.Detection
         self._tracker = norfair.Tracker(distance_function="iou", distance_threshold=p.distance_threshold,
