@@ -19,9 +19,10 @@ $(STAMP): pyproject.toml requirements.txt
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -r requirements.txt
-	# pyrender 0.1.45 pins PyOpenGL==3.1.0 (breaks OSMesa and Python 3.12) and trackeval
-	# requires opencv-python (collides with opencv-python-headless): both without their pins.
-	$(PY) -m pip install -q --no-deps pyrender==0.1.45 trackeval==1.3.0
+	# pyrender 0.1.45 pins PyOpenGL==3.1.0 (breaks OSMesa and Python 3.12); trackeval and the
+	# anchor trackers' trackers 2.6.1 require opencv-python (collides with opencv-python-headless):
+	# all three without their pins (their other requirements are in requirements.txt).
+	$(PY) -m pip install -q --no-deps pyrender==0.1.45 trackeval==1.3.0 trackers==2.6.1
 	$(PY) -m pip install -q --no-deps -e .
 	touch $(STAMP)
 
