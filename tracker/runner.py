@@ -97,6 +97,7 @@ def track_sequence(run_dir: str | os.PathLike[str], method: str, out_dir: str | 
         "fps": round(fps, 2),
         "fps_with_decode": round(fps_all, 2),
         "outputs_3d": tracker.outputs_3d,
+        **tracker.provenance(),
         **({"detections": dets.summary()} if dets is not None else {}),
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
     }

@@ -131,6 +131,8 @@ def test_an_anchor_tracks_a_synthetic_run_from_the_command_line(anchor, passing_
     assert "--detections" in capsys.readouterr().err
     assert main(["run", str(passing_run), "-m", anchor, "--detections", str(oracle_dets), "-o", str(out)]) == 0
     assert main(["eval", str(passing_run), str(out)]) == 0
+    lib = json.loads((out / "run.json").read_text())["library"]
+    assert lib["name"] == BY_NAME[anchor].distribution and lib["version"]
     m = json.loads((out / "metrics.json").read_text())
     # exact visible boxes: the anchors only lose the frames before a track is confirmed (Norfair
     # reports an object after 7 hits: 7 of the 40 frames); the boxes are the detections' (Norfair:

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..methods import Method, ParamError, register
 from ..track import Track
-from . import import_library
+from . import ANCHORS, import_library, library_version
 
 __all__ = ["NorfairParams", "Norfair"]
 
@@ -104,6 +104,11 @@ class Norfair(Method):
                                         pointwise_hit_counter_max=p.pointwise_hit_counter_max,
                                         detection_threshold=p.detection_threshold,
                                         past_detections_length=p.past_detections_length)
+
+    def provenance(self):
+        anchor = next(a for a in ANCHORS if a.name == self.name)
+        return {"library": {"name": anchor.distribution, "class": "norfair.Tracker", "version": library_version(anchor),
+                            "distance_function": "iou"}}
 
     def update(self, frame_bgr, detections=None):
         """Feed this frame's boxes (``frame_bgr`` is not used) to ``Tracker.update`` — every

@@ -29,7 +29,9 @@ import numpy as np
 
 from ..methods import Method, ParamError, register
 from ..track import Track
-from . import import_library
+from . import ANCHORS, import_library, library_version
+
+_ANCHOR = {a.name: a for a in ANCHORS}
 
 __all__ = ["SortParams", "ByteTrackParams", "OCSortParams", "Sort", "ByteTrack", "OCSort"]
 
@@ -134,6 +136,10 @@ class _RoboflowTracker(Method):
 
         self._sv = supervision
         self._tracker = getattr(trackers, self.library_class)(frame_rate=self.fps, **dataclasses.asdict(self.params))
+
+    def provenance(self):
+        return {"library": {"name": "trackers", "class": self.library_class,
+                            "version": library_version(_ANCHOR[self.name])}}
 
     def update(self, frame_bgr, detections=None):
         """Associate this frame's detections (``frame_bgr`` is not used); the detections that

@@ -50,6 +50,11 @@ class Method(abc.ABC):
     accepts_detections: ClassVar[bool] = False
     needs_detections: ClassVar[bool] = False
 
+    def provenance(self) -> dict[str, Any]:
+        """What run.json records of the code behind the method beyond its parameters (an
+        adapter: the wrapped library and its version); empty for the built-in methods."""
+        return {}
+
     def __init__(self, camera: Camera, fps: float, params: Any = None):
         if not (isinstance(fps, (int, float)) and fps > 0):
             raise ParamError(f"{self.name}: 'fps': expected a positive frame rate, found {fps!r}")
