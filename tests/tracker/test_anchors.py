@@ -143,6 +143,7 @@ def test_an_anchor_tracks_a_synthetic_run_from_the_command_line(anchor, passing_
 
 def test_a_missing_library_is_listed_with_its_install_command(monkeypatch, capsys):
     missing = BY_NAME["norfair"]
+    REGISTRY.names()  # the installed anchors are registered first (on first use), before the patches
     monkeypatch.setattr(type(missing), "installed", property(lambda a: a.name != "norfair"))
     monkeypatch.setattr(REGISTRY, "_builtin", {k: v for k, v in REGISTRY._builtin.items() if k != "norfair"})
     assert main(["methods"]) == 0
