@@ -1,5 +1,6 @@
 # make demo   — set up a fresh machine, render the demo scenario, run and score the baseline tracker
 # make test   — set up if needed (also Chromium for the browser test), run the whole test suite
+# make mutants — mutation testing of the modules behind the numbers (docs/testing.md; not CI, ~40 min)
 SHELL := /bin/bash
 VENV ?= .venv
 PY := $(VENV)/bin/python
@@ -7,7 +8,7 @@ STAMP := $(VENV)/.installed
 SYSTEM_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6
 TEST_SYSTEM_PACKAGES := chromium
 
-.PHONY: demo test bench system-deps test-system-deps venv clean
+.PHONY: demo test bench system-deps test-system-deps venv clean mutants
 
 # apt_install(packages, what, extra apt-get options): install the missing ones when root, else print the command
 define apt_install
@@ -30,9 +31,10 @@ $(STAMP): pyproject.toml requirements.txt
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -r requirements.txt
-	# pyrender 0.1.45 pins PyOpenGL==3.1.0 (breaks OSMesa and Python 3.12) and trackeval
-	# requires opencv-python (collides with opencv-python-headless): both without their pins.
-	$(PY) -m pip install -q --no-deps pyrender==0.1.45 trackeval==1.3.0
+	# pyrender 0.1.45 pins PyOpenGL==3.1.0 (breaks OSMesa and Python 3.12); trackeval and the
+	# anchor trackers' trackers 2.6.1 require opencv-python (collides with opencv-python-headless):
+	# all three without their pins (their other requirements are in requirements.txt).
+	$(PY) -m pip install -q --no-deps pyrender==0.1.45 trackeval==1.3.0 trackers==2.6.1
 	$(PY) -m pip install -q --no-deps -e .
 	touch $(STAMP)
 
@@ -47,8 +49,19 @@ demo: venv
 test: venv test-system-deps
 	$(PY) -m pytest -q
 
+# One mutmut run per module (the scenario: its seeded draws only); `mutmut results`
+# lists the survivors, `mutmut show NAME` shows one.  Working directory: mutants/.
+MUTANT_GROUPS ?= synth.vehicle.* synth.lens.* synth.raycast.* synth.motion.* synth.camera.* \
+	synth.run.boxes.* synth.run.mot.* synth.run.kitti.* synth.run.records.* tracker.eval.matching.* tracker.eval.scoring.* tracker.eval.evaluate.* \
+	synth.groundtruth.* synth.scenario.x__parse_vehicles__* synth.scenario.x__parse_shape__* \
+	synth.plates.x_random_plate_text__*
+mutants: venv
+	$(PY) -m pip install -q mutmut==3.10.0
+	set -f; for g in $(MUTANT_GROUPS); do $(VENV)/bin/mutmut run "$$g" || exit 1; done
+	$(VENV)/bin/mutmut results
+
 bench: venv
 	$(PY) -m synth.bench
 
 clean:
-	rm -rf runs report .cache .pytest_cache
+	rm -rf runs report .cache .pytest_cache mutants

@@ -8,6 +8,14 @@ method's metrics, plots, the overlay videos, the run's metadata), ``index.md``,
 ``bench.json`` (the figures and the metadata), per-scenario plots, overlay
 videos and each method's tracks and metrics.  Paths inside the report are
 relative to it, so it can be moved or served as it is.
+
+``detectors`` (``--detectors own,mog2,oracle:low,…``, :mod:`tracker.sources`)
+chooses what the methods track: ``own`` (each method's own detector, the
+default) and detections made once per scenario by ``tracker detect``
+(``detections/SCENARIO/SOURCE/`` in the report), which every method that
+accepts detections tracks — the anchor trackers (tracker/anchors/) among them.
+The report then has the mean HOTA and IDF1 (method × source), one table per
+source and, for oracle levels, a plot of IDF1 against the noise level.
 """
 from __future__ import annotations
 
@@ -21,6 +29,7 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from .eval.comparison import labelled, plot_idf1_vs_noise, ran_on_detections, source_tables, summary_table
 from .eval.evaluate import _jsonable, evaluate, write_metrics
 from .eval.groundtruth import EvalError, read_ground_truth
 from .eval.page import html_page, result_files
@@ -29,9 +38,10 @@ from synth import interrupts
 from synth.outputs import OutputDir
 
 from .io import RUN_JSON, InputError, read_tracks
-from .methods import method_names
+from .methods import ParamError, get_method, method_names
 from .provenance import command_line, run_metadata
-from .runner import track_sequence
+from .runner import detect_sequence, track_sequence
+from .sources import ORACLE_LEVELS, DetectionSource, parse_sources
 
 __all__ = ["BenchError", "run_bench", "ensure_rendered", "render_command", "synth_command"]
 
@@ -94,12 +104,18 @@ def _stop_child(proc: subprocess.Popen) -> None:
 
 def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, runs_dir: Path, out_dir: Path,
               scenario_dir: Path = Path("scenarios"), overlays: bool = True, render_args: Sequence[str] = (),
-              overwrite: bool = False, progress: bool | None = None, command: str | None = None) -> Path:
+              overwrite: bool = False, detectors: str | Sequence[str] | None = None, progress: bool | None = None,
+              command: str | None = None) -> Path:
     """Run the bench; returns the path of ``index.html``.
 
     ``out_dir`` is checked before any work: an existing one is replaced only if it
-    is a previous report holding nothing else, or with ``overwrite`` (then only
+    is a previous bench report holding nothing else (with ``overwrite``, only
     the bench's own files are replaced; :class:`synth.outputs.OutputDir`).
+
+    ``detectors``: the detection sources (:func:`tracker.sources.parse_sources`; default
+    ``own``).  Each method runs on every source it can take: ``own`` for a method with a
+    detector of its own, the others for a method that accepts detections; ``methods``
+    defaults to every registered method that can run on one of them.
 
     ``progress``: a progress bar on stderr (None: only on a terminal), and the
     address of the partial report page, which fills in as scenarios finish.
@@ -109,16 +125,17 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
         scenarios = sorted(p.stem for p in Path(scenario_dir).glob("*.yaml"))
         if not scenarios:
             raise BenchError(f"{scenario_dir}: no scenario files (*.yaml)")
-    methods = list(methods or method_names())
-    for m in methods:
-        if m not in method_names():
-            raise BenchError(f"unknown method {m!r}; registered: {', '.join(method_names())}")
+    sources, methods = _select(methods, detectors)
+    pairs = [(src, m) for src in sources for m in methods if src.takes(get_method(m))]
     meta = run_metadata(command or command_line(None, "tracker"))
+    meta["detection_sources"] = [s.name for s in sources]
     t0 = time.perf_counter()
     results, files, runs = [], [], {}
+    plots: list[tuple[str, str]] = []
     output = OutputDir(out_dir, "tracker-bench", overwrite=overwrite,
-                       planned=("index.md", "index.html", "bench.json", "tracks/", "plots/", "overlays/"))
-    n_runs = len(scenarios) * len(methods)
+                       planned=("index.md", "index.html", "bench.json", "tracks/", "plots/", "overlays/",
+                                "detections/"))
+    n_runs = len(scenarios) * len(pairs)
     with output as tmp, _progress_bar(n_runs, progress) as bar:
         for dname in ("tracks", "plots", "overlays"):
             (tmp / dname).mkdir()
@@ -135,35 +152,48 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
             runs[scen] = _run_info(run_dir, rendered)
             gt = read_ground_truth(run_dir)
             scen_results = []
-            for m in methods:
-                f = result_files(scen, m, overlays)
-                tdir = tmp / f["tracks_dir"]
-                bar.set_postfix_str(f"{scen}/{m}: tracking")
-                res = track_sequence(run_dir, m, tdir)
-                bar.set_postfix_str(f"{scen}/{m}: scoring")
-                r = evaluate(run_dir, tdir)
-                r["scenario"] = scen
-                r["tracks"] = str(Path(out_dir) / f["tracks_dir"])  # the final place, not the partial directory
-                write_metrics(r, tdir)
-                scen_results.append(r)
-                files.append(f)
-                if overlays:
-                    bar.set_postfix_str(f"{scen}/{m}: overlay video")
-                    overlay_video(tmp / f["overlay"], run_dir, gt, list(res.frames))
-                bar.update(1)
+            for src in sources:
+                dets_rel = None if src.own else f"detections/{scen}/{src.label}"
+                if dets_rel is not None:
+                    bar.set_postfix_str(f"{scen}/{src.name}: detecting")
+                    detect_sequence(run_dir, src.detector, tmp / dets_rel, src.overrides)
+                for m in (m for s, m in pairs if s is src):
+                    key = m if src.own else f"{m}+{src.label}"  # as `tracker run --detections` names it
+                    f = result_files(scen, key, overlays, dets_rel)
+                    tdir = tmp / f["tracks_dir"]
+                    bar.set_postfix_str(f"{scen}/{key}: tracking")
+                    # run.json, metrics.json and metrics.md name the final places, not the partial directory
+                    res = track_sequence(run_dir, m, tdir, detections=None if dets_rel is None else tmp / dets_rel,
+                                         detections_as=None if dets_rel is None else Path(out_dir) / dets_rel)
+                    bar.set_postfix_str(f"{scen}/{key}: scoring")
+                    r = evaluate(run_dir, tdir)
+                    r["scenario"], r["detections_source"] = scen, src.name
+                    r["tracks"] = str(Path(out_dir) / f["tracks_dir"])
+                    write_metrics(r, tdir)
+                    scen_results.append(r)
+                    files.append(f)
+                    if overlays:
+                        bar.set_postfix_str(f"{scen}/{key}: overlay video")
+                        overlay_video(tmp / f["overlay"], run_dir, gt, list(res.frames))
+                    bar.update(1)
             plot_per_frame(tmp / "plots" / f"{scen}.png", scen, scen_results)
             results += scen_results
             if scen != scenarios[-1]:
                 _write_page(tmp, results, files, scenarios, meta, runs, (len(results), n_runs))
         bar.set_postfix_str("writing the report")
+        if plot_idf1_vs_noise(tmp / "plots" / "idf1_vs_oracle_noise.png", results, list(ORACLE_LEVELS)):
+            plots.append(("IDF1 against the oracle's noise level (mean over the scenarios; faint: each scenario)",
+                          "plots/idf1_vs_oracle_noise.png"))
         meta["finished"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
         meta["wall_s"] = round(time.perf_counter() - t0, 1)
-        _write_page(tmp, results, files, scenarios, meta, runs, None)
-        (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta))
+        _write_page(tmp, results, files, scenarios, meta, runs, None, plots)
+        (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta, plots))
         slim = []
         for r, f in zip(results, files):
             row = {k: v for k, v in r.items() if k != "per_frame"}
             row["tracks"] = f["tracks_dir"]
+            if "detections_dir" in f:
+                row["detections"] = {**row["detections"], "dir": f["detections_dir"]}
             row["files"] = f
             slim.append(row)
         bench = {"bench": "tracker-bench", "paths": "relative to this report's directory, except run directories",
@@ -207,25 +237,66 @@ def _progress_bar(total: int, enabled: bool | None):
                 disable=None if enabled is None else not enabled, dynamic_ncols=True)
 
 
-def _write_page(tmp: Path, results, files, scenarios, meta, runs, progress) -> None:
-    page = html_page("Tracker bench", results, files, scenarios, NOTES, meta, runs, progress)
+def _write_page(tmp: Path, results, files, scenarios, meta, runs, progress, plots=()) -> None:
+    page = html_page("Tracker bench", results, files, scenarios, NOTES, meta, runs, progress, plots)
     part = tmp / ".index.html.part"
     part.write_text(page)
     part.replace(tmp / "index.html")  # a reader of the partial page never sees half of it
 
 
-def _markdown(results, files, scenarios, meta) -> str:
+def _markdown(results, files, scenarios, meta, plots=()) -> str:
     git = meta.get("git")
     m = meta["machine"]
-    md = ["# Tracker bench", "", NOTES, "", markdown_table(results), "",
+    named = labelled(results)
+    md = ["# Tracker bench", "", NOTES, "", *_source_sections(results, plots), markdown_table(named), "",
           f"`{meta['command']}` — {meta['started']}, {meta['wall_s']} s; "
           f"source {git['commit'] + (' (dirty)' if git['dirty'] else '') if git else 'not a git tree'}; "
           f"{m['cpu']}, {m['cores_usable']} cores, {m['os']}, {m['python']}. Details: bench.json, index.html.", ""]
     for scen in scenarios:
         md += [f"## {scen}", "", f"![{scen}](plots/{scen}.png)", ""]
-        for r, f in zip(results, files):
+        for r, f in zip(named, files):
             if r["scenario"] == scen:
                 md.append(f"- {r['method']}: [metrics.json]({f['metrics_json']}), [metrics.md]({f['metrics_md']})"
                           + (f", [overlay]({f['overlay']})" if f.get("overlay") else ""))
         md.append("")
     return "\n".join(md)
+
+
+def _select(methods: Sequence[str] | None, detectors: str | Sequence[str] | None
+            ) -> tuple[list[DetectionSource], list[str]]:
+    """The detection sources and the methods of a bench; a method named that can run on none
+    of the sources is an error saying what to add."""
+    try:
+        sources = parse_sources(detectors if detectors else "own")
+    except ParamError as exc:
+        raise BenchError(str(exc)) from None
+    for m in methods or ():
+        try:
+            get_method(m)
+        except ParamError as exc:  # unknown, or an anchor whose library is missing: say how to install it
+            raise BenchError(str(exc)) from None
+    names = list(methods) if methods else method_names()
+    runnable = [m for m in names if any(s.takes(get_method(m)) for s in sources)]
+    if methods:
+        for m in names:
+            if m not in runnable:
+                need = ("tracks given detections only: add a detection source, e.g. --detectors own,mog2"
+                        if get_method(m).needs_detections else "has its own detector only: add own to --detectors")
+                raise BenchError(f"method {m!r} cannot run on --detectors {','.join(s.name for s in sources)}: "
+                                 f"it {need}")
+    if not runnable:
+        raise BenchError(f"no registered method can run on --detectors {','.join(s.name for s in sources)}")
+    return sources, runnable
+
+
+def _source_sections(results: Sequence[dict], plots: Sequence[tuple[str, str]] = ()) -> list[str]:
+    """index.md's tables per detection source (when the bench ran on more than the methods' own)."""
+    if not ran_on_detections(results):
+        return []
+    md = ["## Mean over the scenarios", "", summary_table(results, "HOTA"), "", summary_table(results, "IDF1"), ""]
+    md += [line for caption, png in plots for line in (f"![{caption}]({png})", "")]
+    for src, table in source_tables(results):
+        gt = " — oracle: made from the ground truth (association given detections of a known quality)" \
+            if src.startswith("oracle") else ""
+        md += [f"## Detections: {src}{gt}", "", table, ""]
+    return md + ["## All figures", ""]

@@ -2,9 +2,8 @@
 MOT17-format tracks file read.
 
 One box convention: a box goes to MOTChallenge's 1-based ``bb_left, bb_top,
-bb_width, bb_height`` only through :func:`synth.writers._mot_box` — the helper
-the ground truth's ``gt/gt.txt`` is written with — and comes back through its
-inverse here, derived from that same helper (so the two cannot drift apart).
+bb_width, bb_height`` and back only through :mod:`synth.run.boxes` — the
+conversions the ground truth's ``gt/gt.txt`` and ``tracks.txt`` are written with.
 """
 from __future__ import annotations
 
@@ -15,7 +14,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from synth import writers
+from synth.run.boxes import box_from_mot_ltwh, mot_ltwh_from_box
+from synth.run.mot import box_rows
 
 from .io import InputError, TrackFrame
 from .track import Track, TrackFormatError
@@ -28,31 +28,21 @@ MOT_COLUMNS = ("frame", "id", "bb_left", "bb_top", "bb_width", "bb_height", "con
 
 def to_mot_box(bbox_px: Sequence[float]) -> tuple[float, float, float, float]:
     """``[x1, y1, x2, y2]`` (OpenCV pixel coordinates) → MOTChallenge ``(bb_left, bb_top, w, h)``,
-    exactly as gt.txt is written (:func:`synth.writers._mot_box`)."""
-    return tuple(float(v) for v in writers._mot_box(tuple(bbox_px)))
-
-
-def _offset() -> tuple[float, float]:
-    left, top, _, _ = to_mot_box((0.0, 0.0, 1.0, 1.0))
-    return left, top
+    exactly as gt.txt is written (:func:`synth.run.boxes.mot_ltwh_from_box`)."""
+    return tuple(float(v) for v in mot_ltwh_from_box(bbox_px))
 
 
 def from_mot_box(left: float, top: float, width: float, height: float) -> tuple[float, float, float, float]:
-    """Inverse of :func:`to_mot_box`: x1 = bb_left − o_x, y1 = bb_top − o_y, x2 = x1 + w, y2 = y1 + h,
-    with (o_x, o_y) the offset :func:`to_mot_box` gives the box at the origin."""
-    ox, oy = _offset()
-    x1, y1 = left - ox, top - oy
-    return x1, y1, x1 + width, y1 + height
+    """Inverse of :func:`to_mot_box` (:func:`synth.run.boxes.box_from_mot_ltwh`)."""
+    return tuple(float(v) for v in box_from_mot_ltwh((left, top, width, height)))
 
 
 def mot_box_rows(frame: int, ids: Iterable[int], bbox_px: np.ndarray, score: np.ndarray) -> list[str]:
     """MOTChallenge rows ``frame, id, bb_left, bb_top, bb_width, bb_height, conf, -1, -1, -1`` of one
-    0-based ``frame`` (written 1-based); ``id`` −1 for detections."""
-    rows = []
-    for i, b, s in zip(ids, np.asarray(bbox_px, float).reshape(-1, 4), np.asarray(score, float).reshape(-1)):
-        left, top, w, h = to_mot_box(b.tolist())
-        rows.append(f"{frame + 1},{int(i)},{left:.2f},{top:.2f},{w:.2f},{h:.2f},{s:.4f},-1,-1,-1")
-    return rows
+    0-based ``frame`` (written 1-based; :func:`synth.run.mot.box_rows`); ``id`` −1 for detections."""
+    boxes = np.asarray(bbox_px, float).reshape(-1, 4)
+    scores = np.asarray(score, float).reshape(-1)
+    return box_rows(frame, [int(i) for i in ids], boxes, scores.tolist())
 
 
 def looks_like_jsonl(path: Path) -> bool:

@@ -23,7 +23,7 @@ __all__ = ["DISTRIBUTIONS", "run_metadata", "package_versions", "machine", "git_
 
 #: The distributions whose versions decide the figures (ours first).
 DISTRIBUTIONS = ("traffic-synth", "numpy", "scipy", "opencv-python-headless", "av", "trackeval", "filterpy",
-                 "matplotlib", "pyrender", "PyOpenGL", "tqdm")
+                 "matplotlib", "pyrender", "PyOpenGL", "tqdm", "trackers", "supervision", "norfair-enough")
 
 _SOURCE_ROOT = Path(__file__).resolve().parent.parent
 

@@ -37,7 +37,8 @@ class RunResult:
 
 def track_sequence(run_dir: str | os.PathLike[str], method: str, out_dir: str | os.PathLike[str] | None = None,
                    overrides: Mapping[str, Any] | None = None, overwrite: bool = False,
-                   detections: str | os.PathLike[str] | None = None) -> RunResult:
+                   detections: str | os.PathLike[str] | None = None,
+                   detections_as: str | os.PathLike[str] | None = None) -> RunResult:
     """Track ``run_dir``'s video with ``method`` and write tracks.jsonl, tracks.txt
     and run.json into ``out_dir`` (default ``run_dir/tracks/<method>``, or
     ``run_dir/tracks/<method>+<detections dir name>`` with ``detections``).
@@ -45,6 +46,9 @@ def track_sequence(run_dir: str | os.PathLike[str], method: str, out_dir: str | 
     ``detections``: a detections directory (``tracker detect``) of this run; the
     method tracks its boxes instead of detecting by itself (it must accept
     detections), and run.json records which detections they were.
+    ``detections_as``: the directory run.json names for them (default ``detections``
+    itself) — where they will be once their writer is done (the bench: in its report,
+    not its partial directory).
 
     All checks (input, parameters, the output directory) happen before anything
     is written, and the output appears only when complete.  An existing output is
@@ -97,12 +101,21 @@ def track_sequence(run_dir: str | os.PathLike[str], method: str, out_dir: str | 
         "fps": round(fps, 2),
         "fps_with_decode": round(fps_all, 2),
         "outputs_3d": tracker.outputs_3d,
-        **({"detections": dets.summary()} if dets is not None else {}),
+        **tracker.provenance(),
+        **({"detections": _recorded(dets, detections_as)} if dets is not None else {}),
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
     }
     with output as tmp:
         write_tracks(tmp, frames, info)
     return RunResult(out, method, n, fps, fps_all, tuple(frames))
+
+
+def _recorded(dets, detections_as: str | os.PathLike[str] | None) -> dict[str, Any]:
+    """What run.json records of the detections tracked: their summary, named where they will be."""
+    summary = dets.summary()
+    if detections_as is not None:
+        summary["dir"] = str(detections_as)
+    return summary
 
 
 @dataclass(frozen=True)

@@ -195,3 +195,72 @@ def test_a_vehicle_behind_the_camera_hides_nothing():
     gt = frame_ground_truth(0, 0.0, [v, behind], tris, [], cam, vid, part, lambda ids: calls.append(ids))
     assert [g.id for g in gt.vehicles] == [1] and not calls
     assert gt.vehicles[0].occlusion == "normal"
+
+
+@pytest.mark.parametrize("x, y, yaw", [
+    (-3.0, -4.0, 0.0),  # right half of the image: u > H for most vertices
+    (-2.0, -5.0, 0.3),
+    (-1.0, -3.0, -0.3),
+    (4.0, 3.0, 0.0),  # left half
+    (-4.0, -6.0, 0.0),  # cut by the right border
+])
+def test_vertex_visibility_holds_in_both_directions(x, y, yaw):
+    """A vertex marked visible lies on its own mask; a vertex nothing can hide (a roof
+    vertex seen from above the roof) inside the image is marked visible; one outside is not."""
+    cam = _camera()
+    v = _vehicle(pose=Pose(x, y, yaw))
+    tris = {1: _body_triangles(v.shape)}
+    vid, part = _rasterise(cam, v, tris[1])
+    (g,) = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid, part, _only(vid)).vehicles
+    u, w = g.vertices_image[:, 0], g.vertices_image[:, 1]
+    inside = (u >= -0.5) & (u < W - 0.5) & (w >= -0.5) & (w < H - 0.5)
+    assert not np.any(g.vertex_visible & ~inside)
+    for i in np.flatnonzero(g.vertex_visible):
+        c, r = int(round(u[i])), int(round(w[i]))
+        assert np.any(vid[max(r - 1, 0):r + 2, max(c - 1, 0):c + 2] == 1), f"vertex {i} visible, not on its mask"
+    # the camera (8 m up) is above the roof (the body's highest points): nothing of the body
+    # lies between it and a roof vertex, and there is nothing else in the scene
+    assert cam.center_world[2] > g.vertices_world[12:16, 2].max()
+    roof_inside = [i for i in range(12, 16) if inside[i]]
+    assert roof_inside, "the case must show some roof vertex"
+    assert all(g.vertex_visible[i] for i in roof_inside)
+    if x < -3.5:
+        assert not inside.all()  # the border case really cuts the vehicle
+    else:
+        assert inside.all() and (u > H).any() == (x < 0)
+
+
+@pytest.mark.parametrize("end, position", [
+    ("front", [11.0, -3.0, 3.5]),  # ahead of the vehicle (it faces +x), a little to its right
+    ("rear", [-11.0, 2.5, 3.5]),  # behind it
+])
+def test_plate_visible_fraction_counts_the_plate_pixels(end, position):
+    """Each plate's visible fraction is its pixels in the part buffer over its projected
+    area: ≈ 1 for the plate facing the camera, 0 for the one turned away."""
+    from synth.groundtruth import PART_PLATE_FRONT, PART_PLATE_REAR, polygon_area_px
+    from synth.vehicle import plate_corners_world
+
+    cam = Camera.look_at(position, [0.0, 0.0, 0.5], W, H, hfov_deg=40.0)
+    v = _vehicle()
+    tris = {1: _body_triangles(v.shape)}
+    vid, part = _rasterise(cam, v, tris[1])
+    # the plates, drawn over their faces (they stand 5 mm proud of them): the seen one only
+    plates = plate_corners_world(v.shape, v.pose)
+    code = {"front": PART_PLATE_FRONT, "rear": PART_PLATE_REAR}
+    uv, _ = cam.project(plates[end])
+    mask = np.zeros((H, W), np.uint8)
+    cv2.fillPoly(mask, [np.round(uv * 16).astype(np.int32)], 1, lineType=cv2.LINE_8, shift=4)
+    assert np.all(vid[mask > 0] == 1)  # on the vehicle's own face
+    part[mask > 0] = code[end]
+    (g,) = frame_ground_truth(0, 0.0, [v], tris, [], cam, vid, part, _only(vid)).vehicles
+    other = "rear" if end == "front" else "front"
+    n_px = int((mask > 0).sum())
+    assert n_px > 40
+    area = polygon_area_px(cam, plates[end])
+    assert g.plate_visible_fraction[end] == pytest.approx(min(1.0, n_px / area), abs=1e-9)
+    assert g.plate_visible_fraction[end] > 0.8
+    assert g.plate_visible_fraction[other] == 0.0
+    np.testing.assert_allclose(g.plate_corners_image[end], uv, atol=1e-9)
+    # the face the plate sits on is seen too; the opposite face is not
+    k_face, k_other = (0, 6) if end == "front" else (6, 0)
+    assert g.kernel_visible_fraction[k_face] > 0.5 and g.kernel_visible_fraction[k_other] == 0.0

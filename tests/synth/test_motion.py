@@ -131,3 +131,86 @@ def test_bad_motion_is_rejected(kwargs, words):
     P = kwargs.pop("waypoints_xy")
     with pytest.raises(MotionError, match=words):
         PathMotion(P, **kwargs)
+
+
+@pytest.mark.parametrize("stop", [True, False])
+def test_speed_is_the_derivative_of_the_position_around_stops_and_starts(stop):
+    # A straight road (arc length = distance travelled) with a stop or a slow-down in the
+    # middle: braking, standing, then accelerating again at 2 m/s².
+    wps = np.array([[0.0, 0.0], [40.0, 0.0], [50.0, 0.0], [100.0, 0.0]])
+    m = PathMotion(wps, speed_mps=12.0, accel_mps2=2.0, waypoint_speeds_mps=[None, None if stop else 3.0, 12.0, None],
+                   stop_s=[0.0, 1.5 if stop else 0.0, 0.0, 0.0])
+    h = 1e-3
+    t = np.arange(0.05, m.end_s - 0.05, 0.013)
+    st, present = m.states_at(t)
+    assert present.all()
+    ahead, _ = m.states_at(t + h)
+    behind, _ = m.states_at(t - h)
+    # v(t) = dx/dt: central difference, exact for constant acceleration (O(h) where it jumps)
+    np.testing.assert_allclose((ahead[:, 0] - behind[:, 0]) / (2 * h), st[:, 3], atol=2 * 2.0 * h + 1e-6)
+    assert np.all(np.diff(st[:, 0]) >= -1e-12)  # never backwards
+    v = st[:, 3]
+    assert v.min() < (1e-9 if stop else 3.0 + 1e-6) and v.max() > 11.9  # it did slow down and speed up
+    # the position is the integral of the speed (trapezoid rule on a fine grid)
+    tt = np.linspace(0.0, m.end_s, 200001)
+    s_, _ = m.states_at(tt)
+    travelled = np.concatenate([[0.0], np.cumsum(0.5 * (s_[1:, 3] + s_[:-1, 3]) * np.diff(tt))])
+    np.testing.assert_allclose(s_[:, 0], travelled, atol=1e-4)
+
+
+def test_start_from_a_stop_is_half_a_t_squared():
+    # at rest at the first waypoint for 1 s, then accelerating at a: x = ½ a τ², v = a τ
+    m = PathMotion(np.array([[0.0, 0.0], [100.0, 0.0]]), speed_mps=10.0, accel_mps2=2.5, stop_s=[1.0, 0.0],
+                   start_s=0.5)
+    tau = np.array([0.0, 0.1, 0.37, 1.0, 2.0, 3.9])
+    st, present = m.states_at(0.5 + 1.0 + tau)
+    assert present.all()
+    np.testing.assert_allclose(st[:, 0], 0.5 * 2.5 * tau ** 2, atol=1e-9)
+    np.testing.assert_allclose(st[:, 3], 2.5 * tau, atol=1e-9)
+    still, _ = m.states_at(np.array([0.5, 1.0, 1.49]))
+    np.testing.assert_allclose(still[:, [0, 3]], 0.0, atol=1e-12)  # standing during the dwell
+
+
+def test_from_trajectory_keeps_every_setting():
+    from synth.scenario import Trajectory, Waypoint
+
+    traj = Trajectory(waypoints=(Waypoint(0.0, 0.0), Waypoint(30.0, 0.0, speed_mps=4.0), Waypoint(60.0, 0.0, stop_s=0.0),
+                                 Waypoint(70.0, 0.0)), speed_mps=12.0, start_s=1.25, accel_mps2=1.5)
+    m = PathMotion.from_trajectory(traj, sample_step_m=0.2)
+    ref = PathMotion(np.array([[0.0, 0.0], [30.0, 0.0], [60.0, 0.0], [70.0, 0.0]]), speed_mps=12.0, start_s=1.25,
+                     accel_mps2=1.5, waypoint_speeds_mps=[None, 4.0, None, None], stop_s=[0, 0, 0, 0],
+                     sample_step_m=0.2)
+    assert (m.speed_mps, m.start_s, m.accel_mps2) == (12.0, 1.25, 1.5)
+    np.testing.assert_array_equal(m.profile_s, ref.profile_s)
+    np.testing.assert_array_equal(m.profile_speed_mps, ref.profile_speed_mps)
+    assert m.profile_speed_mps.min() == pytest.approx(4.0)  # the waypoint's speed
+    dv = np.diff(m.profile_speed_mps ** 2) / np.diff(m.profile_s)
+    assert np.abs(dv).max() == pytest.approx(2 * 1.5, rel=1e-6)  # v² changes at 2a: the accel bound kept
+    # the dense samples are the step's (0.2 m), not the default 0.05 m
+    assert np.median(np.diff(m.profile_s)) == pytest.approx(0.2, abs=0.01)
+
+
+def test_yaw_is_wrapped_into_minus_pi_to_pi():
+    # a path heading about −170°, then about +170°: yaw stays in (−π, π]
+    for end in ([-30.0, -5.0], [-30.0, 5.0], [-30.0, 0.0]):
+        m = PathMotion(np.array([[0.0, 0.0], end]), speed_mps=10.0)
+        _, _, yaw = m.path_at(np.linspace(0.0, m.length_m, 50))
+        assert np.all(yaw > -np.pi) and np.all(yaw <= np.pi)
+        np.testing.assert_allclose(yaw, np.arctan2(end[1], end[0]), atol=1e-9)
+    # westbound, turning left (south): the heading passes 180° while it turns
+    m = PathMotion(np.array([[0.0, 0.0], [-20.0, 0.0], [-30.0, -10.0], [-30.0, -30.0]]), speed_mps=10.0)
+    _, _, yaw = m.path_at(np.linspace(0.0, m.length_m, 400))
+    assert np.all(yaw > -np.pi) and np.all(yaw <= np.pi)
+    assert yaw[-1] == pytest.approx(-np.pi / 2, abs=1e-6) and (yaw > 3.0).any() and (yaw < -3.0).any()
+
+
+def test_centripetal_knots_of_an_uneven_turn():
+    # a sharp corner with very uneven legs: the centripetal spline (knots Δt = ‖ΔP‖^½)
+    # stays close to the polyline, without the overshoot of a uniform or chordal one
+    P = np.array([[0.0, 0.0], [20.0, 0.0], [20.5, 0.5], [20.5, 20.0]])
+    m = PathMotion(P, speed_mps=5.0)
+    x, y, _ = m.path_at(np.linspace(0.0, m.length_m, 4000))
+    # measured: overshoot 0.33 m past x = 20.5 and 0.33 m below y = 0, arc 40.30 m (chordal
+    # knots: 1.97 m, 2.02 m, 41.5 m; uniform: 1.13 m, 1.09 m, 44.0 m)
+    assert x.max() < 20.5 + 0.4 and y.min() > -0.4
+    assert 40.2 < m.length_m < 40.4

@@ -146,3 +146,128 @@ def test_reid_looks_back_past_unmatched_partial_frames():
     r = reid_after_total_occlusion(gt, tr, match_frames(gt, tr))
     assert (r["scored"], r["reidentified"]) == (1, 1)
     assert reid_after_total_occlusion(gt, tr, match_frames(gt, tr), window=1)["scored"] == 0
+
+
+@pytest.mark.parametrize("track_box, iou, matched", [
+    ([0, 0, 10, 4.5], 0.45, False),  # below the threshold: one miss and one false positive
+    ([0, 0, 10, 5.0], 0.50, True),  # at the threshold: a match (IoU ≥ 0.5)
+    ([0, 0, 10, 5.5], 0.55, True),  # above it
+    ([0, 0, 10, 4.9], 0.49, False),  # just below
+])
+def test_iou_near_the_threshold(track_box, iou, matched):
+    gt = [gt_frame(0, [(1, A, A, "normal")])]
+    tr = frames_of([[(1, track_box)]])
+    m = trackeval_metrics(sequence_data(gt, tr))
+    assert (m["TP"], m["FN"], m["FP"]) == ((1, 0, 0) if matched else (0, 1, 1))
+    (fm,) = match_frames(gt, tr)
+    assert fm.pairs == ({0: 0} if matched else {})
+    if matched:
+        assert fm.ious[0] == pytest.approx(iou)
+        assert m["MOTP"] == pytest.approx(iou) and m["LocA"] > 0
+    res = evaluate_frames(GroundTruth("gt", tuple(gt)), tr)
+    assert res["per_frame"]["matched"] == [int(matched)]
+    assert res["per_frame"]["mean_iou"] == ([pytest.approx(iou)] if matched else [None])
+
+
+def test_a_partial_vehicle_is_scored_by_its_visible_box():
+    # half of a 25-px-long vehicle is hidden: visible box [0, 0, 10, 10], amodal [0, 0, 25, 10]
+    # (IoU between them 0.4, below the threshold).  A track at the visible box is a hit; one
+    # at the amodal box is a miss and a false positive.
+    amodal = [0, 0, 25, 10]
+    gt = [gt_frame(k, [(1, A, amodal, "partial")]) for k in range(2)]
+    at_visible = trackeval_metrics(sequence_data(gt, frames_of([[(1, A)]] * 2)))
+    at_amodal = trackeval_metrics(sequence_data(gt, frames_of([[(1, amodal)]] * 2)))
+    assert (at_visible["TP"], at_visible["FN"], at_visible["FP"]) == (2, 0, 0)
+    assert (at_amodal["TP"], at_amodal["FN"], at_amodal["FP"]) == (0, 2, 2)
+    fm = match_frames(gt, frames_of([[(1, A)]] * 2))
+    assert [f.pairs for f in fm] == [{0: 0}, {0: 0}]
+    assert match_frames(gt, frames_of([[(1, amodal)]] * 2))[0].pairs == {}
+    # a totally occluded vehicle has no visible box: it is matched by its amodal one
+    hidden = [gt_frame(0, [(1, None, amodal, "total")])]
+    assert match_frames(hidden, frames_of([[(1, amodal)]]))[0].pairs == {0: 0}
+
+
+def test_reid_id_before_is_the_last_matched_id():
+    # the vehicle is tracked as 5, then as 7 (an id switch before the occlusion), hidden,
+    # then seen again as 7: re-identified, with 7 as the id before
+    states = ["normal", "normal", "normal", "normal", "total", "total", "normal", "normal"]
+    gt = [gt_frame(k, [(1, None if s == "total" else A, A, s)]) for k, s in enumerate(states)]
+    tr = frames_of([[(5, A)], [(5, A)], [(7, A)], [(7, A)], [], [], [(7, A)], [(7, A)]])
+    r = reid_after_total_occlusion(gt, tr, match_frames(gt, tr))
+    (e,) = r["details"]
+    assert (e["id_before"], e["id_after"], e["outcome"]) == (7, 7, "same id")
+    assert (r["scored"], r["reidentified"], r["rate"]) == (1, 1, 1.0)
+    # and after the occlusion it is the first matched id that counts
+    tr2 = frames_of([[(5, A)], [(5, A)], [(7, A)], [(7, A)], [], [], [(9, A)], [(7, A)]])
+    (e2,) = reid_after_total_occlusion(gt, tr2, match_frames(gt, tr2))["details"]
+    assert (e2["id_before"], e2["id_after"], e2["outcome"]) == (7, 9, "new id")
+
+
+def test_vertex_error_per_vehicle_state_and_frame():
+    # two vehicles over two frames; errors summed over the 16 vertices (eq. 6), averaged
+    # per vehicle, then over vehicles; frames without a 3-D pair read None
+    g0 = gt_frame(0, [(1, A, A, "normal"), (2, B, B, "partial")])
+    g1 = gt_frame(1, [(1, A, A, "partial"), (2, B, B, "partial")])
+    g2 = gt_frame(2, [(1, A, A, "normal")])
+    for g in (g0, g1, g2):
+        g.vertices_world[:] = 0.0
+    off = lambda d: np.zeros((16, 3)) + [d, 0, 0]  # noqa: E731
+    tr = [TrackFrame(0, (Track(1, tuple(A), vertices_world=off(0.1)), Track(2, tuple(B), vertices_world=off(0.2)))),
+          TrackFrame(1, (Track(1, tuple(A), vertices_world=off(0.3)), Track(2, tuple(B)))),
+          TrackFrame(2, (Track(1, tuple(A)),))]
+    v = vertex_error([g0, g1, g2], tr, match_frames([g0, g1, g2], tr))
+    e1, e2 = 16 * (0.1 + 0.3) / 2, 16 * 0.2  # vehicle means
+    assert v["by_vehicle_m"] == {"1": pytest.approx(e1), "2": pytest.approx(e2)}
+    assert v["mean_per_vehicle_m"] == pytest.approx((e1 + e2) / 2)
+    assert (v["vehicles"], v["pairs"]) == (2, 3)
+    assert v["by_occlusion_m"] == {"normal": pytest.approx(1.6), "partial": pytest.approx((3.2 + 4.8) / 2),
+                                   "total": None}
+    assert v["per_frame_m"] == [pytest.approx((1.6 + 3.2) / 2), pytest.approx(4.8), None]
+
+
+def test_occlusion_confusion_absent_without_states():
+    gt, tr = toy()
+    assert occlusion_confusion(gt, tr, match_frames(gt, tr)) is None
+
+
+def test_evaluation_result_table_and_files(tmp_path):
+    import json
+
+    from tracker.eval import metrics_table, write_metrics
+
+    gt, tr = toy()
+    res = evaluate_frames(GroundTruth("gt.jsonl", tuple(gt)), tr, "toy", min_visible_fraction=0.0)
+    assert res["frames"] == 5 and res["tracks"] == "toy" and res["ground_truth"] == "gt.jsonl"
+    assert res["scoring"]["iou_threshold"] == 0.5 and res["scoring"]["scored_box"] == "bbox_visible"
+    assert res["overall"]["MOTA"] == pytest.approx(0.6)
+    assert res["by_occlusion"]["normal"]["gt_dets"] == 10 and res["by_occlusion"]["partial"] == {"gt_dets": 0}
+    assert set(res["by_occlusion"]["normal"]) == {"gt_dets", "recall", "IDSW", "Frag", "IDR", "DetRe", "AssA"}
+    assert res["per_frame"] == {"gt_visible": [2] * 5, "matched": [2, 2, 2, 2, 1], "tracks": [2, 2, 2, 2, 2],
+                                "mean_iou": [1.0] * 5, "vertex_error_m": None}
+    assert res["vertex_error"] is None and res["occlusion_confusion"] is None
+    table = metrics_table(res)
+    assert table.startswith("# Evaluation of toy\n")
+    assert "| 0.600 |" in table and "5 frames" in table and "not applicable (the method outputs no 3-D" in table
+    assert "0 episode(s), 0 scored, 0 with the same id back (rate –)" in table
+    out = write_metrics(dict(res, extra=float("nan"), n=np.int64(3)), tmp_path / "m")
+    back = json.loads(out.read_text())
+    assert out.name == "metrics.json" and back["extra"] is None and back["n"] == 3
+    assert back["overall"]["MOTA"] == pytest.approx(0.6)
+    assert (tmp_path / "m" / "metrics.md").read_text() == metrics_table(dict(res, extra=None, n=3)) + "\n"
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == ["manifest.json", "metrics.json", "metrics.md"]
+
+
+def test_min_visible_fraction_makes_faint_vehicles_dont_care():
+    # B is barely visible (fraction 0.1): with min_visible_fraction 0.2 it is don't care,
+    # so missing it is no miss and a box on it no false positive
+    gt = [GTFrame(0, np.array([1, 2]), np.array([A, B], float), np.array([A, B], float), np.array([0, 1]),
+                  np.array([1.0, 0.1]), np.full((2, 16, 3), np.nan))]
+    missed = frames_of([[(1, A)]])
+    hit = frames_of([[(1, A), (2, B)]])
+    for tr in (missed, hit):
+        m = trackeval_metrics(sequence_data(gt, tr, min_visible_fraction=0.2))
+        assert (m["gt_dets"], m["TP"], m["FN"], m["FP"]) == (1, 1, 0, 0)
+    m = trackeval_metrics(sequence_data(gt, missed))
+    assert (m["gt_dets"], m["TP"], m["FN"]) == (2, 1, 1)
+    res = evaluate_frames(GroundTruth("gt", tuple(gt)), missed, min_visible_fraction=0.2)
+    assert res["overall"]["recall"] == 1.0 and res["scoring"]["min_visible_fraction"] == 0.2

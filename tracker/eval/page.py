@@ -11,6 +11,7 @@ import html
 from urllib.parse import quote
 from typing import Any, Mapping, Sequence
 
+from .comparison import SOURCE_COLUMNS, labelled, ran_on_detections, source_rows, summary_rows
 from .report import TABLE_COLUMNS, table_rows
 
 __all__ = ["html_page", "result_files"]
@@ -33,6 +34,8 @@ dl.meta{display:grid;grid-template-columns:max-content 1fr;gap:2px 14px;font-siz
 dl.meta dt{font-weight:600}dl.meta dd{margin:0}
 code{background:#f2f2f2;padding:1px 4px;border-radius:3px;word-break:break-all}
 .legend{font-size:13px;color:#444}
+.tables{display:flex;flex-wrap:wrap;gap:24px;align-items:flex-start}
+h3{margin:1em 0 .4em;font-size:16px}
 """
 
 
@@ -45,19 +48,25 @@ def _url(path: str) -> str:
     return _e(quote(path))
 
 
-def result_files(scenario: str, method: str, overlays: bool) -> dict[str, str]:
-    """The report-relative paths of one (scenario, method)'s files."""
+def result_files(scenario: str, method: str, overlays: bool, detections: str | None = None) -> dict[str, str]:
+    """The report-relative paths of one (scenario, method)'s files.
+
+    ``method``: the result's name in the report (``METHOD`` or ``METHOD+SOURCE``);
+    ``detections``: the report-relative detections directory it tracked, if any."""
     tracks = f"tracks/{scenario}/{method}"
     files = {"tracks_dir": tracks, "metrics_json": f"{tracks}/metrics.json", "metrics_md": f"{tracks}/metrics.md",
              "tracks_jsonl": f"{tracks}/tracks.jsonl", "tracks_txt": f"{tracks}/tracks.txt",
              "run_json": f"{tracks}/run.json", "plot": f"plots/{scenario}.png"}
+    if detections is not None:
+        files |= {"detections_dir": detections, "detections_jsonl": f"{detections}/detections.jsonl",
+                  "detect_json": f"{detections}/detect.json"}
     if overlays:
         files["overlay"] = f"overlays/{scenario}__{method}.mp4"
     return files
 
 
 _LINKS = (("metrics_json", "metrics.json"), ("metrics_md", "metrics.md"), ("tracks_jsonl", "tracks.jsonl"),
-          ("tracks_txt", "tracks.txt"), ("run_json", "parameters"))
+          ("tracks_txt", "tracks.txt"), ("run_json", "parameters"), ("detections_jsonl", "detections"))
 
 
 def _links(files: Mapping[str, str], which: Sequence[str] = tuple(k for k, _ in _LINKS)) -> str:
@@ -84,8 +93,59 @@ def _table(results: Sequence[dict[str, Any]], files: Sequence[Mapping[str, str]]
             f"<tbody>{''.join(rows)}</tbody></table></div>")
 
 
-def _anchor(scenario: str) -> str:
-    return "scenario-" + "".join(ch if ch.isalnum() or ch in "-_" else "-" for ch in scenario)
+def _simple_table(headers: Sequence[str], rows: Sequence[Sequence[str]], left: int = 1,
+                  links: Sequence[str] | None = None) -> str:
+    """A table of text cells, the first ``left`` columns left-aligned; ``links``: a last
+    column of HTML per row.  A first column named ``scenario`` links the scenario's section."""
+    head = "".join(f"<th class='{'l' if i < left else ''}'>{_e(c)}</th>" for i, c in enumerate(headers))
+    if links is not None:
+        head += "<th class='l'>metrics</th>"
+    body, cls_l = [], " class='l'"
+    for j, row in enumerate(rows):
+        cells = []
+        for i, value in enumerate(row):
+            text = (f"<a href='#{_e(_anchor(value))}'>{_e(value)}</a>" if i == 0 and headers[0] == "scenario"
+                    else _e(value))
+            cells.append(f"<td{cls_l if i < left else ''}>{text}</td>")
+        if links is not None:
+            cells.append(f"<td class='l'>{links[j]}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
+
+
+def _source_title(src: str) -> str:
+    return "Each method's own detector" if src == "own" else f"Detections: {src}"
+
+
+def _source_note(src: str) -> str:
+    """A line under a source's heading: what its figures measure (the oracle's), else nothing."""
+    if not src.startswith("oracle"):
+        return ""
+    return ("<p class='status'>The oracle: made from the ground truth — these figures measure association "
+            "given detections of a known quality.</p>")
+
+
+def _comparison(results: Sequence[dict[str, Any]], files: Sequence[Mapping[str, str]],
+                plots: Sequence[tuple[str, str]]) -> list[str]:
+    """The sections comparing detection sources: mean HOTA and IDF1 (method × source), the
+    bench-wide plots, one table per source."""
+    parts = ["<h2 id='sources'>Mean over the scenarios</h2>", "<div class='tables scroll'>"]
+    for key in ("HOTA", "IDF1"):
+        headers, rows = summary_rows(results, key)
+        parts.append(_simple_table(headers, rows))
+    parts.append("</div>")
+    for caption, png in plots:
+        parts.append(f"<figure><img class='plot' src='{_url(png)}' alt='{_e(caption)}'>"
+                     f"<figcaption>{_e(caption)}</figcaption></figure>")
+    for src, idx, rows in source_rows(results):
+        parts.append(f"<h2 id='{_e(_anchor(src, 'source-'))}'>{_e(_source_title(src))}</h2>{_source_note(src)}")
+        parts.append(_simple_table(SOURCE_COLUMNS, rows, left=2,
+                                   links=[_links(files[i], ("metrics_json", "metrics_md")) for i in idx]))
+    return parts + ["<h2 id='all'>All figures</h2>"]
+
+
+def _anchor(scenario: str, prefix: str = "scenario-") -> str:
+    return prefix + "".join(ch if ch.isalnum() or ch in "-_" else "-" for ch in scenario)
 
 
 def _meta_list(meta: Mapping[str, Any], runs: Mapping[str, Mapping[str, Any]]) -> str:
@@ -105,6 +165,8 @@ def _meta_list(meta: Mapping[str, Any], runs: Mapping[str, Mapping[str, Any]]) -
              ("Python", _e(m.get("python") or "–"))]
     versions = meta.get("versions") or {}
     items.append(("versions", _e(", ".join(f"{k} {v}" for k, v in versions.items() if k != "python" and v)) or "–"))
+    if meta.get("detection_sources"):
+        items.append(("detection sources", _e(", ".join(meta["detection_sources"]))))
     for scen, info in runs.items():
         items.append((f"run {scen}", _run_summary(info, prefix="")))
     return "<dl class='meta'>" + "".join(f"<dt>{_e(k)}</dt><dd>{v}</dd>" for k, v in items) + "</dl>"
@@ -133,12 +195,14 @@ def _run_summary(info: Mapping[str, Any], prefix: str = "run ") -> str:
 
 def html_page(title: str, results: Sequence[dict[str, Any]], files: Sequence[Mapping[str, str]],
               scenarios: Sequence[str], notes: str, meta: Mapping[str, Any],
-              runs: Mapping[str, Mapping[str, Any]], progress: tuple[int, int] | None = None) -> str:
+              runs: Mapping[str, Mapping[str, Any]], progress: tuple[int, int] | None = None,
+              plots: Sequence[tuple[str, str]] = ()) -> str:
     """The report page.
 
     Parameters
     ----------
-    results : one evaluation per (scenario, method), in table order
+    results : one evaluation per (scenario, method, detection source), in table order;
+        ``method`` the method's name, ``detections_source`` its source (default ``own``)
     files : for each result, its report-relative paths (:func:`result_files`)
     scenarios : every scenario of the bench, finished or not, in order
     notes : how to read the figures (one paragraph)
@@ -146,6 +210,8 @@ def html_page(title: str, results: Sequence[dict[str, Any]], files: Sequence[Map
     runs : per scenario, what its run directory says about itself (run.json) and ``run_dir``
     progress : ``(done, total)`` (scenario × method steps) while running — the page then
         says so and reloads itself every 10 s; None for the finished report
+    plots : bench-wide plots, (caption, report-relative path): shown with the comparison of
+        detection sources (when any result tracked given detections)
     """
     running = progress is not None
     refresh = "<meta http-equiv='refresh' content='10'>" if running else ""
@@ -160,15 +226,21 @@ def html_page(title: str, results: Sequence[dict[str, Any]], files: Sequence[Map
                      f"<progress value='{done}' max='{total}'></progress> — this page reloads every 10 s</p>")
     else:
         n_methods = len({r["method"] for r in results})
-        parts.append(f"<p class='status'>{_plural(len(scenarios), 'scenario')} × {_plural(n_methods, 'method')}, "
+        n_sources = len({r.get("detections_source", "own") for r in results})
+        on = f" on {_plural(n_sources, 'detection source')}" if ran_on_detections(results) else ""
+        parts.append(f"<p class='status'>{_plural(len(scenarios), 'scenario')} × {_plural(n_methods, 'method')}{on}, "
                      f"finished {_e(meta.get('finished') or '')} — machine-readable: "
                      f"<a href='bench.json'>bench.json</a>, also <a href='index.md'>index.md</a></p>")
-    parts += [f"<p>{_e(notes)}</p>", _table(results, files),
+    parts.append(f"<p>{_e(notes)}</p>")
+    if ran_on_detections(results):
+        parts += _comparison(results, files, plots)
+    named = labelled(results)  # METHOD+SOURCE where not the method's own detector
+    parts += [_table(named, files),
               "<p class='legend'>Overlays: white — visible ground-truth box; grey — amodal box of a totally "
               "occluded vehicle; colours — tracks, labelled with their id.</p>"]
     by_scen: dict[str, list[tuple[dict[str, Any], Mapping[str, str]]]] = {}
-    for r, f in zip(results, files):
-        by_scen.setdefault(r["scenario"], []).append((r, f))
+    for r, raw, f in zip(named, results, files):
+        by_scen.setdefault(r["scenario"], []).append((r, raw.get("detections_source", "own"), f))
     for scen in scenarios:
         parts.append(f"<h2 id='{_e(_anchor(scen))}'>{_e(scen)}</h2>")
         info = _run_summary(runs.get(scen, {}))
@@ -178,11 +250,18 @@ def html_page(title: str, results: Sequence[dict[str, Any]], files: Sequence[Map
         if not entries:
             parts.append("<p class='status running'>not done yet</p>")
             continue
-        plot = entries[0][1].get("plot")
+        plot = entries[0][2].get("plot")
         if plot:
             parts.append(f"<img class='plot' src='{_url(plot)}' alt='per-frame errors on {_e(scen)}'>")
-        vids = [(r, f) for r, f in entries if f.get("overlay")]
-        if vids:
+        by_source: dict[str, list] = {}
+        for r, src, f in entries:
+            if f.get("overlay"):
+                by_source.setdefault(src, []).append((r, f))
+        for src, vids in by_source.items():
+            if len(by_source) > 1 or src != "own":
+                det = vids[0][1].get("detect_json")
+                parts.append(f"<h3>{_e(_source_title(src))}"
+                             + (f" <small>(<a href='{_url(det)}'>detect.json</a>)</small>" if det else "") + "</h3>")
             parts.append("<div class='videos'>")
             for r, f in vids:
                 parts.append("<figure><video controls muted loop playsinline preload='auto'>"

@@ -9,8 +9,10 @@ import cv2
 import numpy as np
 from tabulate import tabulate
 
+from synth.run import VideoWriter
+
 from ..io import Sequence as VideoSequence
-from ..io import TrackFrame, VideoWriter
+from ..io import TrackFrame
 from ..track import OCCLUSION_STATES
 from .groundtruth import GroundTruth
 
@@ -50,7 +52,12 @@ def markdown_table(results: Sequence[dict[str, Any]]) -> str:
 
 def plot_per_frame(path: Path, scenario: str, results: Sequence[dict[str, Any]]) -> None:
     """Per-frame box error (1 − mean IoU of matched vehicles), unmatched visible
-    vehicles, and eq. 6 vertex error where a method has it, one line per method."""
+    vehicles, and eq. 6 vertex error where a method has it, one line per result.
+
+    ``results`` as evaluated (``method``, and ``detections_source`` where the bench ran
+    on several): a line is labelled ``METHOD`` or ``METHOD+SOURCE``, coloured by method
+    and dashed by source, so some thirty lines stay apart; the legend sits beside the
+    axes, in as many columns as it needs, and the figure grows with it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -58,24 +65,36 @@ def plot_per_frame(path: Path, scenario: str, results: Sequence[dict[str, Any]])
 
     has_3d = any(r["per_frame"]["vertex_error_m"] for r in results)
     n = 3 if has_3d else 2
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.4 * n), sharex=True)
+    methods = list(dict.fromkeys(r["method"] for r in results))
+    sources = list(dict.fromkeys(r.get("detections_source", "own") for r in results))
+    styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 3)))
+    cmap = plt.get_cmap("tab10" if len(methods) <= 10 else "tab20")
+    height = 2.4 * n
+    rows_per_col = max(4, int(height * 72 / (7 * 1.8)))  # legend rows of 7-pt text (with spacing) in the height
+    ncol = -(-len(results) // rows_per_col)
+    # the axes keep 9 in; each legend column adds ~1.7 in
+    fig, axes = plt.subplots(n, 1, figsize=(9 + 1.7 * ncol, height), sharex=True, layout="constrained")
     for r in results:
         pf = r["per_frame"]
+        src = r.get("detections_source", "own")
+        label = r["method"] if src == "own" else f"{r['method']}+{src}"
+        style = {"color": cmap(methods.index(r["method"]) % cmap.N), "ls": styles[sources.index(src) % len(styles)],
+                 "lw": 1, "label": label}
         k = np.arange(len(pf["mean_iou"]))
         err = np.array([1 - v if v is not None else np.nan for v in pf["mean_iou"]])
-        axes[0].plot(k, err, label=r["method"], lw=1)
+        axes[0].plot(k, err, **style)
         missed = np.array(pf["gt_visible"]) - np.array(pf["matched"])
-        axes[1].plot(k, missed, label=r["method"], lw=1)
+        axes[1].plot(k, missed, **style)
         if has_3d and pf["vertex_error_m"]:
-            axes[2].plot(k, [v if v is not None else np.nan for v in pf["vertex_error_m"]], label=r["method"], lw=1)
+            axes[2].plot(k, [v if v is not None else np.nan for v in pf["vertex_error_m"]], **style)
     axes[0].set_ylabel("1 − IoU")
     axes[1].set_ylabel("visible, unmatched")
     if has_3d:
         axes[2].set_ylabel("eq. 6 (m)")
     axes[-1].set_xlabel("frame")
     axes[0].set_title(scenario)
-    axes[0].legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside right upper", fontsize=7, ncol=ncol, frameon=False)
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
@@ -91,7 +110,9 @@ def overlay_video(path: Path, run_dir: Path, gt: GroundTruth, tracks: Sequence[T
     occluded vehicle) and tracks (coloured by id, labelled) drawn on each frame."""
     seq = VideoSequence(run_dir)
     total = OCCLUSION_STATES.index("total")
-    with VideoWriter(path, seq.fps, *seq.size) as out:
+    width, height = seq.size
+    with VideoWriter(path, width, height, seq.fps, crf=23, channel_order="bgr", crop_to_even=True,
+                     faststart=True) as out:
         for (k, frame), g, tf in zip(seq, gt.frames, tracks):
             img = frame.copy()
             for row in range(len(g.ids)):

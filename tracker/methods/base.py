@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import math
 import typing
 from typing import Any, ClassVar, Mapping
 
@@ -49,6 +50,11 @@ class Method(abc.ABC):
     outputs_occlusion: ClassVar[bool] = False
     accepts_detections: ClassVar[bool] = False
     needs_detections: ClassVar[bool] = False
+
+    def provenance(self) -> dict[str, Any]:
+        """What run.json records of the code behind the method beyond its parameters (an
+        adapter: the wrapped library and its version); empty for the built-in methods."""
+        return {}
 
     def __init__(self, camera: Camera, fps: float, params: Any = None):
         if not (isinstance(fps, (int, float)) and fps > 0):
@@ -96,9 +102,14 @@ def _convert(value: Any, annotation: Any, where: str) -> Any:
     for kind in (int, float):
         if annotation in (kind, kind.__name__):
             try:
-                return kind(value)
+                out = kind(value)
             except ValueError:
-                raise ParamError(f"{where}: expected a {kind.__name__}, found {value!r}") from None
+                raise ParamError(f"{where}: expected a {kind.__name__}, found {value[:60]!r}") from None
+            # the values reach OpenCV as C ints and doubles: finite, and ints within 32 bits
+            if kind is float and not math.isfinite(out) or kind is int and not -2 ** 31 < out < 2 ** 31:
+                bound = "a finite float" if kind is float else "an int in (−2^31, 2^31)"
+                raise ParamError(f"{where}: expected {bound}, found {value[:60]!r}")
+            return out
     return value
 
 
