@@ -2,8 +2,9 @@
 
 The pure core (importable without OpenGL): :mod:`synth.vehicle`,
 :mod:`synth.camera`, :mod:`synth.scenario`, :mod:`synth.motion`,
-:mod:`synth.world`, :mod:`synth.groundtruth`.  Rendering lives in
-:mod:`synth.render` alone.
+:mod:`synth.world`, :mod:`synth.groundtruth`.  Rendering goes through the
+:class:`synth.renderer.Renderer` protocol; its OpenGL implementation,
+:mod:`synth.gl`, is the only package that imports pyrender or OpenGL.
 """
 __version__ = "0.1.0"
 

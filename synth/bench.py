@@ -7,7 +7,7 @@ For each resolution, over the same frames and in one run (the machine may be
 shared: only figures of one run are comparable), it times
 
 - ``bare``: a plain pyrender render of the same scene (colour + depth; see
-  :class:`synth.render_bench.BarePyrender`), before and after the end-to-end
+  :class:`synth.gl.bare.BarePyrender`), before and after the end-to-end
   phase (median of both);
 - ``end to end``: ``ScenePipeline.frame`` (colour + label passes, lens, exact
   ground truth) plus every write of ``synth render`` (H.264 encode, 16-bit mask PNG,
@@ -49,7 +49,7 @@ def rss_mib() -> float:
 
 
 def _bench_resolution(scenario, frames: int, platform: str | None) -> dict:
-    from .render_bench import BarePyrender
+    from .gl.bare import BarePyrender
 
     static = tuple(road_parts(scenario.road)) + tuple(p for o in scenario.occluders for p in occluder_parts(o))
     vparts = {s.id: vehicle_parts(s.shape, s.color_rgb, s.plate_text, s.plate_style) for s in scenario.vehicles}

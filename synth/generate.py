@@ -12,7 +12,6 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import cv2
 import numpy as np
@@ -23,6 +22,7 @@ from .assets import Part, PartCode, occluder_parts, road_parts, vehicle_parts
 from .camera import Camera
 from .groundtruth import SceneObject, frame_ground_truth, project_static
 from .lens import render_camera_for
+from .renderer import Renderer, RendererFactory, open_gl_renderer
 from .scenario import Scenario
 from .vehicle import EDGES
 from .outputs import OutputDir
@@ -91,17 +91,14 @@ class ScenePipeline:
     Use as a context manager, or call :meth:`close`.
     """
 
-    def __init__(self, scenario: Scenario, platform: str | None = None, renderer_factory: Callable | None = None):
-        with interrupts.deferred():  # trimesh and PyOpenGL swallow exceptions raised inside their imports
-            from .render import SceneRenderer  # the one GL backend, imported only when rendering
-
+    def __init__(self, scenario: Scenario, platform: str | None = None, renderer_factory: RendererFactory | None = None):
         self.camera: Camera = scenario.camera
         render_camera, self._remap = render_camera_for(self.camera)
         occluders = [occluder_parts(o) for o in scenario.occluders]
         static_all = tuple(road_parts(scenario.road)) + tuple(p for ps in occluders for p in ps)
         self._static_objects = project_static(self.camera, [SceneObject(0, parts_triangles(ps)) for ps in occluders])
-        factory = renderer_factory or SceneRenderer
-        self.renderer = factory(render_camera, static_all, scenario.lighting, platform=platform)
+        factory = renderer_factory or open_gl_renderer
+        self.renderer: Renderer = factory(render_camera, static_all, scenario.lighting, platform=platform)
         try:
             self._tris_local: dict[int, np.ndarray] = {}
             self._self_blockers: dict[int, int] = {}
@@ -282,7 +279,7 @@ RUN_NAMES = L.RUN_NAMES
 
 
 def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOptions = RenderOptions(),
-                    renderer_factory: Callable | None = None, overwrite: bool = False) -> Path:
+                    renderer_factory: RendererFactory | None = None, overwrite: bool = False) -> Path:
     """Render ``scenario`` into ``out_dir`` (atomically) and return the path.
 
     Writes video.mp4, camera.json, ground_truth.jsonl, masks/NNNNNN.png,

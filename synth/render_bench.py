@@ -1,4 +1,4 @@
-"""Renderer benchmark: ms per frame of a bare pyrender render and of :class:`SceneRenderer`.
+"""Renderer benchmark: ms per frame of a bare pyrender render and of :class:`synth.gl.GLRenderer`.
 
     python -m synth.render_bench [--scenario scenarios/highway_multi.yaml] [--frames N]
                                  [--resolution WxH] [--platform egl|osmesa] [--pipeline]
@@ -9,15 +9,16 @@ machine may be shared: only figures from one run are comparable), it times
 - ``bare``: a plain ``pyrender.Scene`` holding the same meshes (each vehicle's
   parts merged per material, the static scene likewise), one
   ``OffscreenRenderer.render`` call: colour + depth, no segmentation.  pyrender
-  as shipped, with only the import fixes of :mod:`synth._pyrender_compat`;
-- ``render``: :meth:`SceneRenderer.render` (colour, depth, vehicle ids, parts);
-- ``render_ids``: :meth:`SceneRenderer.render_ids` of one group of vehicles whose
+  as shipped, with only the import fixes of :mod:`synth.gl.compat`
+  (:class:`synth.gl.bare.BarePyrender`);
+- ``render``: :meth:`GLRenderer.render` (colour, depth, vehicle ids, parts);
+- ``render_ids``: :meth:`GLRenderer.render_ids` of one group of vehicles whose
   projected boxes do not overlap (the ground truth's amodal pass);
-- ``render_alone``: :meth:`SceneRenderer.render_alone` of one vehicle;
+- ``render_alone``: :meth:`GLRenderer.render_alone` of one vehicle;
 - with ``--pipeline``: ``ScenePipeline.frame`` (render + ground truth, end to end).
 
-and prints the medians.  This module uses pyrender only through
-:func:`synth._pyrender_compat.import_pyrender`, for the bare reference.
+and prints the medians.  It imports no pyrender itself: both renderers come from
+:mod:`synth.gl`.
 """
 from __future__ import annotations
 
@@ -28,83 +29,19 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .assets import Part, occluder_parts, road_parts, vehicle_parts
-from .scenario import Scenario, load_scenario
+from .assets import occluder_parts, road_parts, vehicle_parts
+from .scenario import load_scenario
 from .vehicle import vertices_world
 from .world import World
 
-__all__ = ["BarePyrender", "disjoint_group", "main"]
+__all__ = ["disjoint_group", "main"]
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "highway_multi.yaml"
 
 
-class BarePyrender:
-    """pyrender used the plain way: one Scene, one node per (vehicle, material) mesh,
-    poses and ``is_visible`` set per frame, one ``OffscreenRenderer.render`` call."""
-
-    def __init__(self, scenario: Scenario, static_parts: Sequence[Part], vehicles: dict[int, Sequence[Part]],
-                 platform: str | None = None):
-        from ._pyrender_compat import import_pyrender
-        from .render import _srgb_to_linear, _sun_pose, gl_camera_pose
-
-        pr, _ = import_pyrender(platform)
-        self._pr = pr
-        cam, light = scenario.camera, scenario.lighting
-        self.scene = pr.Scene(bg_color=[*light.sky_color_rgb, 1.0], ambient_light=[float(light.ambient)] * 3)
-        K = cam.K
-        self.scene.add(pr.IntrinsicsCamera(K[0, 0], K[1, 1], K[0, 2] + 0.5, K[1, 2] + 0.5, znear=0.5, zfar=800.0),
-                       pose=gl_camera_pose(cam))
-        self.scene.add(pr.DirectionalLight(color=np.ones(3), intensity=float(light.sun_intensity)),
-                       pose=_sun_pose(light.sun_direction))
-        self._to_linear = _srgb_to_linear
-        for mesh in self._meshes(static_parts):
-            self.scene.add(mesh)
-        self.nodes: dict[int, list] = {}
-        for vid, parts in vehicles.items():
-            self.nodes[vid] = [self.scene.add(m, pose=np.eye(4)) for m in self._meshes(parts)]
-        self.renderer = pr.OffscreenRenderer(cam.width, cam.height)
-
-    def _meshes(self, parts: Sequence[Part]) -> list:
-        pr = self._pr
-        groups: dict[int, list[Part]] = {}
-        for p in parts:
-            groups.setdefault(id(p.material), []).append(p)
-        out = []
-        for group in groups.values():
-            mat = group[0].material
-            pos = np.concatenate([np.asarray(p.mesh.vertices, np.float32)[p.mesh.faces].reshape(-1, 3) for p in group])
-            nrm = np.concatenate([np.repeat(np.asarray(p.mesh.face_normals, np.float32), 3, axis=0) for p in group])
-            base = np.asarray(mat.base_color_rgba, np.float64)
-            kw = dict(baseColorFactor=[*self._to_linear(base[:3]), base[3]], metallicFactor=float(mat.metallic),
-                      roughnessFactor=float(mat.roughness), doubleSided=bool(mat.double_sided))
-            uv = None
-            if mat.texture is not None:
-                uv = np.concatenate([np.asarray(p.mesh.visual.uv, np.float32)[p.mesh.faces].reshape(-1, 2)
-                                     for p in group])
-                rgb = np.asarray(mat.texture, np.uint8)[..., :3]
-                tex = np.concatenate([rgb, np.full(rgb.shape[:2] + (1,), 255, np.uint8)], axis=-1)
-                kw.update(baseColorTexture=pr.Texture(source=tex, source_channels="RGBA"), baseColorFactor=[1.0] * 4)
-            prim = pr.Primitive(positions=pos, normals=nrm, texcoord_0=uv, material=pr.MetallicRoughnessMaterial(**kw))
-            out.append(pr.Mesh(primitives=[prim]))
-        return out
-
-    def render(self, T_world_from_vehicle: dict[int, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """(color (H, W, 3) uint8, depth (H, W) float32) of pyrender's ``render``."""
-        for vid, nodes in self.nodes.items():
-            T = T_world_from_vehicle.get(vid)
-            for n in nodes:
-                n.mesh.is_visible = T is not None
-                if T is not None:
-                    self.scene.set_pose(n, T)
-        return self.renderer.render(self.scene)
-
-    def close(self) -> None:
-        self.renderer.delete()
-
-
 def disjoint_group(camera, world_vehicles) -> list[int]:
     """Greedily, vehicles in front of the camera whose projected 3-D boxes do not
-    overlap (nearest first): one group of a :meth:`SceneRenderer.render_ids` call."""
+    overlap (nearest first): one group of a :meth:`GLRenderer.render_ids` call."""
     boxes = []
     for v in world_vehicles:
         uv, z = camera.project(vertices_world(v.shape, v.pose))
@@ -128,7 +65,8 @@ def _time(fn: Callable[[], object]) -> float:
 
 def main(argv: Sequence[str] | None = None) -> int:
     from .cli import _parse_resolution, apply_overrides
-    from .render import SceneRenderer
+    from .gl import GLRenderer
+    from .gl.bare import BarePyrender
 
     ap = argparse.ArgumentParser(prog="python -m synth.render_bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenario", default=str(DEFAULT_SCENARIO))
@@ -148,7 +86,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     states = [world.at(int(k)) for k in frames]
 
     bare = BarePyrender(sc, static, vparts, args.platform)
-    r = SceneRenderer(sc.camera, static, sc.lighting, platform=args.platform)
+    r = GLRenderer(sc.camera, static, sc.lighting, platform=args.platform)
     for vid, parts in vparts.items():
         r.add_vehicle(vid, parts)
     pipeline = None
@@ -188,7 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("| | ms/frame (median) | vs bare |")
     print("|---|---|---|")
     b = float(np.median(times["bare"]))
-    for k, label in (("bare", "bare pyrender (colour + depth)"), ("render", "SceneRenderer.render()"),
+    for k, label in (("bare", "bare pyrender (colour + depth)"), ("render", "GLRenderer.render()"),
                      ("render_ids", "render_ids(group)"), ("render_alone", "render_alone(id)"),
                      ("frame", "ScenePipeline.frame")):
         if times[k]:

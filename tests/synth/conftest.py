@@ -8,7 +8,7 @@ import pytest
 def gl_platform() -> str:
     """The OpenGL platform renders use ("egl" or "osmesa"); skips the test, with what
     to install, where none works.  Probed in a subprocess (no GL state here)."""
-    from synth._pyrender_compat import GLUnavailableError, select_platform
+    from synth.gl import GLUnavailableError, select_platform
 
     try:
         return select_platform(None)

@@ -172,9 +172,9 @@ def test_cli_end_to_end_and_determinism(gl_platform, tmp_path):
 
 def test_interrupted_render_leaves_nothing(gl_platform, tmp_path):
     from synth.generate import RenderOptions, render_scenario
-    from synth.render import SceneRenderer
+    from synth.gl import GLRenderer
 
-    class Failing(SceneRenderer):
+    class Failing(GLRenderer):
         calls = 0
 
         def render(self, poses):

@@ -33,9 +33,9 @@ CAMERA = _camera((7.5, -6.0, 4.5), (0.3, -0.2, 0.7))
 
 
 def _renderer(camera, static=(), platform=None):
-    from synth.render import SceneRenderer
+    from synth.gl import GLRenderer
 
-    r = SceneRenderer(camera, static, Lighting(), platform=platform)
+    r = GLRenderer(camera, static, Lighting(), platform=platform)
     r.add_vehicle(1, vehicle_parts(SHAPE, COLOR, "AB-1234", "eu"))
     return r
 
@@ -215,7 +215,7 @@ def test_bad_input_raises(scene):
 def test_shader_programs_are_cached_across_frames(scene):
     # the OSMesa current-context patch: without it pyrender compiles new programs every frame
     r, buf, T = scene
-    cache = r._renderer._renderer._program_cache._program_cache
+    cache = r._colour._program_cache._program_cache
     r.render({1: T})
     n = len(cache)
     for _ in range(3):

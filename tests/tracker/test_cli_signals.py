@@ -119,7 +119,7 @@ def test_bench_interrupted_while_tracking(long_run, tmp_path, sig):
 
 
 def test_bench_stops_its_synth_child_which_leaves_no_partial_run(tmp_path):
-    from synth._pyrender_compat import GLUnavailableError, select_platform
+    from synth.gl import GLUnavailableError, select_platform
 
     try:
         select_platform(None)
