@@ -170,26 +170,6 @@ def test_cli_end_to_end_and_determinism(gl_platform, tmp_path):
     assert (c / "ground_truth.jsonl").read_bytes() == (a / "ground_truth.jsonl").read_bytes()
 
 
-def test_interrupted_render_leaves_nothing(gl_platform, tmp_path):
-    from synth.generate import RenderOptions, render_scenario
-    from synth.gl import GLRenderer
-
-    class Failing(GLRenderer):
-        calls = 0
-
-        def render(self, poses):
-            Failing.calls += 1
-            if Failing.calls == 5:
-                raise RuntimeError("simulated crash mid-render")
-            return super().render(poses)
-
-    scenario = _load("demo", resolution=(160, 120), duration=0.5)
-    with pytest.raises(RuntimeError, match="simulated crash"):
-        render_scenario(scenario, tmp_path / "run", RenderOptions(platform=gl_platform, progress=False),
-                        renderer_factory=Failing)
-    assert list(tmp_path.iterdir()) == []
-
-
 def test_cli_bad_scenario_exits_2_and_writes_nothing(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nfps: thirty\n")

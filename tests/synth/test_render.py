@@ -1,7 +1,9 @@
-"""The renderer against the analytic model: silhouettes, depth, occlusion, plates.
+"""The renderers against the analytic model: silhouettes, depth, occlusion, plates.
 
-Small images (320×240, 160×120) keep this short.  Skipped, with what to install,
-where no GL platform works.
+Every test that holds for any :class:`synth.renderer.Renderer` runs on both
+backends, through the protocol: the GL one (skipped, with what to install, where
+no GL platform works) and the CPU stand-in.  Small images (320×240, 160×120) keep
+this short.
 """
 import cv2
 import numpy as np
@@ -11,9 +13,8 @@ from synth.assets import PartCode, occluder_parts, road_parts, vehicle_parts
 from synth.camera import Camera
 from synth.scenario import Lighting, Occluder, Road
 from synth.plates import plate_texture
+from synth.renderer import Renderer
 from synth.vehicle import BOTTOM_FACE, KERNELS, Pose, plate_corners_vehicle, preset
-
-pytestmark = pytest.mark.gl
 
 W, H = 320, 240
 SS = 8  # supersampling of the analytic silhouette
@@ -33,17 +34,27 @@ CAMERA = _camera((7.5, -6.0, 4.5), (0.3, -0.2, 0.7))
 
 
 def _renderer(camera, static=(), platform=None):
-    from synth.gl import GLRenderer
-
-    r = GLRenderer(camera, static, Lighting(), platform=platform)
+    """A renderer of the backend ``platform`` names ("cpu", else GL) with vehicle 1 added."""
+    if platform == "cpu":
+        from synth.cpu_renderer import CpuRenderer as factory
+    else:
+        from synth.gl import GLRenderer as factory
+    r = factory(camera, static, Lighting(), platform=platform)
+    assert isinstance(r, Renderer)
     r.add_vehicle(1, vehicle_parts(SHAPE, COLOR, "AB-1234", "eu"))
     return r
 
 
+@pytest.fixture(scope="module", params=[pytest.param("gl", marks=pytest.mark.gl), "cpu"])
+def backend(request) -> str:
+    """The platform of a backend: the GL one found here (skips without), or "cpu"."""
+    return request.getfixturevalue("gl_platform") if request.param == "gl" else "cpu"
+
+
 @pytest.fixture(scope="module")
-def scene(gl_platform):
+def scene(backend):
     """One renderer on the road, and its frame of the vehicle unoccluded."""
-    r = _renderer(CAMERA, road_parts(Road()), gl_platform)
+    r = _renderer(CAMERA, road_parts(Road()), backend)
     T = POSE.T_world_from_vehicle()
     buf = r.render({1: T})
     yield r, buf, T
@@ -128,7 +139,7 @@ def test_road_depth_is_the_ground_plane(scene):
     np.testing.assert_allclose(buf.depth_m[jj, ii], z, rtol=1e-3)
 
 
-def test_wall_hides_the_vehicle_and_render_alone_does_not(scene, gl_platform):
+def test_wall_hides_the_vehicle_and_render_alone_does_not(scene, backend):
     r, buf, T = scene
     # a wall between the camera and the vehicle, across the line of sight
     C, target = CAMERA.center_world, T[:3, 3]
@@ -136,7 +147,7 @@ def test_wall_hides_the_vehicle_and_render_alone_does_not(scene, gl_platform):
     yaw = np.arctan2(target[1] - C[1], target[0] - C[0]) + np.pi / 2
     wall = Occluder(kind="wall", x_m=float(mid[0]), y_m=float(mid[1]), yaw_rad=float(yaw), width_m=12.0,
                     depth_m=0.3, height_m=8.0)
-    r2 = _renderer(CAMERA, road_parts(Road()) + occluder_parts(wall), gl_platform)
+    r2 = _renderer(CAMERA, road_parts(Road()) + occluder_parts(wall), backend)
     try:
         hidden = r2.render({1: T})
         assert not np.any(hidden.vehicle_id == 1)
@@ -154,6 +165,7 @@ def test_wall_hides_the_vehicle_and_render_alone_does_not(scene, gl_platform):
         r2.close()
 
 
+@pytest.mark.gl
 @pytest.mark.parametrize("end, position, target", [
     ("front", (3.7, -0.3, 0.7), (2.35, 0.0, 0.31)),
     ("rear", (-3.7, 0.3, 0.7), (-2.35, 0.0, 0.31)),
@@ -212,9 +224,11 @@ def test_bad_input_raises(scene):
     r.render({1: T})  # leave it posed for the other tests
 
 
-def test_shader_programs_are_cached_across_frames(scene):
+@pytest.mark.gl
+def test_shader_programs_are_cached_across_frames(gl_platform):
     # the OSMesa current-context patch: without it pyrender compiles new programs every frame
-    r, buf, T = scene
+    r = _renderer(CAMERA, road_parts(Road()), gl_platform)
+    T = POSE.T_world_from_vehicle()
     cache = r._colour._program_cache._program_cache
     r.render({1: T})
     n = len(cache)
@@ -222,9 +236,10 @@ def test_shader_programs_are_cached_across_frames(scene):
         r.render({1: T})
         r.render_alone(1)
     assert len(cache) == n
+    r.close()
 
 
-def test_render_ids_draws_only_the_group(gl_platform):
+def test_render_ids_draws_only_the_group(backend):
     # vehicle V2 to the right of vehicle 1 in the image (boxes apart), a pole in front
     # of it; an id above 255 checks both bytes of the 16-bit encoding
     V2 = 0x1234
@@ -232,7 +247,7 @@ def test_render_ids_draws_only_the_group(gl_platform):
     C = CAMERA.center_world
     mid = C + 0.5 * (T2[:3, 3] - C)
     pole = Occluder(kind="pole", x_m=float(mid[0]), y_m=float(mid[1]), yaw_rad=0.0, width_m=1.0, height_m=8.0)
-    r = _renderer(CAMERA, road_parts(Road()) + occluder_parts(pole), gl_platform)
+    r = _renderer(CAMERA, road_parts(Road()) + occluder_parts(pole), backend)
     try:
         r.add_vehicle(V2, vehicle_parts(SHAPE, (0.8, 0.2, 0.1), "XY-987", "eu"))
         r.add_vehicle(3, vehicle_parts(SHAPE, COLOR, "ZZ-1", "eu"))  # never posed
