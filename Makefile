@@ -41,7 +41,8 @@ test: venv
 # lists the survivors, `mutmut show NAME` shows one.  Working directory: mutants/.
 MUTANT_GROUPS ?= synth.vehicle.* synth.lens.* synth.raycast.* synth.motion.* synth.camera.* \
 	synth.run.boxes.* synth.run.mot.* synth.run.kitti.* synth.run.records.* tracker.eval.matching.* tracker.eval.scoring.* tracker.eval.evaluate.* \
-	synth.groundtruth.* synth.scenario.x__parse_vehicles__* synth.scenario.x__parse_shape__* \
+	synth.groundtruth.* synth.scenario.draws.* synth.scenario.vehicles.x_read_vehicles__* \
+	synth.scenario.vehicles.x_read_vehicle__* synth.scenario.vehicles.x_read_shape__* \
 	synth.plates.x_random_plate_text__*
 mutants: venv
 	$(PY) -m pip install -q mutmut==3.10.0

@@ -52,7 +52,7 @@ class Part:
 # Everything below is added to the contract above: mesh builders.
 # ---------------------------------------------------------------------------
 from .plates import plate_texture  # noqa: E402
-from .scenario import OCCLUDER_KINDS, ROAD_KINDS, Occluder, Road  # noqa: E402
+from .scenario.model import OCCLUDER_KINDS, ROAD_KINDS, Occluder, Road  # noqa: E402
 from .vehicle import (  # noqa: E402
     BOTTOM_FACE, GLASS_KERNELS, KERNEL_NAMES, KERNELS, VehicleShape, plate_corners_vehicle, preset,
     vertices_vehicle,

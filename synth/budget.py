@@ -33,7 +33,8 @@ import os
 from dataclasses import dataclass
 from typing import Mapping
 
-from .scenario import Scenario, ScenarioError, _Text
+from .scenario import Scenario, ScenarioError
+from .scenario.errors import Verbatim
 
 __all__ = ["Budget", "Estimate", "BudgetError", "estimate_run", "check_budget", "budget_from_env", "BUDGET_ENV"]
 
@@ -152,7 +153,7 @@ def budget_from_env(environ: Mapping[str, str] | None = None, **flags: float | N
             try:
                 value = float(text)
             except ValueError:
-                raise BudgetError("<environment>", var, "a finite number > 0", _Text(repr(text[:60]))) from None
+                raise BudgetError("<environment>", var, "a finite number > 0", Verbatim(repr(text[:60]))) from None
         if value is None:
             continue
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
@@ -175,7 +176,7 @@ def check_budget(scenario: Scenario, budget: Budget = Budget(), frames_png: bool
         if value > limit:
             need = float(f"{value * 1.2:.2g}")
             raise BudgetError(scenario.source, "budget", f"a render within {limit:g} {unit}",
-                              _Text(f"{est.describe()}; make it smaller "
+                              Verbatim(f"{est.describe()}; make it smaller "
                                     f"(--resolution, --duration, fewer vehicles) or raise the limit with "
                                     f"{BUDGET_FLAGS[name]} {need:g} (or {BUDGET_ENV[name]}={need:g})"))
     return est

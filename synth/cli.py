@@ -52,13 +52,13 @@ def apply_overrides(scenario: Scenario, resolution: tuple[int, int] | None = Non
     """A scenario at another resolution (K scaled with the image, pixel centres
     kept: c' = (c + ½)·s − ½) and/or cut to a shorter duration.
 
-    The new values are checked exactly like the file's keys — the resolved
-    scenario is validated again with them — and an error names the flag
-    (``--resolution``, ``--duration``) with what the key allows.
+    The new values are checked exactly like the file's keys — the scenario's
+    plain form (``Scenario.as_dict``) is edited and read again — and an error
+    names the flag (``--resolution``, ``--duration``) with what the key allows.
     """
     if resolution is None and duration_s is None:
         return scenario
-    resolved = dict(scenario.resolved)
+    resolved = scenario.as_dict()
     if resolution is not None and tuple(resolution) != (scenario.width, scenario.height):
         w, h = resolution
         resolved["resolution"] = [w, h]
@@ -71,11 +71,7 @@ def apply_overrides(scenario: Scenario, resolution: tuple[int, int] | None = Non
             K[1, 1] *= sy
             K[0, 2] = (K[0, 2] + 0.5) * sx - 0.5
             K[1, 2] = (K[1, 2] + 0.5) * sy - 0.5
-            cam_spec = dict(resolved.get("camera", {}))
-            for key in ("hfov_deg", "fx", "fy", "cx", "cy"):
-                cam_spec.pop(key, None)
-            cam_spec["K"] = K.tolist()
-            resolved["camera"] = cam_spec
+            resolved["camera"]["K"] = K.tolist()  # the plain form's camera always gives K
     if duration_s is not None:
         finite = isinstance(duration_s, (int, float)) and not isinstance(duration_s, bool) and math.isfinite(duration_s)
         # render only the first S seconds: a longer S is the whole scenario

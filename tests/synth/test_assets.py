@@ -139,7 +139,7 @@ def test_intersection_has_stop_lines():
 
 @pytest.mark.parametrize("kind", OCCLUDER_KINDS)
 def test_occluder_parts_exist_for_every_kind(kind):
-    occ = Occluder(kind=kind, x_m=10.0, y_m=-4.0, yaw_rad=0.7, width_m=2.0, depth_m=0.4, height_m=3.0)
+    occ = Occluder(kind=kind, x_m=10.0, y_m=-4.0, yaw_deg=40.0, width_m=2.0, depth_m=0.4, height_m=3.0)
     parts = occluder_parts(occ)
     assert parts and all(p.code == PartCode.OCCLUDER for p in parts)
     mesh = trimesh.util.concatenate([p.mesh for p in parts])

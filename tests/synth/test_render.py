@@ -134,7 +134,7 @@ def test_wall_hides_the_vehicle_and_render_alone_does_not(scene, gl_platform):
     C, target = CAMERA.center_world, T[:3, 3]
     mid = C + 0.5 * (target - C)
     yaw = np.arctan2(target[1] - C[1], target[0] - C[0]) + np.pi / 2
-    wall = Occluder(kind="wall", x_m=float(mid[0]), y_m=float(mid[1]), yaw_rad=float(yaw), width_m=12.0,
+    wall = Occluder(kind="wall", x_m=float(mid[0]), y_m=float(mid[1]), yaw_deg=float(np.degrees(yaw)), width_m=12.0,
                     depth_m=0.3, height_m=8.0)
     r2 = _renderer(CAMERA, road_parts(Road()) + occluder_parts(wall), gl_platform)
     try:
@@ -231,7 +231,7 @@ def test_render_ids_draws_only_the_group(gl_platform):
     T1, T2 = POSE.T_world_from_vehicle(), Pose(4.0, 6.0, 0.0).T_world_from_vehicle()
     C = CAMERA.center_world
     mid = C + 0.5 * (T2[:3, 3] - C)
-    pole = Occluder(kind="pole", x_m=float(mid[0]), y_m=float(mid[1]), yaw_rad=0.0, width_m=1.0, height_m=8.0)
+    pole = Occluder(kind="pole", x_m=float(mid[0]), y_m=float(mid[1]), yaw_deg=0.0, width_m=1.0, height_m=8.0)
     r = _renderer(CAMERA, road_parts(Road()) + occluder_parts(pole), gl_platform)
     try:
         r.add_vehicle(V2, vehicle_parts(SHAPE, (0.8, 0.2, 0.1), "XY-987", "eu"))

@@ -12,7 +12,8 @@ import yaml
 
 from synth import cli
 from synth.camera import Camera
-from synth.scenario import SCHEMA_LIMITS, ScenarioError, _found, load_scenario, scenario_from_dict
+from synth.scenario import SCHEMA_LIMITS, ScenarioError, load_scenario, scenario_from_dict
+from synth.scenario.errors import describe_found
 
 SCENARIOS_DIR = __import__("pathlib").Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -137,14 +138,14 @@ def test_a_5mb_value_is_not_echoed():
 
 
 def test_found_of_an_alias_expanded_value_is_built_in_bounded_time():
-    """`_found()` built repr(value) of the whole expanded value before cutting it."""
+    """`describe_found()` built repr(value) of the whole expanded value before cutting it."""
     v = ["lol"] * 9
     for _ in range(12):
         v = [v] * 9  # 9¹³ strings by reference
     t0 = time.perf_counter()
-    text = _found(v)
+    text = describe_found(v)
     assert time.perf_counter() - t0 < 0.1 and len(text) < 200
-    assert len(_found("x" * 10 ** 7)) < 200 and "digits" in _found(10 ** 5000)
+    assert len(describe_found("x" * 10 ** 7)) < 200 and "digits" in describe_found(10 ** 5000)
 
 
 # -- synth render flags: checked like the file's keys ---------------------------------

@@ -400,7 +400,7 @@ def _box_corners_of(v) -> np.ndarray:
 
 def test_occluder_boxes_follow_kind_and_yaw():
     from synth.scenario import Occluder
-    sign = occluder_boxes_world(Occluder("sign", 1.0, 2.0, math.pi / 2, width_m=1.2, depth_m=0.1, height_m=2.8,
+    sign = occluder_boxes_world(Occluder("sign", 1.0, 2.0, 90.0, width_m=1.2, depth_m=0.1, height_m=2.8,
                                          panel_height_m=0.9))
     panel = sign[0]
     # yaw 90°: the panel's width runs along y
