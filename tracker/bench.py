@@ -3,39 +3,47 @@
 For each scenario a run directory ``RUNS/NAME`` is used, rendered first with
 ``synth render scenarios/NAME.yaml -o RUNS/NAME`` (a subprocess) when it
 does not exist.  Every method tracks it, is evaluated, and the report
-directory receives ``index.md``, ``index.html``, ``bench.json``, per-scenario
-plots, overlay videos and each method's tracks and metrics.
+directory receives ``index.html`` (a static page: the table, links to every
+method's metrics, plots, the overlay videos, the run's metadata), ``index.md``,
+``bench.json`` (the figures and the metadata), per-scenario plots, overlay
+videos and each method's tracks and metrics.  Paths inside the report are
+relative to it, so it can be moved or served as it is.
 
 ``detectors`` (``--detectors own,mog2,oracle:low,…``, :mod:`tracker.sources`)
 chooses what the methods track: ``own`` (each method's own detector, the
 default) and detections made once per scenario by ``tracker detect``
 (``detections/SCENARIO/SOURCE/`` in the report), which every method that
 accepts detections tracks — the anchor trackers (tracker/anchors/) among them.
-The report then has one table per source and, for oracle levels, a plot of
-IDF1 against the noise level.
+The report then has the mean HOTA and IDF1 (method × source), one table per
+source and, for oracle levels, a plot of IDF1 against the noise level.
 """
 from __future__ import annotations
 
+import datetime as _dt
 import json
+import shlex
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Sequence
 
+from .eval.comparison import labelled, plot_idf1_vs_noise, ran_on_detections, source_tables, summary_table
 from .eval.evaluate import _jsonable, evaluate, write_metrics
 from .eval.groundtruth import EvalError, read_ground_truth
-from .eval.comparison import plot_idf1_vs_noise, source_tables, summary_table
-from .eval.report import html_report, markdown_table, overlay_video, plot_per_frame
+from .eval.page import html_page, result_files
+from .eval.report import markdown_table, overlay_video, plot_per_frame
 from synth import interrupts
 from synth.outputs import OutputDir
 
-from .io import InputError, read_tracks
+from .io import RUN_JSON, InputError, read_tracks
 from .methods import ParamError, get_method, method_names
+from .provenance import command_line, run_metadata
 from .runner import detect_sequence, track_sequence
 from .sources import ORACLE_LEVELS, DetectionSource, parse_sources
 
-__all__ = ["BenchError", "run_bench", "ensure_rendered", "synth_command"]
+__all__ = ["BenchError", "run_bench", "ensure_rendered", "render_command", "synth_command"]
 
 
 class BenchError(InputError):
@@ -53,11 +61,11 @@ def synth_command() -> list[str]:
 
 def ensure_rendered(scenario_file: Path, run_dir: Path, extra_args: Sequence[str] = (), timeout_s: float = 3600) -> Path:
     """Render ``scenario_file`` into ``run_dir`` unless it already holds a run."""
-    if (run_dir / "video.mp4").is_file() and (run_dir / "ground_truth.jsonl").is_file():
+    if _is_run(run_dir):
         return run_dir
     if not scenario_file.is_file():
         raise BenchError(f"{scenario_file}: scenario file not found")
-    cmd = synth_command() + ["render", str(scenario_file), "-o", str(run_dir), *extra_args]
+    cmd = render_command(scenario_file, run_dir, extra_args)
     returncode, out, err = _run_child(cmd, timeout_s)
     if returncode is None:
         raise BenchError(f"{scenario_file}: `{' '.join(cmd)}` did not finish within {timeout_s:g} s; stopped it")
@@ -96,67 +104,162 @@ def _stop_child(proc: subprocess.Popen) -> None:
 
 def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, runs_dir: Path, out_dir: Path,
               scenario_dir: Path = Path("scenarios"), overlays: bool = True, render_args: Sequence[str] = (),
-              overwrite: bool = False, detectors: str | Sequence[str] | None = None) -> Path:
+              overwrite: bool = False, detectors: str | Sequence[str] | None = None, progress: bool | None = None,
+              command: str | None = None) -> Path:
     """Run the bench; returns the path of ``index.html``.
 
     ``out_dir`` is checked before any work: an existing one is replaced only if it
-    is a previous report holding nothing else, or with ``overwrite`` (then only
+    is a previous bench report holding nothing else (with ``overwrite``, only
     the bench's own files are replaced; :class:`synth.outputs.OutputDir`).
 
     ``detectors``: the detection sources (:func:`tracker.sources.parse_sources`; default
     ``own``).  Each method runs on every source it can take: ``own`` for a method with a
     detector of its own, the others for a method that accepts detections; ``methods``
-    defaults to every registered method that can run on one of them."""
+    defaults to every registered method that can run on one of them.
+
+    ``progress``: a progress bar on stderr (None: only on a terminal), and the
+    address of the partial report page, which fills in as scenarios finish.
+    ``command``: the command line recorded in the report (default: this process's).
+    """
     if not scenarios:
         scenarios = sorted(p.stem for p in Path(scenario_dir).glob("*.yaml"))
         if not scenarios:
             raise BenchError(f"{scenario_dir}: no scenario files (*.yaml)")
     sources, methods = _select(methods, detectors)
-    results, plots, videos = [], {}, {}
+    pairs = [(src, m) for src in sources for m in methods if src.takes(get_method(m))]
+    meta = run_metadata(command or command_line(None, "tracker"))
+    meta["detection_sources"] = [s.name for s in sources]
+    t0 = time.perf_counter()
+    results, files, runs = [], [], {}
+    plots: list[tuple[str, str]] = []
     output = OutputDir(out_dir, "tracker-bench", overwrite=overwrite,
                        planned=("index.md", "index.html", "bench.json", "tracks/", "plots/", "overlays/",
                                 "detections/"))
-    with output as tmp:
+    n_runs = len(scenarios) * len(pairs)
+    with output as tmp, _progress_bar(n_runs, progress) as bar:
         for dname in ("tracks", "plots", "overlays"):
             (tmp / dname).mkdir()
+        _write_page(tmp, results, files, scenarios, meta, runs, (0, n_runs))
+        if not bar.disable:
+            bar.write(f"tracker bench: partial report (fills in as scenarios finish): {tmp / 'index.html'}",
+                      file=sys.stderr)
         for scen in scenarios:
-            run_dir = ensure_rendered(Path(scenario_dir) / f"{scen}.yaml", Path(runs_dir) / scen, render_args)
+            run_dir = Path(runs_dir) / scen
+            bar.set_postfix_str(f"{scen}: rendering" if not _is_run(run_dir) else scen)
+            rendered = None if _is_run(run_dir) else shlex.join(
+                render_command(Path(scenario_dir) / f"{scen}.yaml", run_dir, render_args))
+            ensure_rendered(Path(scenario_dir) / f"{scen}.yaml", run_dir, render_args)
+            runs[scen] = _run_info(run_dir, rendered)
             gt = read_ground_truth(run_dir)
             scen_results = []
             for src in sources:
                 dets_rel = None if src.own else f"detections/{scen}/{src.label}"
                 if dets_rel is not None:
+                    bar.set_postfix_str(f"{scen}/{src.name}: detecting")
                     detect_sequence(run_dir, src.detector, tmp / dets_rel, src.overrides)
-                for m in (m for m in methods if src.takes(get_method(m))):
+                for m in (m for s, m in pairs if s is src):
                     key = m if src.own else f"{m}+{src.label}"  # as `tracker run --detections` names it
-                    tdir = tmp / "tracks" / scen / key
-                    res = track_sequence(run_dir, m, tdir, detections=None if dets_rel is None else tmp / dets_rel)
+                    f = result_files(scen, key, overlays, dets_rel)
+                    tdir = tmp / f["tracks_dir"]
+                    bar.set_postfix_str(f"{scen}/{key}: tracking")
+                    # run.json, metrics.json and metrics.md name the final places, not the partial directory
+                    res = track_sequence(run_dir, m, tdir, detections=None if dets_rel is None else tmp / dets_rel,
+                                         detections_as=None if dets_rel is None else Path(out_dir) / dets_rel)
+                    bar.set_postfix_str(f"{scen}/{key}: scoring")
                     r = evaluate(run_dir, tdir)
                     r["scenario"], r["detections_source"] = scen, src.name
-                    if dets_rel is not None:  # where the detections end up, not the partial directory
-                        r["detections"]["dir"] = str(Path(out_dir) / dets_rel)
+                    r["tracks"] = str(Path(out_dir) / f["tracks_dir"])
                     write_metrics(r, tdir)
                     scen_results.append(r)
+                    files.append(f)
                     if overlays:
-                        rel = f"overlays/{scen}__{key}.mp4"
-                        overlay_video(tmp / rel, run_dir, gt, list(res.frames))
-                        videos.setdefault(scen, []).append(rel)
-            plot_per_frame(tmp / "plots" / f"{scen}.png", scen, _labelled(scen_results))
-            plots[scen] = f"plots/{scen}.png"
+                        bar.set_postfix_str(f"{scen}/{key}: overlay video")
+                        overlay_video(tmp / f["overlay"], run_dir, gt, list(res.frames))
+                    bar.update(1)
+            plot_per_frame(tmp / "plots" / f"{scen}.png", scen, scen_results)
             results += scen_results
+            if scen != scenarios[-1]:
+                _write_page(tmp, results, files, scenarios, meta, runs, (len(results), n_runs))
+        bar.set_postfix_str("writing the report")
         if plot_idf1_vs_noise(tmp / "plots" / "idf1_vs_oracle_noise.png", results, list(ORACLE_LEVELS)):
-            plots["IDF1 against oracle noise"] = "plots/idf1_vs_oracle_noise.png"
-        notes = ("HOTA/CLEAR/Identity from TrackEval on box IoU ≥ 0.5 against bbox_visible; totally occluded "
-                 "vehicles are don't care (docs/evaluation.md). Recall per occlusion state; 'recall total' scores "
-                 "the amodal box of totally occluded vehicles. fps: the method's update() only, measured in this bench.")
-        md = ["# Tracker bench", "", notes, "", *_source_sections(results), markdown_table(_labelled(results)), ""]
-        for scen in plots:
-            md += [f"## {scen}", "", f"![{scen}]({plots[scen]})", ""] + [f"- [{v}]({v})" for v in videos.get(scen, [])] + [""]
-        (tmp / "index.md").write_text("\n".join(md))
-        (tmp / "index.html").write_text(html_report("Tracker bench", _labelled(results), plots, videos, notes))
-        slim = [{k: v for k, v in r.items() if k != "per_frame"} for r in results]
-        (tmp / "bench.json").write_text(json.dumps(_jsonable(slim), indent=1) + "\n")
+            plots.append(("IDF1 against the oracle's noise level (mean over the scenarios; faint: each scenario)",
+                          "plots/idf1_vs_oracle_noise.png"))
+        meta["finished"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        meta["wall_s"] = round(time.perf_counter() - t0, 1)
+        _write_page(tmp, results, files, scenarios, meta, runs, None, plots)
+        (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta, plots))
+        slim = []
+        for r, f in zip(results, files):
+            row = {k: v for k, v in r.items() if k != "per_frame"}
+            row["tracks"] = f["tracks_dir"]
+            if "detections_dir" in f:
+                row["detections"] = {**row["detections"], "dir": f["detections_dir"]}
+            row["files"] = f
+            slim.append(row)
+        bench = {"bench": "tracker-bench", "paths": "relative to this report's directory, except run directories",
+                 "metadata": meta, "runs": runs, "results": slim}
+        (tmp / "bench.json").write_text(json.dumps(_jsonable(bench), indent=1) + "\n")
     return Path(out_dir) / "index.html"
+
+
+NOTES = ("HOTA/CLEAR/Identity from TrackEval on box IoU ≥ 0.5 against bbox_visible; totally occluded "
+         "vehicles are don't care (docs/evaluation.md). Recall per occlusion state; 'recall total' scores "
+         "the amodal box of totally occluded vehicles. fps: the method's update() only, measured in this bench.")
+
+
+def _is_run(run_dir: Path) -> bool:
+    return (run_dir / "video.mp4").is_file() and (run_dir / "ground_truth.jsonl").is_file()
+
+
+def render_command(scenario_file: Path, run_dir: Path, extra_args: Sequence[str] = ()) -> list[str]:
+    """The ``synth render`` command that :func:`ensure_rendered` runs."""
+    return synth_command() + ["render", str(scenario_file), "-o", str(run_dir), *extra_args]
+
+
+def _run_info(run_dir: Path, rendered_with: str | None) -> dict:
+    """What a run directory says about itself (synth's run.json), its path, and the render command
+    when this bench rendered it."""
+    try:
+        info = json.loads((run_dir / RUN_JSON).read_text())
+    except (OSError, ValueError):
+        info = {}
+    info = info if isinstance(info, dict) else {}
+    info["run_dir"] = str(run_dir)
+    if rendered_with:
+        info["rendered_with"] = rendered_with
+    return info
+
+
+def _progress_bar(total: int, enabled: bool | None):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="tracker bench", unit="run", file=sys.stderr,
+                disable=None if enabled is None else not enabled, dynamic_ncols=True)
+
+
+def _write_page(tmp: Path, results, files, scenarios, meta, runs, progress, plots=()) -> None:
+    page = html_page("Tracker bench", results, files, scenarios, NOTES, meta, runs, progress, plots)
+    part = tmp / ".index.html.part"
+    part.write_text(page)
+    part.replace(tmp / "index.html")  # a reader of the partial page never sees half of it
+
+
+def _markdown(results, files, scenarios, meta, plots=()) -> str:
+    git = meta.get("git")
+    m = meta["machine"]
+    named = labelled(results)
+    md = ["# Tracker bench", "", NOTES, "", *_source_sections(results, plots), markdown_table(named), "",
+          f"`{meta['command']}` — {meta['started']}, {meta['wall_s']} s; "
+          f"source {git['commit'] + (' (dirty)' if git['dirty'] else '') if git else 'not a git tree'}; "
+          f"{m['cpu']}, {m['cores_usable']} cores, {m['os']}, {m['python']}. Details: bench.json, index.html.", ""]
+    for scen in scenarios:
+        md += [f"## {scen}", "", f"![{scen}](plots/{scen}.png)", ""]
+        for r, f in zip(named, files):
+            if r["scenario"] == scen:
+                md.append(f"- {r['method']}: [metrics.json]({f['metrics_json']}), [metrics.md]({f['metrics_md']})"
+                          + (f", [overlay]({f['overlay']})" if f.get("overlay") else ""))
+        md.append("")
+    return "\n".join(md)
 
 
 def _select(methods: Sequence[str] | None, detectors: str | Sequence[str] | None
@@ -186,17 +289,12 @@ def _select(methods: Sequence[str] | None, detectors: str | Sequence[str] | None
     return sources, runnable
 
 
-def _labelled(results: Sequence[dict]) -> list[dict]:
-    """Results whose ``method`` names the detections too (``sort+mog2``) when not the method's own."""
-    return [r if r.get("detections_source", "own") == "own"
-            else {**r, "method": f"{r['method']}+{r['detections_source']}"} for r in results]
-
-
-def _source_sections(results: Sequence[dict]) -> list[str]:
+def _source_sections(results: Sequence[dict], plots: Sequence[tuple[str, str]] = ()) -> list[str]:
     """index.md's tables per detection source (when the bench ran on more than the methods' own)."""
-    if all(r.get("detections_source", "own") == "own" for r in results):
+    if not ran_on_detections(results):
         return []
     md = ["## Mean over the scenarios", "", summary_table(results, "HOTA"), "", summary_table(results, "IDF1"), ""]
+    md += [line for caption, png in plots for line in (f"![{caption}]({png})", "")]
     for src, table in source_tables(results):
         gt = " — oracle: made from the ground truth (association given detections of a known quality)" \
             if src.startswith("oracle") else ""

@@ -29,13 +29,17 @@ class VideoWriter:
     fps : frames per second (kept as a fraction: 30000/1001 stays exact)
     crf : x264 constant rate factor (lower = better; 18 ≈ visually lossless)
     channel_order : ``"rgb"`` (the renderer's frames) or ``"bgr"`` (OpenCV's)
+    faststart : write the index (moov) before the data, so a browser plays the
+        file while it loads (the bench's overlay videos).  Off by default: the
+        run's video.mp4 keeps its bytes
 
     ``write`` takes one ``(height, width, 3) uint8`` frame; use as a context
     manager or call :meth:`close`.
     """
 
     def __init__(self, path: str | os.PathLike[str], width: int, height: int, fps: float, *, crf: int = 18,
-                 preset: str = "veryfast", channel_order: str = "rgb", crop_to_even: bool = False):
+                 preset: str = "veryfast", channel_order: str = "rgb", crop_to_even: bool = False,
+                 faststart: bool = False):
         import av  # local: only this module touches codecs
 
         if channel_order not in _CHANNEL_ORDERS:
@@ -46,7 +50,7 @@ class VideoWriter:
             width, height = width - width % 2, height - height % 2
         elif width % 2 or height % 2:
             raise OutputError(f"{path}: H.264 (yuv420p) needs an even frame size, found {width}×{height}")
-        self._container = av.open(str(path), mode="w")
+        self._container = av.open(str(path), mode="w", options={"movflags": "+faststart"} if faststart else {})
         self._stream = self._container.add_stream("libx264", rate=Fraction(fps).limit_denominator(1001))
         self._stream.width, self._stream.height = width, height
         self._stream.pix_fmt = "yuv420p"

@@ -163,7 +163,7 @@ def test_bench_runs_anchors_beside_our_methods_on_shared_detections(passing_run,
     index = run_bench(["syn"], None, runs, tmp_path / "report", scenario_dir=tmp_path, overlays=False,
                       detectors="own,mog2,oracle:low,oracle:high")
     report = index.parent
-    rows = json.loads((report / "bench.json").read_text())
+    rows = json.loads((report / "bench.json").read_text())["results"]
     got = [(r["detections_source"], r["method"]) for r in rows]
     ours = ["kalman2d", "klt"]
     assert got == ([("own", m) for m in ours]
@@ -173,11 +173,22 @@ def test_bench_runs_anchors_beside_our_methods_on_shared_detections(passing_run,
         assert (report / "detections" / "syn" / s / "detections.jsonl").is_file()
     for r in rows:
         if r["detections_source"] != "own":
-            assert r["detections"]["dir"] == str(report / "detections" / "syn" / r["detections_source"].replace(":", "-"))
+            dets = f"detections/syn/{r['detections_source'].replace(':', '-')}"
+            assert r["detections"]["dir"] == dets == r["files"]["detections_dir"]  # bench.json: report-relative
+            # each track's run.json and metrics name the detections at their final place
+            tdir = report / r["tracks"]
+            for name in ("run.json", "metrics.json"):
+                assert json.loads((tdir / name).read_text())["detections"]["dir"] == str(report / dets), name
+    for path in report.rglob("*"):  # no path of the partial directory the bench wrote into, anywhere
+        if path.suffix in (".json", ".md", ".html", ".jsonl", ".txt"):
+            assert ".partial-" not in path.read_text(), path
     assert (report / "tracks" / "syn" / f"{installed[0]}+oracle-low" / "metrics.json").is_file()
     md = (report / "index.md").read_text()
     assert "## Detections: mog2" in md and "## Detections: oracle:high" in md and "| mean IDF1" in md
     assert (report / "plots" / "idf1_vs_oracle_noise.png").stat().st_size > 1000
+    page = (report / "index.html").read_text()
+    assert "Mean over the scenarios" in page and "Detections: oracle:high" in page
+    assert "plots/idf1_vs_oracle_noise.png" in page and f"{installed[0]}+oracle:low" in page
     low = {r["method"]: r["overall"]["IDF1"] for r in rows if r["detections_source"] == "oracle:low"}
     assert all(v > 0.5 for v in low.values())
 

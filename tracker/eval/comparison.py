@@ -12,7 +12,8 @@ from typing import Any, Sequence
 import numpy as np
 from tabulate import tabulate
 
-__all__ = ["SOURCE_COLUMNS", "source_tables", "summary_table", "plot_idf1_vs_noise"]
+__all__ = ["SOURCE_COLUMNS", "labelled", "ran_on_detections", "source_rows", "source_tables", "summary_rows",
+           "summary_table", "plot_idf1_vs_noise"]
 
 SOURCE_COLUMNS = ("scenario", "method", "HOTA", "MOTA", "IDF1", "IDSW")
 _KEYS = ("HOTA", "MOTA", "IDF1", "IDSW")
@@ -26,18 +27,42 @@ def _sources(results: Sequence[dict[str, Any]]) -> list[str]:
     return list(dict.fromkeys(r["detections_source"] for r in results))
 
 
-def source_tables(results: Sequence[dict[str, Any]]) -> list[tuple[str, str]]:
-    """(source, GitHub-markdown table of scenario, method, HOTA, MOTA, IDF1, IDSW) per source, in order."""
+def _source(r: dict[str, Any]) -> str:
+    return r.get("detections_source", "own")
+
+
+def ran_on_detections(results: Sequence[dict[str, Any]]) -> bool:
+    """Whether any result tracked given detections (a source other than ``own``): the
+    report then compares the sources."""
+    return any(_source(r) != "own" for r in results)
+
+
+def labelled(results: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Results whose ``method`` names the detections too (``sort+mog2``) when not the method's own."""
+    return [r if _source(r) == "own" else {**r, "method": f"{r['method']}+{_source(r)}"} for r in results]
+
+
+def source_rows(results: Sequence[dict[str, Any]]) -> list[tuple[str, list[int], list[list[str]]]]:
+    """Per source, in order: (source, the indices of its results, their rows of
+    :data:`SOURCE_COLUMNS` as text)."""
     out = []
     for src in _sources(results):
-        rows = [[r["scenario"], r["method"], *(_f(r["overall"][k]) for k in _KEYS)]
-                for r in results if r["detections_source"] == src]
-        out.append((src, tabulate(rows, headers=SOURCE_COLUMNS, tablefmt="github")))
+        idx = [i for i, r in enumerate(results) if r["detections_source"] == src]
+        rows = [[results[i]["scenario"], results[i]["method"], *(_f(results[i]["overall"][k]) for k in _KEYS)]
+                for i in idx]
+        out.append((src, idx, rows))
     return out
 
 
-def summary_table(results: Sequence[dict[str, Any]], key: str = "HOTA") -> str:
-    """Mean of ``key`` over the scenarios, method × source (a source a method did not run on: –)."""
+def source_tables(results: Sequence[dict[str, Any]]) -> list[tuple[str, str]]:
+    """(source, GitHub-markdown table of scenario, method, HOTA, MOTA, IDF1, IDSW) per source, in order."""
+    return [(src, tabulate(rows, headers=SOURCE_COLUMNS, tablefmt="github", disable_numparse=True))
+            for src, _, rows in source_rows(results)]
+
+
+def summary_rows(results: Sequence[dict[str, Any]], key: str = "HOTA") -> tuple[list[str], list[list[str]]]:
+    """(headers, rows) of the mean of ``key`` over the scenarios, method × source (a source a
+    method did not run on: –)."""
     sources = _sources(results)
     methods = list(dict.fromkeys(r["method"] for r in results))
     rows = []
@@ -47,7 +72,13 @@ def summary_table(results: Sequence[dict[str, Any]], key: str = "HOTA") -> str:
             v = [r["overall"][key] for r in results if r["method"] == m and r["detections_source"] == s]
             row.append(_f(float(np.mean(v))) if v else "–")
         rows.append(row)
-    return tabulate(rows, headers=[f"mean {key}", *sources], tablefmt="github")
+    return [f"mean {key}", *sources], rows
+
+
+def summary_table(results: Sequence[dict[str, Any]], key: str = "HOTA") -> str:
+    """Mean of ``key`` over the scenarios, method × source (a source a method did not run on: –)."""
+    headers, rows = summary_rows(results, key)
+    return tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True)
 
 
 def plot_idf1_vs_noise(path: Path, results: Sequence[dict[str, Any]], levels: Sequence[str]) -> bool:

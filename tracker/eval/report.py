@@ -1,9 +1,7 @@
 """Bench report pieces: the comparison table, per-frame error plots (matplotlib,
-Agg) and overlay videos of tracks against ground truth."""
+Agg) and overlay videos of tracks against ground truth (the page: :mod:`.page`)."""
 from __future__ import annotations
 
-import html
-import os
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -18,7 +16,7 @@ from ..io import TrackFrame
 from ..track import OCCLUSION_STATES
 from .groundtruth import GroundTruth
 
-__all__ = ["TABLE_COLUMNS", "table_rows", "markdown_table", "html_report", "plot_per_frame", "overlay_video"]
+__all__ = ["TABLE_COLUMNS", "table_rows", "markdown_table", "plot_per_frame", "overlay_video"]
 
 TABLE_COLUMNS = ("scenario", "method", "HOTA", "DetA", "AssA", "MOTA", "IDF1", "IDSW", "Frag",
                  "recall normal", "recall partial", "recall total (amodal)", "IDSW partial",
@@ -52,27 +50,14 @@ def markdown_table(results: Sequence[dict[str, Any]]) -> str:
     return tabulate(table_rows(results), headers=TABLE_COLUMNS, tablefmt="github")
 
 
-def html_report(title: str, results: Sequence[dict[str, Any]], plots: dict[str, str], videos: dict[str, list[str]],
-                notes: str) -> str:
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in TABLE_COLUMNS)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in table_rows(results))
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>",
-             "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
-             "td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}</style></head><body>",
-             f"<h1>{html.escape(title)}</h1><p>{html.escape(notes)}</p>",
-             f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"]
-    for scen, png in plots.items():
-        parts.append(f"<h2>{html.escape(scen)}</h2><img src='{html.escape(png)}' style='max-width:100%'>")
-        for v in videos.get(scen, []):
-            parts.append(f"<p><a href='{html.escape(v)}'>{html.escape(os.path.basename(v))}</a></p>"
-                         f"<video src='{html.escape(v)}' controls width='480'></video>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
-
-
 def plot_per_frame(path: Path, scenario: str, results: Sequence[dict[str, Any]]) -> None:
     """Per-frame box error (1 − mean IoU of matched vehicles), unmatched visible
-    vehicles, and eq. 6 vertex error where a method has it, one line per method."""
+    vehicles, and eq. 6 vertex error where a method has it, one line per result.
+
+    ``results`` as evaluated (``method``, and ``detections_source`` where the bench ran
+    on several): a line is labelled ``METHOD`` or ``METHOD+SOURCE``, coloured by method
+    and dashed by source, so some thirty lines stay apart; the legend sits beside the
+    axes, in as many columns as it needs, and the figure grows with it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -80,24 +65,36 @@ def plot_per_frame(path: Path, scenario: str, results: Sequence[dict[str, Any]])
 
     has_3d = any(r["per_frame"]["vertex_error_m"] for r in results)
     n = 3 if has_3d else 2
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.4 * n), sharex=True)
+    methods = list(dict.fromkeys(r["method"] for r in results))
+    sources = list(dict.fromkeys(r.get("detections_source", "own") for r in results))
+    styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 3)))
+    cmap = plt.get_cmap("tab10" if len(methods) <= 10 else "tab20")
+    height = 2.4 * n
+    rows_per_col = max(4, int(height * 72 / (7 * 1.8)))  # legend rows of 7-pt text (with spacing) in the height
+    ncol = -(-len(results) // rows_per_col)
+    # the axes keep 9 in; each legend column adds ~1.7 in
+    fig, axes = plt.subplots(n, 1, figsize=(9 + 1.7 * ncol, height), sharex=True, layout="constrained")
     for r in results:
         pf = r["per_frame"]
+        src = r.get("detections_source", "own")
+        label = r["method"] if src == "own" else f"{r['method']}+{src}"
+        style = {"color": cmap(methods.index(r["method"]) % cmap.N), "ls": styles[sources.index(src) % len(styles)],
+                 "lw": 1, "label": label}
         k = np.arange(len(pf["mean_iou"]))
         err = np.array([1 - v if v is not None else np.nan for v in pf["mean_iou"]])
-        axes[0].plot(k, err, label=r["method"], lw=1)
+        axes[0].plot(k, err, **style)
         missed = np.array(pf["gt_visible"]) - np.array(pf["matched"])
-        axes[1].plot(k, missed, label=r["method"], lw=1)
+        axes[1].plot(k, missed, **style)
         if has_3d and pf["vertex_error_m"]:
-            axes[2].plot(k, [v if v is not None else np.nan for v in pf["vertex_error_m"]], label=r["method"], lw=1)
+            axes[2].plot(k, [v if v is not None else np.nan for v in pf["vertex_error_m"]], **style)
     axes[0].set_ylabel("1 − IoU")
     axes[1].set_ylabel("visible, unmatched")
     if has_3d:
         axes[2].set_ylabel("eq. 6 (m)")
     axes[-1].set_xlabel("frame")
     axes[0].set_title(scenario)
-    axes[0].legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside right upper", fontsize=7, ncol=ncol, frameon=False)
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
@@ -114,7 +111,8 @@ def overlay_video(path: Path, run_dir: Path, gt: GroundTruth, tracks: Sequence[T
     seq = VideoSequence(run_dir)
     total = OCCLUSION_STATES.index("total")
     width, height = seq.size
-    with VideoWriter(path, width, height, seq.fps, crf=23, channel_order="bgr", crop_to_even=True) as out:
+    with VideoWriter(path, width, height, seq.fps, crf=23, channel_order="bgr", crop_to_even=True,
+                     faststart=True) as out:
         for (k, frame), g, tf in zip(seq, gt.frames, tracks):
             img = frame.copy()
             for row in range(len(g.ids)):

@@ -88,3 +88,32 @@ def test_video_keeps_the_frame_rate_and_size(tmp_path):
         assert (s.width, s.height) == (32, 16)
         assert float(s.average_rate) == pytest.approx(29.97, abs=1e-3)
         assert s.codec_context.name in ("h264", "libx264")
+
+
+def _top_level_boxes(path) -> list[str]:
+    """The MP4's top-level box types in file order (size: 4 bytes big-endian, then the type)."""
+    data, boxes, at = path.read_bytes(), [], 0
+    while at + 8 <= len(data):
+        size = int.from_bytes(data[at:at + 4], "big")
+        boxes.append(data[at + 4:at + 8].decode("latin-1"))
+        if size == 1:  # 64-bit size follows the type
+            size = int.from_bytes(data[at + 8:at + 16], "big")
+        if size < 8:
+            break
+        at += size
+    return boxes
+
+
+@pytest.mark.parametrize("faststart, first", [
+    (False, "mdat"),  # the default (a run's video.mp4): the index after the data, bytes as before
+    (True, "moov"),   # the bench's overlays: the index first, a browser plays while loading
+])
+def test_faststart_puts_the_index_first_only_when_asked(tmp_path, faststart, first):
+    path = tmp_path / "v.mp4"
+    with VideoWriter(path, 32, 16, 25.0, faststart=faststart) as w:
+        for k in range(3):
+            w.write(np.full((16, 32, 3), 60 * k, np.uint8))
+    boxes = _top_level_boxes(path)
+    assert {"moov", "mdat"} <= set(boxes)
+    assert min(("moov", "mdat"), key=boxes.index) == first
+    assert len(read_video_frames(path)) == 3
