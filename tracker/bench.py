@@ -31,13 +31,13 @@ from typing import Sequence
 
 from .eval.comparison import labelled, plot_idf1_vs_noise, ran_on_detections, source_tables, summary_table
 from .eval.evaluate import _jsonable, evaluate, write_metrics
-from .eval.groundtruth import EvalError, read_ground_truth
+from .eval.groundtruth import read_ground_truth
 from .eval.page import html_page, result_files
 from .eval.report import markdown_table, overlay_video, plot_per_frame
 from synth import interrupts
 from synth.outputs import OutputDir
 
-from .io import RUN_JSON, InputError, read_tracks
+from .io import RUN_JSON, InputError
 from .methods import ParamError, get_method, method_names
 from .provenance import command_line, run_metadata
 from .runner import detect_sequence, track_sequence
@@ -144,40 +144,11 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
             bar.write(f"tracker bench: partial report (fills in as scenarios finish): {tmp / 'index.html'}",
                       file=sys.stderr)
         for scen in scenarios:
-            run_dir = Path(runs_dir) / scen
-            bar.set_postfix_str(f"{scen}: rendering" if not _is_run(run_dir) else scen)
-            rendered = None if _is_run(run_dir) else shlex.join(
-                render_command(Path(scenario_dir) / f"{scen}.yaml", run_dir, render_args))
-            ensure_rendered(Path(scenario_dir) / f"{scen}.yaml", run_dir, render_args)
-            runs[scen] = _run_info(run_dir, rendered)
-            gt = read_ground_truth(run_dir)
-            scen_results = []
-            for src in sources:
-                dets_rel = None if src.own else f"detections/{scen}/{src.label}"
-                if dets_rel is not None:
-                    bar.set_postfix_str(f"{scen}/{src.name}: detecting")
-                    detect_sequence(run_dir, src.detector, tmp / dets_rel, src.overrides)
-                for m in (m for s, m in pairs if s is src):
-                    key = m if src.own else f"{m}+{src.label}"  # as `tracker run --detections` names it
-                    f = result_files(scen, key, overlays, dets_rel)
-                    tdir = tmp / f["tracks_dir"]
-                    bar.set_postfix_str(f"{scen}/{key}: tracking")
-                    # run.json, metrics.json and metrics.md name the final places, not the partial directory
-                    res = track_sequence(run_dir, m, tdir, detections=None if dets_rel is None else tmp / dets_rel,
-                                         detections_as=None if dets_rel is None else Path(out_dir) / dets_rel)
-                    bar.set_postfix_str(f"{scen}/{key}: scoring")
-                    r = evaluate(run_dir, tdir)
-                    r["scenario"], r["detections_source"] = scen, src.name
-                    r["tracks"] = str(Path(out_dir) / f["tracks_dir"])
-                    write_metrics(r, tdir)
-                    scen_results.append(r)
-                    files.append(f)
-                    if overlays:
-                        bar.set_postfix_str(f"{scen}/{key}: overlay video")
-                        overlay_video(tmp / f["overlay"], run_dir, gt, list(res.frames))
-                    bar.update(1)
-            plot_per_frame(tmp / "plots" / f"{scen}.png", scen, scen_results)
+            scen_results, scen_files = _bench_scenario(
+                scen, sources, pairs, Path(runs_dir), Path(scenario_dir), render_args, tmp, Path(out_dir),
+                overlays, bar, runs)
             results += scen_results
+            files += scen_files
             if scen != scenarios[-1]:
                 _write_page(tmp, results, files, scenarios, meta, runs, (len(results), n_runs))
         bar.set_postfix_str("writing the report")
@@ -188,18 +159,65 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
         meta["wall_s"] = round(time.perf_counter() - t0, 1)
         _write_page(tmp, results, files, scenarios, meta, runs, None, plots)
         (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta, plots))
-        slim = []
-        for r, f in zip(results, files):
-            row = {k: v for k, v in r.items() if k != "per_frame"}
-            row["tracks"] = f["tracks_dir"]
-            if "detections_dir" in f:
-                row["detections"] = {**row["detections"], "dir": f["detections_dir"]}
-            row["files"] = f
-            slim.append(row)
-        bench = {"bench": "tracker-bench", "paths": "relative to this report's directory, except run directories",
-                 "metadata": meta, "runs": runs, "results": slim}
-        (tmp / "bench.json").write_text(json.dumps(_jsonable(bench), indent=1) + "\n")
+        (tmp / "bench.json").write_text(json.dumps(_jsonable(_bench_json(results, files, meta, runs)), indent=1)
+                                        + "\n")
     return Path(out_dir) / "index.html"
+
+
+def _bench_scenario(scen: str, sources, pairs, runs_dir: Path, scenario_dir: Path, render_args: Sequence[str],
+                    tmp: Path, out_dir: Path, overlays: bool, bar, runs: dict) -> tuple[list, list]:
+    """One scenario of the bench: render it if missing, make each detection source's
+    detections once, run every (source, method) pair on it, score it, draw its overlays
+    and its per-frame plot; returns its results and their files (paths in the report)."""
+    run_dir = runs_dir / scen
+    bar.set_postfix_str(f"{scen}: rendering" if not _is_run(run_dir) else scen)
+    rendered = None if _is_run(run_dir) else shlex.join(
+        render_command(scenario_dir / f"{scen}.yaml", run_dir, render_args))
+    ensure_rendered(scenario_dir / f"{scen}.yaml", run_dir, render_args)
+    runs[scen] = _run_info(run_dir, rendered)
+    gt = read_ground_truth(run_dir)
+    results, files = [], []
+    for src in sources:
+        dets_rel = None if src.own else f"detections/{scen}/{src.label}"
+        if dets_rel is not None:
+            bar.set_postfix_str(f"{scen}/{src.name}: detecting")
+            detect_sequence(run_dir, src.detector, tmp / dets_rel, src.overrides)
+        for m in (m for s, m in pairs if s is src):
+            key = m if src.own else f"{m}+{src.label}"  # as `tracker run --detections` names it
+            f = result_files(scen, key, overlays, dets_rel)
+            tdir = tmp / f["tracks_dir"]
+            bar.set_postfix_str(f"{scen}/{key}: tracking")
+            # run.json, metrics.json and metrics.md name the final places, not the partial directory
+            res = track_sequence(run_dir, m, tdir, detections=None if dets_rel is None else tmp / dets_rel,
+                                 detections_as=None if dets_rel is None else out_dir / dets_rel)
+            bar.set_postfix_str(f"{scen}/{key}: scoring")
+            r = evaluate(run_dir, tdir)
+            r["scenario"], r["detections_source"] = scen, src.name
+            r["tracks"] = str(out_dir / f["tracks_dir"])
+            write_metrics(r, tdir)
+            results.append(r)
+            files.append(f)
+            if overlays:
+                bar.set_postfix_str(f"{scen}/{key}: overlay video")
+                overlay_video(tmp / f["overlay"], run_dir, gt, list(res.frames))
+            bar.update(1)
+    plot_per_frame(tmp / "plots" / f"{scen}.png", scen, results)
+    return results, files
+
+
+def _bench_json(results: list, files: list, meta: dict, runs: dict) -> dict:
+    """bench.json: the metadata, the runs and each result without its per-frame series,
+    paths relative to the report."""
+    slim = []
+    for r, f in zip(results, files):
+        row = {k: v for k, v in r.items() if k != "per_frame"}
+        row["tracks"] = f["tracks_dir"]
+        if "detections_dir" in f:
+            row["detections"] = {**row["detections"], "dir": f["detections_dir"]}
+        row["files"] = f
+        slim.append(row)
+    return {"bench": "tracker-bench", "paths": "relative to this report's directory, except run directories",
+            "metadata": meta, "runs": runs, "results": slim}
 
 
 NOTES = ("HOTA/CLEAR/Identity from TrackEval on box IoU ≥ 0.5 against bbox_visible; totally occluded "
