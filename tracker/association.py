@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from .boxes import box_iou, box_overlap_fraction  # re-exported: they were defined here first
+
 __all__ = ["assign", "box_iou", "box_overlap_fraction", "IdCounter", "LifeCycle", "LifeCycleParams", "GATE_CHI2_2DOF_99"]
 
 #: χ²(2 dof) 99 % quantile: the usual gate on a 2-D Mahalanobis distance².
@@ -45,31 +47,6 @@ def assign(cost: np.ndarray, gate: float) -> tuple[list[tuple[int, int]], list[i
     mr = {r for r, _ in matches}
     mc = {c for _, c in matches}
     return matches, [r for r in range(n_r) if r not in mr], [c for c in range(n_c) if c not in mc]
-
-
-def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(A, B) IoU of boxes ``x1 y1 x2 y2``: |a ∩ b| / |a ∪ b|."""
-    a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
-    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
-    iw = np.clip(np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0]), 0, None)
-    ih = np.clip(np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1]), 0, None)
-    inter = iw * ih
-    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
-    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
-    union = area_a[:, None] + area_b[None, :] - inter
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(union > 0, inter / union, 0.0)
-
-
-def box_overlap_fraction(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(A, B) fraction of each box of ``a`` inside each box of ``b``: |a ∩ b| / |a|."""
-    a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
-    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
-    iw = np.clip(np.minimum(a[:, None, 2], b[None, :, 2]) - np.maximum(a[:, None, 0], b[None, :, 0]), 0, None)
-    ih = np.clip(np.minimum(a[:, None, 3], b[None, :, 3]) - np.maximum(a[:, None, 1], b[None, :, 1]), 0, None)
-    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(area_a[:, None] > 0, iw * ih / area_a[:, None], 0.0)
 
 
 class IdCounter:

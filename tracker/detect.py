@@ -14,6 +14,7 @@ import numpy as np
 
 from synth.camera import Camera
 
+from .boxes import foot_of_box
 from .ground import GroundPlane
 
 __all__ = ["DetectorParams", "Detections", "BlobDetector", "pixels_per_metre"]
@@ -370,7 +371,7 @@ class BlobDetector:
         garea_work = np.bincount(group, weights=area, minlength=n_g)
         gmoving = np.bincount(group, weights=n_moving, minlength=n_g)
         garea = np.round(garea_work * k * k).astype(np.int64)
-        foot = np.stack([(gbox[:, 0] + gbox[:, 2] - 1) / 2.0, gbox[:, 3] - 1.0], axis=1)
+        foot = foot_of_box(gbox)
         # area threshold: min_area_m2 · (pixels per metre at the foot's row)²
         ppm = self._ppm_row[np.clip(foot[:, 1].astype(int), 0, self.camera.height - 1)]
         keep = np.nonzero(garea >= self.params.min_area_m2 * ppm ** 2)[0]

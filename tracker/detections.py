@@ -17,6 +17,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .boxes import foot_of_box, index_box_from_px
 from .io import InputError, iter_frame_objects
 from .mot import mot_box_rows
 
@@ -186,7 +187,7 @@ def boxes_to_blobs(dets: FrameDetections, camera, ground) -> "Any":
     from .detect import Detections
 
     W, H = camera.width, camera.height
-    b = dets.bbox_px + 0.5
+    b = index_box_from_px(dets.bbox_px)
     b = np.column_stack([np.clip(b[:, 0], 0, W), np.clip(b[:, 1], 0, H), np.clip(b[:, 2], 0, W),
                          np.clip(b[:, 3], 0, H)])
     keep = (b[:, 2] - b[:, 0] >= 1) & (b[:, 3] - b[:, 1] >= 1)
@@ -197,6 +198,6 @@ def boxes_to_blobs(dets: FrameDetections, camera, ground) -> "Any":
     for i in np.argsort(-area, kind="stable").tolist():
         x1, y1, x2, y2 = ib[i]
         labels[y1:y2, x1:x2] = i + 1
-    foot = np.stack([(b[:, 0] + b[:, 2] - 1) / 2.0, b[:, 3] - 1.0], axis=1)
+    foot = foot_of_box(b)
     g = ground.point(foot) if len(b) else np.zeros((0, 2))
     return Detections(b, foot, g, area.astype(np.int64), labels, (W, H), np.ones(len(b)))

@@ -129,19 +129,24 @@ def mahalanobis_sq(x_pred: np.ndarray, P_pred: np.ndarray, z: np.ndarray, R: np.
     Parameters
     ----------
     x_pred : (T, 4) predicted states;  P_pred : (T, 4, 4) their covariances
-    z : (D, 2) measured ground points;  R : (D, 2, 2) their noise
+    z : (D, 2) measured ground points, or (T, D, 2) one per pair (a measurement that
+        depends on the track it is compared with, e.g. a foot anchored on the prediction)
+    R : (D, 2, 2) their noise, or (T, D, 2, 2) one per pair
 
     Returns
     -------
-    (T, D): d² = yᵀ S⁻¹ y with y = z − H x, S = H P Hᵀ + R
+    (T, D): d² = yᵀ S⁻¹ y with y = z − H x, S = H P Hᵀ + R; not finite where z is not
     """
-    T, D = x_pred.shape[0], z.shape[0]
+    z, R = np.asarray(z, dtype=np.float64), np.asarray(R, dtype=np.float64)
+    T, D = x_pred.shape[0], z.shape[-2]
     if T == 0 or D == 0:
         return np.zeros((T, D))
-    y = z[None, :, :] - x_pred[:, None, :2]  # y = z − H x
-    S = P_pred[:, None, :2, :2] + R[None, :, :, :]  # S = H P Hᵀ + R
-    sol = np.linalg.solve(S, y[..., None])[..., 0]
-    return np.einsum("tdi,tdi->td", y, sol)
+    y = (z if z.ndim == 3 else z[None, :, :]) - x_pred[:, None, :2]  # y = z − H x
+    S = P_pred[:, None, :2, :2] + (R if R.ndim == 4 else R[None, :, :, :])  # S = H P Hᵀ + R
+    with np.errstate(invalid="ignore"):
+        # S⁻¹ y: a non-finite y (a ray above the horizon) is solved as 0 and gives a non-finite d²
+        sol = np.linalg.solve(S, np.nan_to_num(y)[..., None])[..., 0]
+        return np.einsum("tdi,tdi->td", y, sol)
 
 
 class KalmanBank:

@@ -108,3 +108,19 @@ def test_bank_keep_drops_rows():
     bank.keep(np.array([True, False, True]))
     np.testing.assert_array_equal(bank.x[:, 0], [0.0, 2.0])
     assert len(bank) == 2 and bank.P.shape == (2, 4, 4)
+
+
+def test_mahalanobis_of_a_measurement_per_pair_equals_the_shared_form():
+    """z (T, D, 2), R (T, D, 2, 2) — a measurement that depends on the track — gives the shared
+    form's distances when every track sees the same measurement; non-finite z: non-finite d²."""
+    rng = np.random.default_rng(5)
+    x = rng.normal(0, 3, (3, 4))
+    P = np.array([np.diag(rng.uniform(0.1, 2.0, 4)) for _ in range(3)])
+    z = rng.normal(0, 3, (2, 2))
+    R = np.array([np.diag(rng.uniform(0.1, 1.0, 2)) for _ in range(2)])
+    shared = mahalanobis_sq(x, P, z, R)
+    per_pair = mahalanobis_sq(x, P, np.broadcast_to(z, (3, 2, 2)), np.broadcast_to(R, (3, 2, 2, 2)))
+    np.testing.assert_array_equal(per_pair, shared)
+    z[1] = np.nan
+    d2 = mahalanobis_sq(x, P, z, R)
+    assert np.all(np.isfinite(d2[:, 0])) and not np.any(np.isfinite(d2[:, 1]))

@@ -13,6 +13,7 @@ import numpy as np
 
 from synth.camera import Camera
 
+from ..boxes import px_box_from_index
 from ..detect import BlobDetector, DetectorParams
 from ..detections import FrameDetections
 from . import register
@@ -35,7 +36,7 @@ class MOG2Detector(Detector):
         det = self._blobs(frame_bgr)
         # blob boxes count pixel indices (x2, y2 exclusive); detections use OpenCV pixel
         # coordinates:  b_px = b_index − ½
-        return FrameDetections(frame, det.bbox_px - 0.5, np.ones(len(det)))
+        return FrameDetections(frame, px_box_from_index(det.bbox_px), np.ones(len(det)))
 
 
 register(MOG2Detector)

@@ -1,11 +1,14 @@
 """``kalman2d``: the baseline — blobs tracked on the road plane with a
 constant-velocity Kalman filter per vehicle.
 
-Per frame (top to bottom, SORT-like):
+Per frame (top to bottom, SORT-like; the numbers are :meth:`Kalman2D.update`'s
+steps):
 
-1. detect blobs (background subtraction, :mod:`tracker.detect`) — or take the
-   given detections' boxes as the blobs (``tracker run --detections``);
-2. predict every track (F, Q of :mod:`tracker.kalman`);
+1. predict every track (F, Q of :mod:`tracker.kalman`) and draw its box;
+2. detect blobs (background subtraction, :mod:`tracker.detect`) — or take the
+   given detections' boxes as the blobs (``tracker run --detections``); the
+   predicted boxes of slow confirmed tracks are kept out of the background
+   model (*selective update*);
 3. merge *fragments*: blobs lying mostly inside one confirmed track's predicted
    box and no other's are one vehicle split by an occluder;
 4. split *merged blobs*: a blob covering the predicted boxes of two or more
@@ -22,15 +25,19 @@ Per frame (top to bottom, SORT-like):
 5. Hungarian assignment of the remaining blobs on the squared Mahalanobis
    distance of ground points, gated at χ²₂(99 %); the measured foot is
    *anchored*: when a blob is much smaller than the prediction (partly
-   hidden), the visible edge nearest the prediction fixes the foot;
-6. update matched tracks; misses coast; birth tentative tracks from the
-   remaining blobs; confirm after ``n_init`` hits; delete after ``max_age``
-   misses or on leaving the image; a blob must have moved before its track is
-   confirmed (ghosts of vehicles in the first frame do not move).
+   hidden), the visible edge nearest the prediction fixes the foot; matched
+   tracks are updated;
+6. life-cycle: matched and grouped tracks are hit (confirmed after ``n_init``
+   hits, once the blob has moved: ghosts of vehicles in the first frame do not
+   move); a slow confirmed track that lost its blob is held in place
+   (:class:`tracker.tracktable.HoldPolicy`); the others miss;
+7. birth tentative tracks from the blobs no confirmed track claims;
+8. delete after ``max_age`` misses or on leaving the image.
 
-The box of a track is drawn from its state: the foot is the projection of
-(x, y, 0) and the size is the track's *metric* size s = size_px · z / f
-(z = camera depth of the foot), so boxes shrink and grow with distance.
+The tracks are a :class:`tracker.tracktable.GroundTrackTable`: the box of a
+track is drawn from its state — the foot is the projection of (x, y, 0) and the
+size is the track's *metric* size s = size_px · z / f (z = camera depth of the
+foot), so boxes shrink and grow with distance.
 """
 from __future__ import annotations
 
@@ -40,17 +47,22 @@ import numpy as np
 
 from synth.camera import Camera
 
-from ..association import (GATE_CHI2_2DOF_99, IdCounter, LifeCycle, LifeCycleParams, assign,
-                           box_overlap_fraction)
-from ..detect import BlobDetector, DetectorParams
+from ..association import GATE_CHI2_2DOF_99, LifeCycleParams, assign
+from ..boxes import border_cut, box_from_foot, box_overlap_fraction, box_union, clip_boxes, foot_of_box, \
+    px_box_from_index, push_inside
+from ..detect import BlobDetector, Detections, DetectorParams
 from ..detections import FrameDetections, boxes_to_blobs
 from ..ground import GroundPlane
-from ..kalman import KalmanBank, MotionParams, measurement_noise
+from ..kalman import MotionParams, mahalanobis_sq, measurement_noise
 from ..track import Track
+from ..tracktable import GroundTrackTable, HoldPolicy
 from . import register
 from .base import Method
 
+# box_from_foot, foot_of_box and index_box_to_px are tracker.boxes' (re-exported: they were defined here first)
 __all__ = ["Kalman2D", "Kalman2DParams", "box_from_foot", "foot_of_box"]
+
+index_box_to_px = px_box_from_index
 
 
 @dataclass(frozen=True)
@@ -111,28 +123,6 @@ class Kalman2DParams:
             raise ValueError(f"kalman2d 'output_coast': expected ≥ 0, found {self.output_coast!r}")
 
 
-def index_box_to_px(bbox: np.ndarray) -> np.ndarray:
-    """Internal boxes count pixel indices (x2, y2 exclusive: pixel i spans [i, i + 1));
-    tracks.jsonl, like the ground truth, uses OpenCV pixel coordinates (pixel i spans
-    [i − ½, i + ½]):  b_px = b_index − ½."""
-    return np.asarray(bbox, dtype=np.float64) - 0.5
-
-
-def foot_of_box(bbox: np.ndarray) -> np.ndarray:
-    """(N, 4) boxes (x2, y2 exclusive) → (N, 2) bottom-centre pixels: u = (x1 + x2 − 1)/2, v = y2 − 1."""
-    b = np.asarray(bbox, dtype=np.float64).reshape(-1, 4)
-    return np.stack([(b[:, 0] + b[:, 2] - 1) / 2, b[:, 3] - 1], axis=1)
-
-
-def box_from_foot(foot_px: np.ndarray, size_px: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`foot_of_box` for boxes of ``size_px`` (N, 2) = (w, h)."""
-    f = np.asarray(foot_px, dtype=np.float64).reshape(-1, 2)
-    s = np.asarray(size_px, dtype=np.float64).reshape(-1, 2)
-    x1 = f[:, 0] - (s[:, 0] - 1) / 2
-    y2 = f[:, 1] + 1
-    return np.stack([x1, y2 - s[:, 1], x1 + s[:, 0], y2], axis=1)
-
-
 class Kalman2D(Method):
     name = "kalman2d"
     summary = "background-subtraction blobs + ground-plane constant-velocity Kalman filter, Hungarian on Mahalanobis"
@@ -141,28 +131,187 @@ class Kalman2D(Method):
 
     def __init__(self, camera: Camera, fps: float, params: Kalman2DParams | None = None):
         super().__init__(camera, fps, params)
-        self.detector = BlobDetector(camera, self.params.detector, self.fps)  # unused with given detections
+        P = self.params
+        self.detector = BlobDetector(camera, P.detector, self.fps)  # unused with given detections
         self.ground = GroundPlane(camera)
-        self._ids = IdCounter()
-        # the tracks, struct of arrays: row i of each is track i
-        self._kf = KalmanBank(self.dt, self.params.motion)  # states and covariances
-        self._life: list[LifeCycle] = []
-        self._size_m = np.zeros((0, 2))  # (w, h) · z / f, metres at unit depth
-        self._birth_foot = np.zeros((0, 2))  # where each was born (confirmation needs motion)
-        self._birth_frame = np.zeros(0, np.int64)  # the frame of each birth
-        self._birth_xy = np.zeros((0, 2))  # ground point of each birth (m)
-        self._frame = 0
         self._f = np.array([camera.K[0, 0], camera.K[1, 1]])
+        self.tracks = GroundTrackTable(P.life, HoldPolicy.from_seconds(P.stopped_speed_mps, P.stopped_hold_s, self.fps),
+                                       self.dt, P.motion, self.ground, self._f)
+        self._frame = 0  # the frame of the next update
+
+    # -- the loop ---------------------------------------------------------------
+    def update(self, frame_bgr: np.ndarray, detections: FrameDetections | None = None) -> list[Track]:
+        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks.
+        With ``detections`` (given for every frame) their boxes replace the blobs of step 2;
+        a merged group is split by its box (the box's pixels stand for the blob's mask).
+
+        The steps (the module's docstring says why):
+
+        1. predict every track and draw its box;
+        2. detect the blobs (or take the given boxes), sparing slow tracks' boxes;
+        3. merge fragments: one blob per confirmed track;
+        4. split merged blobs among the confirmed tracks they hold;
+        5. assign the other blobs to the other tracks (Hungarian on Mahalanobis), update those;
+        6. life-cycle: hit the matched and grouped, hold the stopped, miss the others;
+        7. birth tentative tracks from the blobs nobody claims;
+        8. delete the dead and those gone out of the image.
+        """
+        pred_box, confirmed = self._predict()  # 1
+        det = self._detect(frame_bgr, detections, pred_box, confirmed)  # 2
+        det_box, alive = self._merge_fragments(det.bbox_px.copy(), pred_box, confirmed)  # 3
+        grouped, grouped_det = self._split_groups(det, det_box, alive, pred_box, confirmed)  # 4
+        m_t, m_d = self._assign(det_box, pred_box, np.nonzero(~grouped)[0], np.nonzero(alive & ~grouped_det)[0])  # 5
+        self._life_cycle(m_t, det_box[m_d], grouped)  # 6
+        births = alive & ~grouped_det
+        births[m_d] = False
+        self._births(det_box, births, pred_box[confirmed])  # 7
+        self._deaths()  # 8
+        self._frame += 1
+        return self._output()
+
+    def _predict(self) -> tuple[np.ndarray, np.ndarray]:
+        """Step 1: x⁻ = F x;  P⁻ = F P Fᵀ + Q (every track); the predicted boxes (T, 4) and
+        which tracks are confirmed (T,) as the frame starts."""
+        self.tracks.predict()
+        pred_box, _, _ = self.tracks.boxes()
+        return pred_box, self.tracks.confirmed
+
+    def _detect(self, frame_bgr: np.ndarray, detections: FrameDetections | None, pred_box: np.ndarray,
+                confirmed: np.ndarray) -> Detections:
+        """Step 2: the blobs of this frame.  Selective update: slow confirmed vehicles are not
+        learnt into the background model."""
+        if detections is not None:  # given detections: their boxes are the blobs (no feedback to a background model)
+            return boxes_to_blobs(detections, self.camera, self.ground)
+        P, tr = self.params, self.tracks
+        slow = confirmed & (tr.speed() < P.freeze_speed_mps)
+        slow &= np.all(np.isfinite(pred_box), axis=1)
+        # … once seen travelling (a track that never went anywhere may be a ghost: freezing it would keep it)
+        slow &= np.linalg.norm(tr.x[:, :2] - tr.birth_xy_m, axis=1) >= P.freeze_min_travel_m
+        # ghost healing spares confirmed vehicles, except those born on the first frames, whose
+        # blobs carry their own ghost (where they stood in the frame that initialised the model)
+        spare = confirmed & (tr.birth_frame > P.detector.warmup_frames + 1)
+        return self.detector(frame_bgr, pred_box[slow] if slow.any() else None, pred_box[spare])
+
+    def _merge_fragments(self, det_box: np.ndarray, pred_box: np.ndarray,
+                         confirmed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Step 3: blobs mostly inside one confirmed track's predicted box (and no other's)
+        become one blob, their union.  Returns the boxes (D, 4) and which blobs remain (D,)."""
+        alive = np.ones(len(det_box), dtype=bool)
+        if not (len(det_box) and confirmed.any()):
+            return det_box, alive
+        inside = box_overlap_fraction(det_box, pred_box) >= 0.6  # (D, T) blob mostly inside a prediction
+        inside[:, ~confirmed] = False
+        single = inside.sum(1) == 1
+        owner = np.where(single, inside.argmax(1), -1)
+        for ti in np.nonzero(np.bincount(owner[single], minlength=len(pred_box)) > 1)[0]:
+            frag = np.nonzero(owner == ti)[0]
+            det_box[frag[0]] = box_union(det_box[frag])
+            alive[frag[1:]] = False
+        return det_box, alive
+
+    def _split_groups(self, det: Detections, det_box: np.ndarray, alive: np.ndarray, pred_box: np.ndarray,
+                      confirmed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Step 4: blobs holding ≥ 2 confirmed predictions are split among them
+        (:meth:`_split_group`).  Returns which tracks (T,) and which blobs (D,) were grouped."""
+        grouped = np.zeros(len(pred_box), dtype=bool)
+        grouped_det = np.zeros(len(det_box), dtype=bool)
+        if not (len(det_box) and confirmed.sum() >= 2):
+            return grouped, grouped_det
+        cover = box_overlap_fraction(pred_box, det_box) >= self.params.group_overlap  # (T, D)
+        cover[~confirmed] = False
+        cover[:, ~alive] = False
+        multi = cover.sum(0) >= 2
+        if multi.any():
+            grouped_det = multi
+            cover[:, ~multi] = False
+            g_t = np.nonzero(cover.any(1))[0]
+            g_d = cover[g_t].argmax(1)  # a track in two groups takes the first
+            self._split_group(g_t, pred_box[g_t], g_d, det_box[g_d], det.labels_work)
+            grouped[g_t] = True
+        return grouped, grouped_det
+
+    def _assign(self, det_box: np.ndarray, pred_box: np.ndarray, free_t: np.ndarray,
+                free_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Step 5: Hungarian assignment of blobs ``free_d`` to tracks ``free_t`` on the squared
+        Mahalanobis distance of the pair's anchored foot, gated; the matched tracks are updated
+        and their sizes smoothed.  Returns the matched tracks and blobs (M,), (M,)."""
+        P, tr = self.params, self.tracks
+        if not (free_t.size and free_d.size):
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        Tn, Dn = free_t.size, free_d.size
+        feet = self._anchored_feet(pred_box[free_t], det_box[free_d])  # (T, D, 2)
+        flat = feet.reshape(-1, 2)
+        scale = np.broadcast_to(self._cut_scale(det_box[free_d])[None], (Tn, Dn, 2))
+        gg = self.ground.point(flat).reshape(Tn, Dn, 2)
+        RR = measurement_noise(self.ground, flat, P.motion, scale.reshape(-1, 2)).reshape(Tn, Dn, 2, 2)
+        # d²_ij = yᵀ S⁻¹ y, y = z_ij − H x_i, S = H P_i Hᵀ + R_ij (the pair's own anchored foot)
+        cost = mahalanobis_sq(tr.x[free_t], tr.P[free_t], gg, RR)
+        cost[~np.isfinite(cost)] = np.inf
+        m, _, _ = assign(cost, P.gate_chi2)
+        if not m:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        a_i = np.array([a for a, _ in m])
+        b_i = np.array([b for _, b in m])
+        m_t, m_d = free_t[a_i], free_d[b_i]
+        # K = P⁻Hᵀ S⁻¹;  x = x⁻ + K y;  P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ
+        tr.update(m_t, gg[a_i, b_i], RR[a_i, b_i])
+        self._update_sizes(m_t, pred_box[m_t], det_box[m_d], feet[a_i, b_i])
+        return m_t, m_d
+
+    def _life_cycle(self, m_t: np.ndarray, matched_box: np.ndarray, grouped: np.ndarray) -> None:
+        """Step 6: the matched tracks ``m_t`` (their blobs ``matched_box``) are hit — confirmed
+        only once the blob's foot has moved from their birth; the grouped are hit; the others
+        are held (stopped vehicles) or miss."""
+        tr = self.tracks
+        moved = np.linalg.norm(foot_of_box(matched_box) - tr.birth_px[m_t], axis=1) >= self.params.min_confirm_motion_px
+        tr.hit(m_t, may_confirm=moved)
+        unmatched = np.ones(len(tr), dtype=bool)
+        unmatched[m_t] = False
+        tr.hit(np.nonzero(unmatched & grouped)[0])  # split from a merged blob: measured, if not alone
+        coasting = np.nonzero(unmatched & ~grouped)[0]
+        tr.coast(coasting, tr.speed()[coasting])
+
+    def _births(self, det_box: np.ndarray, births: np.ndarray, confirmed_box: np.ndarray) -> None:
+        """Step 7: tentative tracks from the blobs ``births`` (D,) unless one lies half inside
+        a confirmed track's predicted box (``confirmed_box``)."""
+        if births.any() and len(confirmed_box):
+            births[births] = box_overlap_fraction(det_box[births], confirmed_box).max(axis=1) < 0.5
+        if not births.any():
+            return
+        bbox = det_box[births]
+        foot = foot_of_box(bbox)
+        g = self.ground.point(foot)
+        ok = np.all(np.isfinite(g), axis=1)
+        if not ok.any():
+            return
+        bbox, foot, g = bbox[ok], foot[ok], g[ok]
+        R = measurement_noise(self.ground, foot, self.params.motion, self._cut_scale(bbox))
+        self.tracks.add(self._frame, foot, g, R, self._metric_size(bbox, foot))
+
+    def _deaths(self) -> None:
+        """Step 8: delete after too many misses, or once a coasting prediction has left the image."""
+        if not len(self.tracks):
+            return
+        W, H = self.camera.width, self.camera.height
+        uv, z = self.ground.project(self.tracks.x[:, :2])
+        with np.errstate(invalid="ignore"):
+            outside = ~np.all(np.isfinite(uv), axis=1) | (z <= 0) | (uv[:, 0] < -20) | (uv[:, 0] > W + 20) \
+                | (uv[:, 1] > H + 20)
+        self.tracks.bury(outside)
+
+    def _output(self) -> list[Track]:
+        boxes, _, _ = self.tracks.boxes()
+        boxes = clip_boxes(boxes, self.camera.width, self.camera.height)
+        with np.errstate(invalid="ignore"):
+            show = np.all(np.isfinite(boxes), axis=1) & (boxes[:, 2] - boxes[:, 0] >= 1) & (boxes[:, 3] - boxes[:, 1] >= 1)
+        show &= self.tracks.reported(self.params.output_coast)
+        bbox_px, x = px_box_from_index(boxes), self.tracks.x
+        return [Track(id=self.tracks.life[i].id, bbox=tuple(bbox_px[i].tolist()), ground_xy_m=(x[i, 0], x[i, 1]),
+                      velocity_mps=(x[i, 2], x[i, 3])) for i in np.nonzero(show)[0].tolist()]
 
     # -- geometry -------------------------------------------------------------
-    def _predicted_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Boxes, feet (px) and depths of the current track states."""
-        uv, z = self.ground.project(self._kf.x[:, :2])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            size_px = self._size_m * self._f / z[:, None]
-        return box_from_foot(uv, size_px), uv, z
-
     def _metric_size(self, bbox: np.ndarray, foot_px: np.ndarray) -> np.ndarray:
+        """(N, 2) metric sizes of boxes with feet ``foot_px``:  s = (w, h) · z / f."""
         z = self.ground.depth(foot_px)
         wh = np.column_stack([bbox[:, 2] - bbox[:, 0], bbox[:, 3] - bbox[:, 1]])
         return wh * z[:, None] / self._f
@@ -170,11 +319,7 @@ class Kalman2D(Method):
     def _cut_scale(self, det_box: np.ndarray) -> np.ndarray:
         """(D, 2) pixel-noise scale (s_u, s_v) of each blob's foot: ``border_noise_factor``
         on an axis whose edge is cut by the image border (left/right: u; bottom: v)."""
-        W, H = self.camera.width, self.camera.height
-        f = self.params.border_noise_factor
-        su = np.where((det_box[:, 0] <= 0) | (det_box[:, 2] >= W), f, 1.0)
-        sv = np.where(det_box[:, 3] >= H, f, 1.0)
-        return np.stack([su, sv], axis=1)
+        return np.where(border_cut(det_box, self.camera.width, self.camera.height), self.params.border_noise_factor, 1.0)
 
     def _anchored_feet(self, pred_box: np.ndarray, det_box: np.ndarray) -> np.ndarray:
         """(T, D, 2) measured feet per pair: the blob's own foot unless the blob is
@@ -205,148 +350,21 @@ class Kalman2D(Method):
         v = np.where(small_h & (np.abs(v_t - v_pred) < np.abs(v_b - v_pred)), v_t, v_b)
         return np.stack([u, v], axis=-1)
 
-    # -- the loop ---------------------------------------------------------------
-    def update(self, frame_bgr: np.ndarray, detections: FrameDetections | None = None) -> list[Track]:
-        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks.
-        With ``detections`` (given for every frame) their boxes replace the blobs of step 1;
-        a merged group is split by its box (the box's pixels stand for the blob's mask)."""
-        P = self.params
-        self._kf.predict()  # x⁻ = F x;  P⁻ = F P Fᵀ + Q  (every track)
-        n_tr = len(self._life)
-        grouped = np.zeros(n_tr, dtype=bool)
-        pred_box, pred_foot, pred_z = self._predicted_boxes()
-        confirmed = np.array([lc.confirmed for lc in self._life], dtype=bool)
-        # 1. detect; selective update: slow confirmed vehicles are not learnt into the background
-        slow = confirmed & (np.hypot(self._kf.x[:, 2], self._kf.x[:, 3]) < P.freeze_speed_mps)
-        slow &= np.all(np.isfinite(pred_box), axis=1)
-        # … once seen travelling (a track that never went anywhere may be a ghost: freezing it would keep it)
-        slow &= np.linalg.norm(self._kf.x[:, :2] - self._birth_xy, axis=1) >= P.freeze_min_travel_m
-        # ghost healing spares confirmed vehicles, except those born on the first frames, whose
-        # blobs carry their own ghost (where they stood in the frame that initialised the model)
-        spare = confirmed & (self._birth_frame > P.detector.warmup_frames + 1)
-        if detections is None:
-            det = self.detector(frame_bgr, pred_box[slow] if slow.any() else None, pred_box[spare])
-        else:  # given detections: their boxes are the blobs (no feedback to a background model)
-            det = boxes_to_blobs(detections, self.camera, self.ground)
-        self._frame += 1
-        det_box = det.bbox_px.copy()
-        n_det = len(det)
-
-        # 3. fragments → one blob per confirmed track
-        alive = np.ones(n_det, dtype=bool)
-        if n_det and confirmed.any():
-            inside = box_overlap_fraction(det_box, pred_box) >= 0.6  # (D, T) blob mostly inside a prediction
-            inside[:, ~confirmed] = False
-            single = inside.sum(1) == 1
-            owner = np.where(single, inside.argmax(1), -1)
-            for ti in np.nonzero(np.bincount(owner[single], minlength=n_tr) > 1)[0]:
-                frag = np.nonzero(owner == ti)[0]
-                keep = frag[0]
-                det_box[keep] = [det_box[frag, 0].min(), det_box[frag, 1].min(),
-                                 det_box[frag, 2].max(), det_box[frag, 3].max()]
-                alive[frag[1:]] = False
-
-        # 4. groups: a blob holding ≥ 2 confirmed predictions
-        grouped_det = np.zeros(n_det, dtype=bool)
-        if n_det and confirmed.sum() >= 2:
-            cover = box_overlap_fraction(pred_box, det_box) >= P.group_overlap  # (T, D)
-            cover[~confirmed] = False
-            cover[:, ~alive] = False
-            multi = cover.sum(0) >= 2
-            if multi.any():
-                grouped_det = multi
-                cover[:, ~multi] = False
-                g_t = np.nonzero(cover.any(1))[0]
-                g_d = cover[g_t].argmax(1)  # a track in two groups takes the first
-                self._split_group(g_t, pred_box[g_t], g_d, det_box[g_d], det.labels_work)
-                grouped[g_t] = True
-
-        # 5. assignment of the other blobs to the other tracks
-        free_t = np.nonzero(~grouped)[0]
-        free_d = np.nonzero(alive & ~grouped_det)[0]
-        m_t = m_d = np.zeros(0, np.int64)
-        if free_t.size and free_d.size:
-            Tn, Dn = free_t.size, free_d.size
-            feet = self._anchored_feet(pred_box[free_t], det_box[free_d])  # (T, D, 2)
-            flat = feet.reshape(-1, 2)
-            scale = np.broadcast_to(self._cut_scale(det_box[free_d])[None], (Tn, Dn, 2))
-            gg = self.ground.point(flat).reshape(Tn, Dn, 2)
-            RR = measurement_noise(self.ground, flat, P.motion, scale.reshape(-1, 2)).reshape(Tn, Dn, 2, 2)
-            x_pred, P_pred = self._kf.x[free_t], self._kf.P[free_t]
-            # d²_ij = yᵀ S⁻¹ y, y = z_ij − H x_i, S = H P_i Hᵀ + R_ij (the pair's own anchored foot)
-            y = gg - x_pred[:, None, :2]
-            S = P_pred[:, None, :2, :2] + RR
-            with np.errstate(invalid="ignore"):
-                sol = np.linalg.solve(S, np.nan_to_num(y)[..., None])[..., 0]
-            cost = np.einsum("tdi,tdi->td", y, sol)
-            cost[~np.isfinite(cost)] = np.inf
-            m, _, _ = assign(cost, P.gate_chi2)
-            if m:
-                a_i = np.array([a for a, _ in m])
-                b_i = np.array([b for _, b in m])
-                m_t, m_d = free_t[a_i], free_d[b_i]
-                # K = P⁻Hᵀ S⁻¹;  x = x⁻ + K y;  P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ
-                self._kf.update(m_t, gg[a_i, b_i], RR[a_i, b_i])
-                self._update_sizes(m_t, pred_box[m_t], det_box[m_d], feet[a_i, b_i])
-        matched = np.zeros(n_tr, dtype=bool)
-        matched[m_t] = True
-        if m_t.size:
-            moved = np.linalg.norm(foot_of_box(det_box[m_d]) - self._birth_foot[m_t], axis=1) >= P.min_confirm_motion_px
-            for ti, mv in zip(m_t.tolist(), moved.tolist()):
-                self._life[ti].hit(self._ids, may_confirm=mv)
-        max_hold = int(round(P.stopped_hold_s * self.fps))
-        speed = np.hypot(self._kf.x[:, 2], self._kf.x[:, 3])
-        for i in np.nonzero(~matched)[0].tolist():
-            lc = self._life[i]
-            if grouped[i]:
-                lc.hit(self._ids)
-            elif lc.confirmed and lc.misses == 0 and speed[i] < P.stopped_speed_mps and lc.held < max_hold:
-                lc.hold()  # stopped: fading into the background, not gone
-                self._kf.x[i, 2:] = 0.0
-            else:
-                lc.miss()
-
-        # 6. births from blobs no confirmed track claims
-        births = alive & ~grouped_det
-        births[m_d] = False
-        if births.any() and confirmed.any():
-            births[births] = box_overlap_fraction(det_box[births], pred_box[confirmed]).max(axis=1) < 0.5
-        if births.any():
-            self._birth(det_box[births])
-
-        # deaths: too many misses, or the prediction has left the image
-        if self._life:
-            W, H = self.camera.width, self.camera.height
-            uv, z = self.ground.project(self._kf.x[:, :2])
-            with np.errstate(invalid="ignore"):
-                outside = ~np.all(np.isfinite(uv), axis=1) | (z <= 0) | (uv[:, 0] < -20) | (uv[:, 0] > W + 20) \
-                    | (uv[:, 1] > H + 20)
-            keep = np.array([not (lc.dead or (lc.misses and out)) for lc, out in zip(self._life, outside.tolist())])
-            if not keep.all():
-                self._keep(keep)
-        return self._output()
-
-    def _keep(self, keep: np.ndarray) -> None:
-        self._kf.keep(keep)
-        self._life = [lc for lc, k in zip(self._life, keep.tolist()) if k]
-        self._size_m, self._birth_foot = self._size_m[keep], self._birth_foot[keep]
-        self._birth_frame, self._birth_xy = self._birth_frame[keep], self._birth_xy[keep]
-
     def _update_sizes(self, rows: np.ndarray, pred_box: np.ndarray, det_box: np.ndarray, feet: np.ndarray) -> None:
         """Smooth the metric sizes of matched tracks ``rows`` towards their blobs' (when the blob
         shows the whole vehicle: not much smaller than predicted, or a young track)."""
-        P = self.params
+        P, tr = self.params, self.tracks
         pw, ph = pred_box[:, 2] - pred_box[:, 0], pred_box[:, 3] - pred_box[:, 1]
         dw, dh = det_box[:, 2] - det_box[:, 0], det_box[:, 3] - det_box[:, 1]
-        young = np.array([self._life[i].age < P.size_free_s * self.fps for i in rows.tolist()], dtype=bool)
+        young = tr.age[rows] < P.size_free_s * self.fps
         consistent = ((dw >= P.anchor_ratio * pw) & (dh >= P.anchor_ratio * ph)) | young
-        s_old = self._size_m[rows]
+        s_old = tr.size_m[rows]
         s_new = self._metric_size(det_box, feet)
         # a blob cut by the border shows only part of the vehicle: the size may only grow
         s_new = np.where(self._cut_scale(det_box) > 1, np.maximum(s_new, s_old), s_new)
         ok = consistent & np.all(np.isfinite(s_new), axis=1)
         # s = (1 − a) s + a s_new
-        self._size_m[rows[ok]] = (1 - P.size_smoothing) * s_old[ok] + P.size_smoothing * s_new[ok]
+        tr.size_m[rows[ok]] = (1 - P.size_smoothing) * s_old[ok] + P.size_smoothing * s_new[ok]
 
     def _split_group(self, rows: np.ndarray, pred_box: np.ndarray, det_idx: np.ndarray, group_box: np.ndarray,
                      labels_work: np.ndarray) -> None:
@@ -359,24 +377,34 @@ class Kalman2D(Method):
         farther track's bottom may be hidden by it: its foot is the top of the blob's pixels in its
         columns plus its predicted height.  Sideways, the predicted box is pushed inside the blob.
         """
-        P = self.params
-        w = pred_box[:, 2] - pred_box[:, 0]
-        h = pred_box[:, 3] - pred_box[:, 1]
-        fits = w <= group_box[:, 2] - group_box[:, 0]
-        dx = np.where(fits, np.maximum(group_box[:, 0] - pred_box[:, 0], 0.0)
-                      + np.minimum(group_box[:, 2] - pred_box[:, 2], 0.0), 0.0)
-        foot = foot_of_box(pred_box + np.stack([dx, np.zeros_like(dx), dx, np.zeros_like(dx)], axis=1))
+        P, tr = self.params, self.tracks
+        pushed = push_inside(pred_box, group_box)
+        foot = foot_of_box(pushed)
         # the track in front of each group: largest predicted foot row
         nearest = np.zeros(len(rows), dtype=bool)
         for d in np.unique(det_idx).tolist():
             members = np.nonzero(det_idx == d)[0]
             nearest[members[np.argmax(pred_box[members, 3])]] = True
-        # top / bottom of the blob's pixels in each track's columns (working scale → full resolution)
-        s = labels_work.shape[1] / self.camera.width
-        for m in range(len(rows)):
+        foot[:, 1] = self._group_foot_rows(pushed, pred_box[:, 3] - pred_box[:, 1], det_idx, group_box, nearest,
+                                           labels_work, foot[:, 1])
+        g = self.ground.point(foot)
+        R = measurement_noise(self.ground, foot, P.motion) * P.group_noise_factor ** 2
+        # gate: d² = yᵀ S⁻¹ y ≤ χ²,  y = z − H x⁻,  S = H P⁻ Hᵀ + R  (one measurement per track)
+        d2 = mahalanobis_sq(tr.x[rows], tr.P[rows], g[:, None], R[:, None])[:, 0]
+        ok = np.all(np.isfinite(g), axis=1) & (d2 <= P.gate_chi2)
+        tr.update(rows[ok], g[ok], R[ok])
+
+    def _group_foot_rows(self, box: np.ndarray, h: np.ndarray, det_idx: np.ndarray, group_box: np.ndarray,
+                         nearest: np.ndarray, labels_work: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(M,) the foot row v of each grouped track from the blob's pixels in its columns of
+        ``box`` (M, 4): the bottom of them for the ``nearest``, their top plus the track's height
+        ``h`` for the others; ``v`` where the track's columns hold none of its blob."""
+        v = v.copy()
+        s = labels_work.shape[1] / self.camera.width  # working scale → full resolution
+        for m in range(len(box)):
             gb = group_box[m]
-            c1 = int(np.floor(max(pred_box[m, 0] + dx[m], gb[0]) * s))
-            c2 = int(np.ceil(min(pred_box[m, 2] + dx[m], gb[2]) * s))
+            c1 = int(np.floor(max(box[m, 0], gb[0]) * s))
+            c2 = int(np.ceil(min(box[m, 2], gb[2]) * s))
             r1, r2 = int(np.floor(gb[1] * s)), int(np.ceil(gb[3] * s))
             if c2 <= c1 or r2 <= r1:
                 continue
@@ -384,51 +412,10 @@ class Kalman2D(Method):
             if occupied.size == 0:
                 continue
             if nearest[m]:
-                foot[m, 1] = (r1 + occupied[-1] + 1) / s - 1  # v = bottom of its pixels
+                v[m] = (r1 + occupied[-1] + 1) / s - 1  # v = bottom of its pixels
             else:
-                foot[m, 1] = (r1 + occupied[0]) / s + h[m] - 1  # v = top of its pixels + predicted h
-        g = self.ground.point(foot)
-        R = measurement_noise(self.ground, foot, P.motion) * P.group_noise_factor ** 2
-        ok = np.all(np.isfinite(g), axis=1)
-        # gate: d² = yᵀ S⁻¹ y ≤ χ²,  y = z − H x⁻,  S = H P⁻ Hᵀ + R
-        y = np.nan_to_num(g - self._kf.x[rows, :2])
-        S = self._kf.P[rows, :2, :2] + R
-        d2 = np.einsum("ni,ni->n", y, np.linalg.solve(S, y[..., None])[..., 0])
-        ok &= d2 <= P.gate_chi2
-        self._kf.update(rows[ok], g[ok], R[ok])
-
-    def _birth(self, bbox: np.ndarray) -> None:
-        """Tentative tracks from blobs ``bbox`` (M, 4)."""
-        foot = foot_of_box(bbox)
-        g = self.ground.point(foot)
-        ok = np.all(np.isfinite(g), axis=1)
-        if not ok.any():
-            return
-        bbox, foot, g = bbox[ok], foot[ok], g[ok]
-        R = measurement_noise(self.ground, foot, self.params.motion, self._cut_scale(bbox))
-        self._kf.add(g, R)
-        self._size_m = np.concatenate([self._size_m, self._metric_size(bbox, foot)])
-        self._birth_foot = np.concatenate([self._birth_foot, foot])
-        self._birth_frame = np.concatenate([self._birth_frame, np.full(len(g), self._frame - 1)])
-        self._birth_xy = np.concatenate([self._birth_xy, g])
-        self._life += [LifeCycle(self.params.life) for _ in range(len(g))]
-
-    def _output(self) -> list[Track]:
-        boxes, _, _ = self._predicted_boxes()
-        W, H = self.camera.width, self.camera.height
-        boxes = np.column_stack([np.maximum(boxes[:, 0], 0.0), np.maximum(boxes[:, 1], 0.0),
-                                 np.minimum(boxes[:, 2], W), np.minimum(boxes[:, 3], H)])
-        with np.errstate(invalid="ignore"):
-            show = np.all(np.isfinite(boxes), axis=1) & (boxes[:, 2] - boxes[:, 0] >= 1) & (boxes[:, 3] - boxes[:, 1] >= 1)
-        out = []
-        for i in np.nonzero(show)[0].tolist():
-            lc = self._life[i]
-            if not lc.confirmed or lc.misses > self.params.output_coast:
-                continue
-            x = self._kf.x[i]
-            out.append(Track(id=lc.id, bbox=tuple(index_box_to_px(boxes[i]).tolist()), ground_xy_m=(x[0], x[1]),
-                             velocity_mps=(x[2], x[3])))
-        return out
+                v[m] = (r1 + occupied[0]) / s + h[m] - 1  # v = top of its pixels + predicted h
+        return v
 
 
 register(Kalman2D)

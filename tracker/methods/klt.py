@@ -1,24 +1,34 @@
 """``klt``: pyramidal Lucas–Kanade feature tracking, features grouped into
 vehicles by the foreground blobs.
 
-Per frame:
+Per frame (the numbers are :meth:`KLT.update`'s steps):
 
 1. detect blobs (:mod:`tracker.detect`) — or take the given detections' boxes
    as the blobs, each box's pixels its mask (``tracker run --detections``);
 2. track every feature point with ``cv2.calcOpticalFlowPyrLK`` forward and back
    (a point survives if the forward–backward error is under ``fb_max_px``);
    a point off the foreground for more than ``off_fg_frames`` frames is dropped;
-3. each track's image motion is the median displacement of its points;
-4. a blob is *owned* by the tracks holding enough of their points in it; a blob
-   owned by one track gives it its box (several such blobs: their union); a
-   blob owned by two or more tracks is a merged blob: each owner keeps its
-   own box, moved by its points' median flow and pushed inside the blob —
-   the points, not the blob, keep touching vehicles apart;
-5. unowned blobs are re-acquired by coasting tracks (box IoU, Hungarian), or
-   born as tentative tracks; confirmation and deletion as in
-   :mod:`tracker.association`;
-6. every ``reseed_every`` frames (and at birth) new Shi–Tomasi corners
-   (``cv2.goodFeaturesToTrack``) are seeded inside each singly-owned blob.
+3. each track's image motion is the median displacement of its points (points
+   moving unlike it are dropped); its predicted box is its box moved by it;
+4. a blob is *owned* by the tracks holding enough of their points in it (a
+   confirmed track whose points own none claims the blobs its predicted box
+   lies in);
+5. a blob owned by one track gives it its box (several such blobs: their
+   union); a blob owned by two or more tracks is a merged blob: each owner
+   keeps its own box, moved by its points' median flow and pushed inside the
+   blob — the points, not the blob, keep touching vehicles apart;
+6. unowned blobs are re-acquired by coasting tracks (box IoU, Hungarian);
+7. life-cycle as in :mod:`tracker.association` (confirmation needs motion from
+   the birth); a slow confirmed track that lost its blob is held in place
+   (:class:`tracker.tracktable.HoldPolicy`); the blobs left are born as
+   tentative tracks;
+8. every ``reseed_every`` frames (and at birth and re-acquisition) new
+   Shi–Tomasi corners (``cv2.goodFeaturesToTrack``) are seeded inside each
+   singly-owned blob;
+9. deletion as in :mod:`tracker.association`, or on leaving the image.
+
+The tracks are a :class:`tracker.tracktable.BoxTrackTable`; the feature points
+(:class:`_Points`) name their track by its ``key``.
 """
 from __future__ import annotations
 
@@ -29,14 +39,16 @@ import numpy as np
 
 from synth.camera import Camera
 
-from ..association import IdCounter, LifeCycle, LifeCycleParams, assign, box_iou, box_overlap_fraction
+from ..association import LifeCycleParams, assign
+from ..boxes import box_centre, box_iou, box_overlap_fraction, box_union, clip_boxes, foot_of_box, \
+    px_box_from_index, push_inside
 from ..detect import BlobDetector, Detections, DetectorParams
 from ..detections import FrameDetections, boxes_to_blobs
 from ..ground import GroundPlane
 from ..track import Track
+from ..tracktable import BoxTrackTable, HoldPolicy
 from . import register
 from .base import Method
-from .kalman2d import foot_of_box, index_box_to_px
 
 __all__ = ["KLT", "KLTParams"]
 
@@ -101,25 +113,40 @@ class KLTParams:
                 raise ValueError(f"klt {name!r}: expected > 0, found {getattr(self, name)!r}")
 
 
-@dataclass
-class _Track:
-    uid: int  # internal key (points refer to it); the public id is life.id
-    life: LifeCycle
-    bbox: np.ndarray  # (4,)
-    birth_centre_px: np.ndarray  # confirmation needs motion from here
-    vel_px: np.ndarray = field(default_factory=lambda: np.zeros(2))  # box motion, px per frame
+class _Points:
+    """The feature points of all tracks, struct of arrays: row j is point j.
 
+    Attributes
+    ----------
+    xy : (N, 2) float32 px;  owner : (N,) int64, the ``key`` of the track the point belongs to
+    off : (N,) int64 frames in a row off the foreground
+    disp : (N, 2) float64 this frame's displacement (NaN: lost, or seeded this frame)
+    label : (N,) int32 this frame's blob label under the point (0: background)
+    """
 
-def _push_inside(box: np.ndarray, outer: np.ndarray) -> np.ndarray:
-    """Shift ``box`` (not resize it) sideways so that it lies inside ``outer`` where it fits.
-    (Not vertically: an occluder hiding the blob's bottom would lift the box.)"""
-    b = box.copy()
-    for lo, hi in ((0, 2),):
-        if b[hi] - b[lo] <= outer[hi] - outer[lo]:
-            d = max(outer[lo] - b[lo], 0.0) + min(outer[hi] - b[hi], 0.0)
-            b[lo] += d
-            b[hi] += d
-    return b
+    def __init__(self) -> None:
+        self.xy = np.zeros((0, 2), np.float32)
+        self.owner = np.zeros(0, np.int64)
+        self.off = np.zeros(0, np.int64)
+        self.disp = np.zeros((0, 2))
+        self.label = np.zeros(0, np.int32)
+
+    def __len__(self) -> int:
+        return len(self.owner)
+
+    def keep(self, mask: np.ndarray) -> None:
+        """Keep only the points where ``mask`` (N,) is true."""
+        self.xy, self.owner, self.off = self.xy[mask], self.owner[mask], self.off[mask]
+        self.disp, self.label = self.disp[mask], self.label[mask]
+
+    def add(self, xy: np.ndarray, key: int) -> None:
+        """Append points ``xy`` (M, 2) of track ``key``."""
+        n = len(xy)
+        self.xy = np.vstack([self.xy, xy.astype(np.float32)])
+        self.owner = np.concatenate([self.owner, np.full(n, key)])
+        self.off = np.concatenate([self.off, np.zeros(n, np.int64)])
+        self.disp = np.concatenate([self.disp, np.full((n, 2), np.nan)])
+        self.label = np.concatenate([self.label, np.zeros(n, np.int32)])
 
 
 class KLT(Method):
@@ -130,27 +157,189 @@ class KLT(Method):
 
     def __init__(self, camera: Camera, fps: float, params: KLTParams | None = None):
         super().__init__(camera, fps, params)
-        self.detector = BlobDetector(camera, self.params.detector, self.fps)  # unused with given detections
+        P = self.params
+        self.detector = BlobDetector(camera, P.detector, self.fps)  # unused with given detections
         self._ground = GroundPlane(camera)
-        self._ids = IdCounter()
-        self._uids = IdCounter()
-        self._tracks: dict[int, _Track] = {}
+        self.tracks = BoxTrackTable(P.life, HoldPolicy.from_seconds(P.stopped_px_per_frame, P.stopped_hold_s, self.fps))
+        self.points = _Points()
         self._prev: np.ndarray | None = None
-        self._pts = np.zeros((0, 2), np.float32)
-        self._owner = np.zeros(0, np.int64)
-        self._off = np.zeros(0, np.int64)
         self._frame = 0
+
+    # -- the loop -------------------------------------------------------------------
+    def update(self, frame_bgr: np.ndarray, detections: FrameDetections | None = None) -> list[Track]:
+        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks.
+        With ``detections`` (given for every frame) their boxes replace the blobs: a box's
+        pixels are its blob (points are seeded in it, owned by it, dropped off every box).
+
+        The steps (the module's docstring says why):
+
+        1. detect the blobs (or take the given boxes);
+        2. track the points into this frame; drop the lost and those long off the foreground;
+        3. each track's motion: its points' median flow; its predicted box;
+        4. which tracks own which blobs;
+        5. owned blobs give their owners' boxes;
+        6. coasting tracks re-acquire unowned blobs;
+        7. life-cycle: hit, hold or miss every track; birth tentative tracks from the blobs left;
+        8. re-seed the points of singly-owned blobs;
+        9. delete the dead and those gone out of the image.
+        """
+        grey = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY)
+        det = self.detector(frame_bgr) if detections is None else \
+            boxes_to_blobs(detections, self.camera, self._ground)  # 1
+        self._track_points(grey, det)  # 2
+        pred = self._motion()  # 3
+        owns = self._ownership(det, pred)  # 4
+        hit = self._take_owned_blobs(det, owns, pred)  # 5
+        free_b = self._reacquire(grey, det, owns, pred, hit)  # 6
+        self._life_cycle(hit, pred)  # 7
+        self._births(grey, det, free_b)
+        if self._frame % self.params.reseed_every == 0:  # 8
+            self._reseed(grey, det, owns, hit)
+        self._deaths()  # 9
+        self._prev = grey
+        self._frame += 1
+        return self._output()
+
+    def _track_points(self, grey: np.ndarray, det: Detections) -> None:
+        """Step 2: flow every point into ``grey``; keep those found, noting the blob under each;
+        drop those off the foreground for more than ``off_fg_frames`` frames in a row."""
+        pts = self.points
+        pts.disp = self._flow(grey)
+        pts.keep(~np.isnan(pts.disp[:, 0]))
+        H, W = grey.shape
+        # blob label under each point; drop points that stay off the foreground
+        ij = np.clip(np.round(pts.xy).astype(int), 0, [W - 1, H - 1])
+        pts.label = det.labels[ij[:, 1], ij[:, 0]] if len(pts) else np.zeros(0, np.int32)
+        pts.off = np.where(pts.label > 0, 0, pts.off + 1)
+        pts.keep(pts.off <= self.params.off_fg_frames)
+
+    def _motion(self) -> np.ndarray:
+        """Step 3: a track with ``min_flow_points`` points moves by their median displacement
+        (else it keeps its motion); points moving unlike their track slide along an occluding
+        edge and are dropped.  Returns the predicted boxes (T, 4)."""
+        P, tr, pts = self.params, self.tracks, self.points
+        outlier = np.zeros(len(pts), dtype=bool)
+        for r, key in enumerate(tr.key.tolist()):
+            sel = np.nonzero(pts.owner == key)[0]
+            if sel.size >= P.min_flow_points:
+                med = np.median(pts.disp[sel], axis=0)
+                dev = np.linalg.norm(pts.disp[sel] - med, axis=1)
+                outlier[sel[dev > max(P.outlier_px, 0.5 * float(np.linalg.norm(med)))]] = True
+                tr.vel_px[r] = med
+        pts.keep(~outlier)
+        return tr.predicted_boxes()
+
+    def _ownership(self, det: Detections, pred: np.ndarray) -> np.ndarray:
+        """Step 4: (T, B) bool — a track owns a blob holding ``min_points`` of its points (and
+        ``own_fraction`` of those on the foreground); a confirmed track whose points own no blob
+        claims the blobs its predicted box lies in (points are lost behind occluders; the blob
+        may be shared with a neighbour)."""
+        P, tr, pts = self.params, self.tracks, self.points
+        n_blob = len(det)
+        counts = np.zeros((len(tr), n_blob + 1), np.int64)  # (tracks × blobs) point counts
+        if len(pts) and len(tr):
+            np.add.at(counts, (tr.rows_of(pts.owner), pts.label), 1)
+        on_fg = counts[:, 1:].sum(axis=1)
+        need = np.maximum(P.min_points, np.ceil(P.own_fraction * on_fg))
+        owns = counts[:, 1:] >= need[:, None]
+        idle = np.nonzero(~owns.any(axis=1) & tr.confirmed)[0]
+        if idle.size and n_blob:
+            owns[idle] = box_overlap_fraction(pred[idle], det.bbox_px) >= P.claim_overlap
+        return owns
+
+    def _take_owned_blobs(self, det: Detections, owns: np.ndarray, pred: np.ndarray) -> np.ndarray:
+        """Step 5: each track owning blobs takes its box from them — a merged blob (owned by
+        others too): its own predicted box pushed inside it; else the union of its blobs (and,
+        without points to measure the motion, the box's own motion).  Returns (T,) bool: hit."""
+        P, tr = self.params, self.tracks
+        n_owners = owns.sum(axis=0)
+        hit = np.zeros(len(tr), dtype=bool)
+        for r in np.nonzero(owns.any(axis=1))[0].tolist():
+            blobs = np.nonzero(owns[r])[0]
+            shared = blobs[n_owners[blobs] >= 2]
+            if shared.size:  # merged blob: own flow (or constant motion), kept inside the blob
+                new = push_inside(pred[r], det.bbox_px[shared[0]])[0]
+            else:
+                new = box_union(det.bbox_px[blobs])
+                if np.count_nonzero(self.points.owner == tr.key[r]) < P.min_flow_points:
+                    # no flow to measure the motion: the box's own, v = ½ v + ½ Δcentre
+                    tr.vel_px[r] = 0.5 * tr.vel_px[r] + 0.5 * (box_centre(new) - box_centre(tr.box[r]))
+            tr.box[r] = new
+            hit[r] = True
+        return hit
+
+    def _reacquire(self, grey: np.ndarray, det: Detections, owns: np.ndarray, pred: np.ndarray,
+                   hit: np.ndarray) -> list[int]:
+        """Step 6: tracks without a blob re-acquire unowned blobs (IoU of the predicted box,
+        Hungarian) and are re-seeded there; marks them in ``hit``.  Returns the blobs left."""
+        free_b = np.nonzero(owns.sum(axis=0) == 0)[0].tolist()
+        free_t = np.nonzero(~hit)[0]
+        if not (free_b and free_t.size):
+            return free_b
+        iou = box_iou(pred[free_t], det.bbox_px[free_b])
+        m, _, _ = assign(1.0 - iou, 1.0 - self.params.reacquire_iou)
+        for a, b in m:
+            r, blob = int(free_t[a]), free_b[b]
+            self.tracks.box[r] = det.bbox_px[blob]
+            hit[r] = True
+            self._seed(grey, det, blob, int(self.tracks.key[r]))
+        taken = {free_b[b] for _, b in m}
+        return [b for b in free_b if b not in taken]
+
+    def _life_cycle(self, hit: np.ndarray, pred: np.ndarray) -> None:
+        """Step 7: hit tracks are confirmed once their box centre has moved from their birth;
+        the others are held (stopped vehicles, kept where they are) or miss (moved to their
+        predicted box)."""
+        tr = self.tracks
+        rows = np.nonzero(hit)[0]
+        moved = np.linalg.norm(box_centre(tr.box[rows]) - tr.birth_px[rows], axis=1) >= self.params.min_confirm_motion_px
+        tr.hit(rows, may_confirm=moved)
+        rows = np.nonzero(~hit)[0]
+        held = tr.coast(rows, tr.speed()[rows])
+        tr.box[rows[~held]] = pred[rows[~held]]
+
+    def _births(self, grey: np.ndarray, det: Detections, blobs: list[int]) -> None:
+        """Step 7 (end): tentative tracks from ``blobs``, seeded with their corners."""
+        rows = self.tracks.add(self._frame, det.bbox_px[blobs])
+        for blob, key in zip(blobs, self.tracks.key[rows].tolist()):
+            self._seed(grey, det, blob, key)
+
+    def _reseed(self, grey: np.ndarray, det: Detections, owns: np.ndarray, hit: np.ndarray) -> None:
+        """Step 8: new corners for the hit tracks in the blobs they alone own."""
+        single = owns & (owns.sum(axis=0) == 1)
+        for r in np.nonzero(hit)[0].tolist():
+            for blob in np.nonzero(single[r])[0].tolist():
+                self._seed(grey, det, blob, int(self.tracks.key[r]))
+
+    def _deaths(self) -> None:
+        """Step 9: delete the dead, and the tracks that missed while out of the image; their points go."""
+        b, W, H = self.tracks.box, self.camera.width, self.camera.height
+        self.tracks.bury((b[:, 2] < 0) | (b[:, 0] > W) | (b[:, 3] < 0) | (b[:, 1] > H))
+        self.points.keep(np.isin(self.points.owner, self.tracks.key))
+
+    def _output(self) -> list[Track]:
+        tr = self.tracks
+        rows = np.nonzero(tr.reported(self.params.output_coast))[0]
+        boxes = clip_boxes(tr.box[rows], self.camera.width, self.camera.height)
+        out = []
+        for r, b in zip(rows.tolist(), boxes):
+            if b[2] - b[0] < 1 or b[3] - b[1] < 1:
+                continue
+            g = self.camera.ground_point(foot_of_box(b))[0, :2]
+            out.append(Track(id=tr.life[r].id, bbox=tuple(px_box_from_index(b).tolist()),
+                             ground_xy_m=tuple(g) if np.all(np.isfinite(g)) else None))
+        return out
 
     # -- points -------------------------------------------------------------------
     def _flow(self, grey: np.ndarray) -> np.ndarray:
         """Track the points into ``grey``; returns their displacement (N, 2) (NaN where lost)."""
-        P = self.params
-        disp = np.full((len(self._pts), 2), np.nan)
-        if self._prev is None or not len(self._pts):
+        P, pts = self.params, self.points
+        disp = np.full((len(pts), 2), np.nan)
+        if self._prev is None or not len(pts):
             return disp
         lk = dict(winSize=(P.win_px, P.win_px), maxLevel=P.max_level,
                   criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 20, 0.03))
-        p0 = self._pts.reshape(-1, 1, 2)
+        p0 = pts.xy.reshape(-1, 1, 2)
         p1, st, _ = cv2.calcOpticalFlowPyrLK(self._prev, grey, p0, None, **lk)
         p0r, st_b, _ = cv2.calcOpticalFlowPyrLK(grey, self._prev, p1, None, **lk)
         fb = np.linalg.norm((p0 - p0r).reshape(-1, 2), axis=1)  # forward–backward error
@@ -158,172 +347,23 @@ class KLT(Method):
         p1 = p1.reshape(-1, 2)
         ok = (st.ravel() == 1) & (st_b.ravel() == 1) & (fb < P.fb_max_px)
         ok &= (p1[:, 0] >= 0) & (p1[:, 0] <= W - 1) & (p1[:, 1] >= 0) & (p1[:, 1] <= H - 1)
-        disp[ok] = p1[ok] - self._pts[ok]
-        self._pts = np.where(ok[:, None], p1, self._pts).astype(np.float32)
+        disp[ok] = p1[ok] - pts.xy[ok]
+        pts.xy = np.where(ok[:, None], p1, pts.xy).astype(np.float32)
         return disp
 
-    def _keep_points(self, keep: np.ndarray) -> None:
-        self._pts, self._owner, self._off = self._pts[keep], self._owner[keep], self._off[keep]
-
-    def _seed(self, grey: np.ndarray, det: Detections, blob: int, uid: int) -> None:
-        """Add Shi–Tomasi corners inside blob ``blob`` to track ``uid``."""
-        P = self.params
-        have = int(np.count_nonzero(self._owner == uid))
-        want = P.max_points - have
+    def _seed(self, grey: np.ndarray, det: Detections, blob: int, key: int) -> None:
+        """Add Shi–Tomasi corners inside blob ``blob`` to track ``key``."""
+        P, pts = self.params, self.points
+        want = P.max_points - int(np.count_nonzero(pts.owner == key))
         if want <= 0:
             return
         x1, y1, x2, y2 = det.bbox_px[blob].astype(int)
         mask = (det.labels[y1:y2, x1:x2] == blob + 1).astype(np.uint8) * 255
-        for (u, v) in self._pts[self._owner == uid]:
+        for (u, v) in pts.xy[pts.owner == key]:
             cv2.circle(mask, (int(round(u)) - x1, int(round(v)) - y1), P.min_distance_px, 0, -1)
         corners = cv2.goodFeaturesToTrack(grey[y1:y2, x1:x2], want, P.quality, P.min_distance_px, mask=mask, blockSize=3)
-        if corners is None:
-            return
-        new = corners.reshape(-1, 2) + np.array([x1, y1], np.float32)
-        self._pts = np.vstack([self._pts, new.astype(np.float32)])
-        self._owner = np.concatenate([self._owner, np.full(len(new), uid)])
-        self._off = np.concatenate([self._off, np.zeros(len(new), np.int64)])
-
-    # -- the loop -------------------------------------------------------------------
-    def update(self, frame_bgr: np.ndarray, detections: FrameDetections | None = None) -> list[Track]:
-        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks.
-        With ``detections`` (given for every frame) their boxes replace the blobs: a box's
-        pixels are its blob (points are seeded in it, owned by it, dropped off every box)."""
-        P = self.params
-        grey = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY)
-        det = self.detector(frame_bgr) if detections is None else boxes_to_blobs(detections, self.camera, self._ground)
-        disp = self._flow(grey)
-        lost = np.isnan(disp[:, 0])
-        self._keep_points(~lost)
-        disp = disp[~lost]
-        H, W = grey.shape
-
-        # blob label under each point; drop points that stay off the foreground
-        ij = np.clip(np.round(self._pts).astype(int), 0, [W - 1, H - 1])
-        lab = det.labels[ij[:, 1], ij[:, 0]] if len(self._pts) else np.zeros(0, np.int32)
-        self._off = np.where(lab > 0, 0, self._off + 1)
-        keep = self._off <= P.off_fg_frames
-        self._keep_points(keep)
-        disp, lab = disp[keep], lab[keep]
-
-        # predicted box of each track: median flow of its points, else its last motion
-        uids = list(self._tracks)
-        pred = {}
-        outlier = np.zeros(len(self._pts), dtype=bool)
-        for uid in uids:
-            tr = self._tracks[uid]
-            sel = np.nonzero(self._owner == uid)[0]
-            if sel.size >= P.min_flow_points:
-                med = np.median(disp[sel], axis=0)
-                # points moving unlike their vehicle slide along an occluding edge: drop them
-                dev = np.linalg.norm(disp[sel] - med, axis=1)
-                outlier[sel[dev > max(P.outlier_px, 0.5 * float(np.linalg.norm(med)))]] = True
-                tr.vel_px = med
-            pred[uid] = tr.bbox + np.tile(tr.vel_px, 2)
-        self._keep_points(~outlier)
-        disp, lab = disp[~outlier], lab[~outlier]
-
-        # ownership: (tracks × blobs) point counts
-        n_blob = len(det)
-        counts = np.zeros((len(uids), n_blob + 1), np.int64)
-        row = {uid: r for r, uid in enumerate(uids)}
-        if len(self._pts) and uids:
-            np.add.at(counts, (np.array([row[o] for o in self._owner]), lab), 1)
-        on_fg = counts[:, 1:].sum(axis=1)
-        need = np.maximum(P.min_points, np.ceil(P.own_fraction * on_fg))
-        owns = counts[:, 1:] >= need[:, None]  # (T, B)
-        # a track whose points own no blob claims the blobs its predicted box lies in
-        # (points are lost behind occluders; the blob may be shared with a neighbour)
-        idle = [r for r in range(len(uids)) if not owns[r].any() and self._tracks[uids[r]].life.confirmed]
-        if idle and n_blob:
-            inside = box_overlap_fraction(np.array([pred[uids[r]] for r in idle]), det.bbox_px) >= P.claim_overlap
-            for r, row_in in zip(idle, inside):
-                owns[r] = row_in
-        n_owners = owns.sum(axis=0)
-
-        hit = set()
-        for r, uid in enumerate(uids):
-            tr = self._tracks[uid]
-            blobs = np.nonzero(owns[r])[0]
-            if not blobs.size:
-                continue
-            shared = blobs[n_owners[blobs] >= 2]
-            few_points = np.count_nonzero(self._owner == uid) < P.min_flow_points
-            if shared.size:  # merged blob: own flow (or constant motion), kept inside the blob
-                new = _push_inside(pred[uid], det.bbox_px[shared[0]])
-            else:
-                bb = det.bbox_px[blobs]
-                new = np.array([bb[:, 0].min(), bb[:, 1].min(), bb[:, 2].max(), bb[:, 3].max()])
-                if few_points:  # no flow to measure the motion: the box's own motion
-                    tr.vel_px = 0.5 * tr.vel_px + 0.5 * ((new[:2] + new[2:]) / 2 - (tr.bbox[:2] + tr.bbox[2:]) / 2)
-            tr.bbox = new
-            hit.add(uid)
-
-        # unowned blobs: re-acquired by tracks without a blob (IoU), else born
-        free_b = [b for b in range(n_blob) if n_owners[b] == 0]
-        free_t = [uid for uid in uids if uid not in hit]
-        if free_b and free_t:
-            iou = box_iou(np.array([pred[u] for u in free_t]), det.bbox_px[free_b])
-            m, _, _ = assign(1.0 - iou, 1.0 - P.reacquire_iou)
-            for a, b in m:
-                uid, blob = free_t[a], free_b[b]
-                self._tracks[uid].bbox = det.bbox_px[blob].copy()
-                hit.add(uid)
-                self._seed(grey, det, blob, uid)
-            taken = {free_b[b] for _, b in m}
-            free_b = [b for b in free_b if b not in taken]
-        max_hold = int(round(P.stopped_hold_s * self.fps))
-        for uid in uids:
-            tr = self._tracks[uid]
-            if uid in hit:
-                moved = np.linalg.norm((tr.bbox[:2] + tr.bbox[2:]) / 2 - tr.birth_centre_px) >= P.min_confirm_motion_px
-                tr.life.hit(self._ids, may_confirm=bool(moved))
-            else:
-                stopped = float(np.linalg.norm(tr.vel_px)) < P.stopped_px_per_frame
-                if tr.life.confirmed and tr.life.misses == 0 and stopped and tr.life.held < max_hold:
-                    tr.life.hold()  # a stopped vehicle fading into the background: hold it in place
-                    tr.vel_px = np.zeros(2)
-                else:
-                    tr.life.miss()
-                    tr.bbox = pred[uid]
-        for blob in free_b:
-            uid = self._uids.next()
-            b = det.bbox_px[blob].copy()
-            self._tracks[uid] = _Track(uid, LifeCycle(P.life), b, (b[:2] + b[2:]) / 2)
-            self._seed(grey, det, blob, uid)
-
-        # re-seed singly-owned blobs
-        if self._frame % P.reseed_every == 0:
-            for r, uid in enumerate(uids):
-                if uid in self._tracks and uid in hit:
-                    for blob in np.nonzero(owns[r] & (n_owners == 1))[0]:
-                        self._seed(grey, det, int(blob), uid)
-
-        # deaths
-        for uid in list(self._tracks):
-            tr = self._tracks[uid]
-            b = tr.bbox
-            gone = b[2] < 0 or b[0] > W or b[3] < 0 or b[1] > H
-            if tr.life.dead or (tr.life.misses and gone):
-                del self._tracks[uid]
-        self._keep_points(np.isin(self._owner, list(self._tracks)))
-        self._prev = grey
-        self._frame += 1
-        return self._output()
-
-    def _output(self) -> list[Track]:
-        W, H = self.camera.width, self.camera.height
-        out = []
-        for tr in self._tracks.values():
-            if not tr.life.confirmed or tr.life.misses > self.params.output_coast:
-                continue
-            b = np.array([max(tr.bbox[0], 0.0), max(tr.bbox[1], 0.0), min(tr.bbox[2], W), min(tr.bbox[3], H)])
-            if b[2] - b[0] < 1 or b[3] - b[1] < 1:
-                continue
-            g = self.camera.ground_point(foot_of_box(b))[0, :2]
-            out.append(Track(id=tr.life.id, bbox=tuple(index_box_to_px(b).tolist()),
-                             ground_xy_m=tuple(g) if np.all(np.isfinite(g)) else None))
-        return out
+        if corners is not None:
+            pts.add(corners.reshape(-1, 2) + np.array([x1, y1], np.float32), key)
 
 
 register(KLT)
