@@ -162,9 +162,7 @@ class Kalman2D(Method):
         grouped, grouped_det = self._split_groups(det, det_box, alive, pred_box, confirmed)  # 4
         m_t, m_d = self._assign(det_box, pred_box, np.nonzero(~grouped)[0], np.nonzero(alive & ~grouped_det)[0])  # 5
         self._life_cycle(m_t, det_box[m_d], grouped)  # 6
-        births = alive & ~grouped_det
-        births[m_d] = False
-        self._births(det_box, births, pred_box[confirmed])  # 7
+        self._births(det_box, alive & ~grouped_det, m_d, pred_box[confirmed])  # 7
         self._deaths()  # 8
         self._frame += 1
         return self._output()
@@ -267,13 +265,15 @@ class Kalman2D(Method):
         tr.hit(m_t, may_confirm=moved)
         unmatched = np.ones(len(tr), dtype=bool)
         unmatched[m_t] = False
-        tr.hit(np.nonzero(unmatched & grouped)[0])  # split from a merged blob: measured, if not alone
+        tr.hit(np.nonzero(unmatched & grouped)[0])  # split from a merged blob: seen, though not alone
         coasting = np.nonzero(unmatched & ~grouped)[0]
         tr.coast(coasting, tr.speed()[coasting])
 
-    def _births(self, det_box: np.ndarray, births: np.ndarray, confirmed_box: np.ndarray) -> None:
-        """Step 7: tentative tracks from the blobs ``births`` (D,) unless one lies half inside
-        a confirmed track's predicted box (``confirmed_box``)."""
+    def _births(self, det_box: np.ndarray, free: np.ndarray, m_d: np.ndarray, confirmed_box: np.ndarray) -> None:
+        """Step 7: tentative tracks from the blobs ``free`` (D,) bool that were not matched
+        (``m_d``), unless one lies half inside a confirmed track's predicted box (``confirmed_box``)."""
+        births = free.copy()
+        births[m_d] = False
         if births.any() and len(confirmed_box):
             births[births] = box_overlap_fraction(det_box[births], confirmed_box).max(axis=1) < 0.5
         if not births.any():
