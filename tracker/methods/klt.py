@@ -20,12 +20,12 @@ Per frame (the numbers are :meth:`KLT.update`'s steps):
 6. unowned blobs are re-acquired by coasting tracks (box IoU, Hungarian);
 7. life-cycle as in :mod:`tracker.association` (confirmation needs motion from
    the birth); a slow confirmed track that lost its blob is held in place
-   (:class:`tracker.tracktable.HoldPolicy`); the blobs left are born as
-   tentative tracks;
-8. every ``reseed_every`` frames (and at birth and re-acquisition) new
+   (:class:`tracker.tracktable.HoldPolicy`);
+8. the blobs left are born as tentative tracks;
+9. every ``reseed_every`` frames (and at birth and re-acquisition) new
    Shi–Tomasi corners (``cv2.goodFeaturesToTrack``) are seeded inside each
    singly-owned blob;
-9. deletion as in :mod:`tracker.association`, or on leaving the image.
+10. deletion as in :mod:`tracker.association`, or on leaving the image.
 
 The tracks are a :class:`tracker.tracktable.BoxTrackTable`; the feature points
 (:class:`_Points`) name their track by its ``key``.
@@ -179,9 +179,10 @@ class KLT(Method):
         4. which tracks own which blobs;
         5. owned blobs give their owners' boxes;
         6. coasting tracks re-acquire unowned blobs;
-        7. life-cycle: hit, hold or miss every track; birth tentative tracks from the blobs left;
-        8. re-seed the points of singly-owned blobs;
-        9. delete the dead and those gone out of the image.
+        7. life-cycle: hit, hold or miss every track;
+        8. birth tentative tracks from the blobs left;
+        9. every ``reseed_every`` frames, re-seed the points of singly-owned blobs;
+        10. delete the dead and those gone out of the image.
         """
         grey = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY)
         det = self.detector(frame_bgr) if detections is None else \
@@ -192,10 +193,9 @@ class KLT(Method):
         hit = self._take_owned_blobs(det, owns, pred)  # 5
         free_b = self._reacquire(grey, det, owns, pred, hit)  # 6
         self._life_cycle(hit, pred)  # 7
-        self._births(grey, det, free_b)
-        if self._frame % self.params.reseed_every == 0:  # 8
-            self._reseed(grey, det, owns, hit)
-        self._deaths()  # 9
+        self._births(grey, det, free_b)  # 8
+        self._reseed(grey, det, owns, hit)  # 9
+        self._deaths()  # 10
         self._prev = grey
         self._frame += 1
         return self._output()
@@ -299,20 +299,22 @@ class KLT(Method):
         tr.box[rows[~held]] = pred[rows[~held]]
 
     def _births(self, grey: np.ndarray, det: Detections, blobs: list[int]) -> None:
-        """Step 7 (end): tentative tracks from ``blobs``, seeded with their corners."""
+        """Step 8: tentative tracks from ``blobs``, seeded with their corners."""
         rows = self.tracks.add(self._frame, det.bbox_px[blobs])
         for blob, key in zip(blobs, self.tracks.key[rows].tolist()):
             self._seed(grey, det, blob, key)
 
     def _reseed(self, grey: np.ndarray, det: Detections, owns: np.ndarray, hit: np.ndarray) -> None:
-        """Step 8: new corners for the hit tracks in the blobs they alone own."""
+        """Step 9: every ``reseed_every`` frames, new corners for the hit tracks in the blobs they alone own."""
+        if self._frame % self.params.reseed_every:
+            return
         single = owns & (owns.sum(axis=0) == 1)
         for r in np.nonzero(hit)[0].tolist():
             for blob in np.nonzero(single[r])[0].tolist():
                 self._seed(grey, det, blob, int(self.tracks.key[r]))
 
     def _deaths(self) -> None:
-        """Step 9: delete the dead, and the tracks that missed while out of the image; their points go."""
+        """Step 10: delete the dead, and the tracks that missed while out of the image; their points go."""
         b, W, H = self.tracks.box, self.camera.width, self.camera.height
         self.tracks.bury((b[:, 2] < 0) | (b[:, 0] > W) | (b[:, 3] < 0) | (b[:, 1] > H))
         self.points.keep(np.isin(self.points.owner, self.tracks.key))
