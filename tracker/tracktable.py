@@ -126,12 +126,14 @@ class TrackTable:
     def add(self, frame: int, birth_px: np.ndarray, **columns: np.ndarray) -> np.ndarray:
         """Append tentative tracks born on ``frame`` at ``birth_px`` (M, 2), with the values
         of the subclass's other columns (each (M, …)); returns their rows (M,)."""
+        if {"key", "birth_px", "birth_frame", *columns} != set(self.columns):
+            raise TypeError(f"{type(self).__name__}.add: expected the columns {sorted(set(self.columns) - {'key'})}, "
+                            f"found {sorted({'birth_px', 'birth_frame', *columns})}")
         n = len(np.asarray(birth_px).reshape(-1, 2))
+        if n == 0:
+            return np.zeros(0, np.int64)
         keys = np.arange(self._next_key, self._next_key + n, dtype=np.int64)
         values = {"key": keys, "birth_px": birth_px, "birth_frame": np.full(n, frame, np.int64), **columns}
-        if set(values) != set(self.columns):
-            raise TypeError(f"{type(self).__name__}.add: expected the columns {sorted(set(self.columns) - {'key'})}, "
-                            f"found {sorted(set(values) - {'key'})}")
         for name, (shape, dtype) in self.columns.items():
             v = np.asarray(values[name], dtype=dtype).reshape(n, *shape)
             setattr(self, name, np.concatenate([getattr(self, name), v]))
@@ -171,7 +173,8 @@ class TrackTable:
                 held[j] = True
             else:
                 self.life[r].miss()
-        self.stop(rows[held])
+        if held.any():
+            self.stop(rows[held])
         return held
 
     def stop(self, rows: np.ndarray) -> None:

@@ -136,6 +136,8 @@ class _Points:
 
     def keep(self, mask: np.ndarray) -> None:
         """Keep only the points where ``mask`` (N,) is true."""
+        if mask.all():
+            return
         self.xy, self.owner, self.off = self.xy[mask], self.owner[mask], self.off[mask]
         self.disp, self.label = self.disp[mask], self.label[mask]
 
@@ -300,6 +302,8 @@ class KLT(Method):
 
     def _births(self, grey: np.ndarray, det: Detections, blobs: list[int]) -> None:
         """Step 8: tentative tracks from ``blobs``, seeded with their corners."""
+        if not blobs:
+            return
         rows = self.tracks.add(self._frame, det.bbox_px[blobs])
         for blob, key in zip(blobs, self.tracks.key[rows].tolist()):
             self._seed(grey, det, blob, key)
@@ -322,6 +326,8 @@ class KLT(Method):
     def _output(self) -> list[Track]:
         tr = self.tracks
         rows = np.nonzero(tr.reported(self.params.output_coast))[0]
+        if not rows.size:
+            return []
         boxes = clip_boxes(tr.box[rows], self.camera.width, self.camera.height)
         out = []
         for r, b in zip(rows.tolist(), boxes):
