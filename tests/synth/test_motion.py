@@ -128,6 +128,7 @@ def test_absent_before_start_and_after_end():
     ({"waypoints_xy": [[0.0, 0.0], [5.0, 0.0]], "speed_mps": 5.0, "accel_mps2": -1.0}, "accel_mps2"),
 ])
 def test_bad_motion_is_rejected(kwargs, words):
+    kwargs = dict(kwargs)  # the case's dict is shared by every run of the test in a process
     P = kwargs.pop("waypoints_xy")
     with pytest.raises(MotionError, match=words):
         PathMotion(P, **kwargs)

@@ -515,3 +515,30 @@ def test_a_generated_plate_that_collides_is_drawn_again():
     # without the collision, vehicle 1 keeps its first draw
     assert scenario_from_dict(yaml.safe_load(DRAWS.replace("suv, ", "suv, plate_style: eu, ")), seed=77) \
         .vehicles[1].plate_text == first
+
+
+# -- shape overrides: the ±50 m bound and the error that names the overrides --------
+@pytest.mark.parametrize("shape, field, expected", [
+    # beyond the bound on either side: refused as a number, naming the parameter
+    ({"length": 50.5}, "vehicles[0].shape.length", "a number in [-50, 50]"),
+    ({"length": -50.5}, "vehicles[0].shape.length", "a number in [-50, 50]"),
+    # inside the bound: the number is accepted and the shape check decides
+    ({"length": -49.5}, "vehicles[0].shape.length",
+     "> 0 for a valid sedan shape (overrides: length = -49.5)"),
+    # the overrides are listed, each once, in the order given
+    ({"width": 1.0, "roof_width": 2.0}, "vehicles[0].shape.roof_width",
+     "≤ width = 1 for a valid sedan shape (overrides: width = 1, roof_width = 2)"),
+])
+def test_shape_override_errors_name_the_bound_and_the_overrides(shape, field, expected):
+    doc = base()
+    doc["vehicles"][0]["shape"] = shape
+    with pytest.raises(ScenarioError) as err:
+        scenario_from_dict(doc)
+    assert (err.value.field_path, err.value.expected) == (field, expected)
+
+
+@pytest.mark.parametrize("length", [49.5, 50.0])
+def test_shape_overrides_up_to_50_m_are_accepted(length):
+    doc = base()
+    doc["vehicles"][0]["shape"] = {"length": length}
+    assert scenario_from_dict(doc).vehicles[0].shape.length == length
