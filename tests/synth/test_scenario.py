@@ -542,3 +542,31 @@ def test_shape_overrides_up_to_50_m_are_accepted(length):
     doc = base()
     doc["vehicles"][0]["shape"] = {"length": length}
     assert scenario_from_dict(doc).vehicles[0].shape.length == length
+
+
+def test_two_generated_plates_that_collide_are_drawn_again(monkeypatch):
+    # the draws scripted (patched wherever the scenario package holds random_plate_text):
+    # vehicle 1's first draw repeats vehicle 0's generated plate, so it takes its next one
+    import sys
+    script = iter(["AB-1000", "AB-1000", "AB-2000", "AB-3000"])
+    for name, mod in list(sys.modules.items()):
+        if name.startswith("synth.scenario") and hasattr(mod, "random_plate_text"):
+            monkeypatch.setattr(mod, "random_plate_text", lambda rng, style: next(script))
+    sc = scenario_from_dict(yaml.safe_load(DRAWS), seed=5)
+    assert [v.plate_text for v in sc.vehicles] == ["AB-1000", "AB-2000", "AB-3000"]
+
+
+def test_parsed_vehicles_keep_their_type_and_resolve_to_a_fixed_shape():
+    sc = scenario_from_dict(yaml.safe_load(DRAWS), seed=5)
+    assert [v.vehicle_type for v in sc.vehicles] == ["sedan", "suv", "van"]
+    # resolved.json holds the drawn shape itself: reading it back draws nothing
+    assert [v["random_shape"] for v in sc.resolved["vehicles"]] == [False, False, False]
+    assert [v["type"] for v in sc.resolved["vehicles"]] == ["sedan", "suv", "van"]
+
+
+def test_random_shape_must_be_true_or_false():
+    doc = yaml.safe_load(DRAWS)
+    doc["vehicles"][1]["random_shape"] = "yes"
+    with pytest.raises(ScenarioError) as err:
+        scenario_from_dict(doc)
+    assert (err.value.field_path, err.value.expected) == ("vehicles[1].random_shape", "true or false")

@@ -51,3 +51,45 @@ def test_seqinfo_refuses_bad_values(field, value, message):
     kw[field] = value
     with pytest.raises(ValueError, match=message):
         SeqInfo(**kw)
+
+
+def test_rows_are_1_based_at_any_frame_with_4_decimals_of_score_and_visibility():
+    frame = {"frame": 41, "vehicles": [{"id": 12, "bbox_visible": [0.0, 1.0, 2.25, 3.5], "bbox_amodal": None,
+                                        "visible_fraction": 0.123456}]}
+    assert gt_rows(frame) == ["42,12,1.500,2.500,2.250,2.500,1,3,0.1235"]
+    assert gt_rows({"frame": 3, "vehicles": []}) == []
+    assert box_rows(0, [1, 2], [(0, 0, 1, 1), (1, 1, 3, 3)], [0.55556, 1]) == [
+        "1,1,1.500,1.500,1.000,1.000,0.5556,-1,-1,-1", "1,2,2.500,2.500,2.000,2.000,1.0000,-1,-1,-1"]
+    assert track_rows(9, []) == []
+
+
+def test_seqinfo_writes_a_fractional_rate_and_its_own_extension():
+    info = SeqInfo(name="s", im_dir="img1", frame_rate=29.97, seq_length=3, im_width=8, im_height=6, im_ext=".jpg")
+    assert info.to_ini() == ("[Sequence]\nname=s\nimDir=img1\nframeRate=29.97\nseqLength=3\n"
+                             "imWidth=8\nimHeight=6\nimExt=.jpg\n")
+
+
+@pytest.mark.parametrize("field, value", [
+    ("name", ""), ("name", 5), ("name", "a\nb"), ("im_dir", "x\ry"), ("im_dir", ""),
+    ("frame_rate", 0), ("frame_rate", float("nan")), ("frame_rate", float("inf")), ("frame_rate", "30"),
+    ("seq_length", True), ("seq_length", 1.5), ("im_width", 0), ("im_height", -2),
+])
+def test_seqinfo_refuses_every_bad_field(field, value):
+    kw = dict(name="s", im_dir="frames", frame_rate=30.0, seq_length=10, im_width=32, im_height=24)
+    kw[field] = value
+    with pytest.raises(ValueError, match=f"seqinfo '{field}'"):
+        SeqInfo(**kw)
+
+
+def test_seqinfo_accepts_the_smallest_values():
+    SeqInfo(name="s", im_dir="f", frame_rate=1, seq_length=1, im_width=1, im_height=1)
+
+
+def test_trackeval_config_reads_our_runs_as_mot17():
+    from synth.run import trackeval_config
+    cfg = trackeval_config("gt", "tr", ["a", "b"], ["kalman2d"])
+    assert cfg == {"GT_FOLDER": "gt", "TRACKERS_FOLDER": "tr", "TRACKERS_TO_EVAL": ["kalman2d"],
+                   "SEQ_INFO": {"a": None, "b": None}, "SKIP_SPLIT_FOL": True, "TRACKER_SUB_FOLDER": "",
+                   "GT_LOC_FORMAT": "{gt_folder}/{seq}/gt/gt.txt", "DO_PREPROC": False, "BENCHMARK": "MOT17",
+                   "CLASSES_TO_EVAL": ["pedestrian"], "PRINT_CONFIG": False}
+    assert trackeval_config("gt", "tr", ["a"])["TRACKERS_TO_EVAL"] is None
