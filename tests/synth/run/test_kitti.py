@@ -125,3 +125,66 @@ def test_angles_and_occlusion_levels_on_a_level_camera(yaw, ry):
     np.testing.assert_allclose([float(c) for c in cols[0][13:16]], [2.0, 1.5, 10.0], atol=1e-3)
     assert [float(c) for c in cols[0][10:13]] == [1.48, 1.75, 4.1]
     assert [float(c) for c in cols[0][6:10]] == [11.0, 21.0, 30.0, 40.0]
+
+
+@pytest.mark.parametrize("xs, ys, level", [
+    # τ = 1 − |B ∩ I| / |B| on a 100 × 80 image, I = [−½, 99.5] × [−½, 79.5]
+    ((-0.75, 59.25), (20, 30), 1),      # ¼ px past the left edge: truncated
+    ((40.5, 100.0), (20, 30), 1),       # ½ px past the right edge
+    ((10, 50), (-0.5, 79.5), 0),        # touching the top and bottom edges exactly
+    ((10, 50), (-0.75, 30), 1),         # ¼ px past the top
+    ((10, 50), (20, 80.0), 1),          # ½ px past the bottom
+    ((1, 2), (-4, 50), 1),              # each axis by its own extent (a narrow box cut at the top)
+    ((-30, -20), (-30, -20), 2),        # wholly outside on both axes: nothing inside, τ = 1
+    ((-1.25, 0.25), (20, 30), 2),       # ¾ of 1.5 px inside: τ = ½ exactly is "largely"
+    ((-0.9, -0.1), (20, 30), 2),        # a sub-pixel span, half outside
+    ((-0.3, 0.5), (-12.5, 17.5), 1),    # a sub-pixel span wholly inside; 60 % of y inside: τ = 0.4
+    ((10, 10), (-10, 30), 1),           # a degenerate x span counts as inside: τ = 0.25
+    ((10, 10), (-30.5, 19.5), 2),       # … and y 40 % inside: τ = 0.6
+])
+def test_truncation_level_by_hand(xs, ys, level):
+    uv = [[x, y] for x in xs for y in ys] * 4
+    assert truncation_level(uv, 100, 80) == level
+
+
+def test_a_camera_looking_straight_down_has_this_rectified_frame():
+    # y_r = world down = camera z; z_r = the image's up direction (−y_c); x_r = y_r × z_r
+    cam = Camera.look_at([0.0, 0.0, 10.0], [0.0, 0.0, 0.0], 64, 48, hfov_deg=60.0, up_world=(0.0, 1.0, 0.0))
+    np.testing.assert_allclose(rectifying_rotation(cam.R), [[1, 0, 0], [0, 0, 1], [0, -1, 0]], atol=1e-12)
+
+
+def test_a_rolled_camera_is_rectified_to_its_levelled_optical_axis():
+    # roll (an up vector off the vertical): the rectified Z is still the levelled optical axis
+    cam = Camera.look_at([0.0, -20.0, 8.0], [0.0, 10.0, 0.0], 640, 480, hfov_deg=60.0, up_world=(0.4, 0.0, 1.0))
+    R0 = rectifying_rotation(cam.R)
+    forward = cam.R.T @ [0.0, 0.0, 1.0]
+    level = np.array([forward[0], forward[1], 0.0]) / np.hypot(forward[0], forward[1])
+    np.testing.assert_allclose(R0 @ cam.R @ level, [0.0, 0.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(R0 @ cam.R @ [0.0, 0.0, -1.0], [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def _calib(**change):
+    kw = dict(P2=np.hstack([np.eye(3), np.zeros((3, 1))]), R0_rect=np.eye(3),
+              Tr_velo_to_cam=np.hstack([np.eye(3), np.zeros((3, 1))]), Tr_imu_to_velo=np.hstack([np.eye(3), np.zeros((3, 1))]))
+    return KittiCalib(**{**kw, **change})
+
+
+@pytest.mark.parametrize("change, field", [
+    (dict(P2=np.eye(3)), "P2"),                                        # a shape, finite values
+    (dict(Tr_velo_to_cam=np.full((3, 4), np.nan)), "Tr_velo_to_cam"),  # the shape, not finite
+    (dict(R0_rect=np.diag([1.0, 1.0, 1.2])), "R0_rect"),               # det > 0, not orthonormal
+    (dict(R0_rect=np.eye(3) + 5e-9 * np.eye(3)[[1, 0, 2]] * [[1], [0], [0]]), "R0_rect"),  # R Rᵀ off by 5e-9 > 1e-9
+    (dict(R0_rect=np.diag([1.0, 1.0, -1.0])), "R0_rect"),              # a reflection
+])
+def test_a_bad_calibration_names_its_field(change, field):
+    with pytest.raises(ValueError, match=f"KITTI calib '{field}'"):
+        _calib(**change)
+
+
+def test_a_calibration_is_read_only_and_accepts_a_rotation_with_round_off():
+    import cv2
+    R = cv2.Rodrigues(np.array([0.4, 0.4, 0.4]))[0]
+    assert np.linalg.det(R) < 1.0  # a rotation whose computed determinant is below 1
+    calib = _calib(R0_rect=R)
+    for m in (calib.P2, calib.R0_rect, calib.Tr_velo_to_cam, calib.Tr_imu_to_velo):
+        assert not m.flags.writeable and m.dtype == np.float64

@@ -93,3 +93,8 @@ def test_trackeval_config_reads_our_runs_as_mot17():
                    "GT_LOC_FORMAT": "{gt_folder}/{seq}/gt/gt.txt", "DO_PREPROC": False, "BENCHMARK": "MOT17",
                    "CLASSES_TO_EVAL": ["pedestrian"], "PRINT_CONFIG": False}
     assert trackeval_config("gt", "tr", ["a"])["TRACKERS_TO_EVAL"] is None
+
+
+def test_seqinfo_accepts_any_one_line_name():
+    info = SeqInfo(name="MOT17-X2 cam.1", im_dir="frames/XX", frame_rate=30, seq_length=1, im_width=1, im_height=1)
+    assert "name=MOT17-X2 cam.1\nimDir=frames/XX\n" in info.to_ini()
