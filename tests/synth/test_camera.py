@@ -299,3 +299,62 @@ def test_json_file_size_limit_is_inclusive(tmp_path):
         read_json_file(path, "camera.json", CameraError, max_bytes=8)
     with pytest.raises(CameraError, match=r"a directory \(expected the run.json file\)"):
         read_json_file(tmp_path, "run.json", CameraError)
+
+
+def test_a_pixel_where_the_lens_jacobian_is_singular_is_nan_and_the_others_exact():
+    # 4e32 px out: a 1e-7 step no longer moves the point, so its Jacobian is exactly
+    # singular (np.linalg.solve refuses the batch); that pixel is NaN, the rest still exact
+    K = np.array([[400.0, 0.0, 320.0], [0.0, 400.0, 240.0], [0.0, 0.0, 1.0]])
+    cam = Camera(K=K, R=np.eye(3), t=np.zeros(3), width=640, height=480, dist=[-0.2, 0.05, 0.002, -0.001, 0.01])
+    X = np.array([[0.3, -0.2, 2.0], [-0.5, 0.4, 1.0], [0.1, 0.1, 4.0]])
+    uv = np.vstack([cam.project(X)[0], [[4e32, 240.0]]])
+    with np.errstate(over="ignore", invalid="ignore"):
+        xy = cam.undistort_pixels(uv)
+    np.testing.assert_allclose(xy[:3], X[:, :2] / X[:, 2:], atol=1e-12)
+    assert np.isnan(xy[3]).all()
+
+
+def test_pixels_of_any_batch_shape():
+    cam = _camera((-0.1, 0.01, 0.0, 0.0, 0.0))
+    P = np.random.default_rng(1).uniform([-8, 0, 0], [8, 40, 3], (2, 3, 3))
+    uv, z = cam.project(P)
+    assert uv.shape == (2, 3, 2) and z.shape == (2, 3)
+    np.testing.assert_allclose(cam.back_project(uv, z), P, atol=1e-8)
+    o, d = cam.pixel_rays_world(uv)
+    assert d.shape == (2, 3, 3)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=-1), 1.0)
+    # one pixel, shape (2,)
+    np.testing.assert_allclose(cam.back_project(uv[1, 2], z[1, 2]), P[1, 2], atol=1e-8)
+    o, d1 = cam.pixel_rays_world(uv[0, 1])
+    np.testing.assert_allclose(d1, d[0, 1], atol=1e-12)
+    ground = P[0] * [1, 1, 0]
+    np.testing.assert_allclose(cam.ground_point(cam.project(ground[0])[0]), ground[0], atol=1e-8)
+
+
+def test_ground_point_needs_the_plane_strictly_in_front():
+    cam = Camera.look_at([0.0, 0.0, 10.0], [0.0, 0.0, 0.0], 65, 49, hfov_deg=60.0, up_world=(0.0, 1.0, 0.0))
+    centre = np.array([32.0, 24.0])
+    # a plane 0.5 m below the camera: the central ray meets it at λ = 0.5 m
+    np.testing.assert_allclose(cam.ground_point(centre, ground_z_m=9.5), [0.0, 0.0, 9.5], atol=1e-12)
+    # the plane through the camera centre (λ = 0): no point
+    assert np.isnan(cam.ground_point(centre, ground_z_m=10.0)).all()
+
+
+def test_messages_show_values_whole_up_to_80_characters():
+    with pytest.raises(CameraError) as err:
+        Camera(**_base(t="ab"))
+    assert str(err.value) == "camera 't': expected numbers of shape (3,), found 'ab'"
+    with pytest.raises(CameraError) as err:  # repr of 80 characters: shown whole
+        Camera(**_base(t="x" * 78))
+    assert str(err.value).endswith("found '" + "x" * 78 + "'")
+    with pytest.raises(CameraError) as err:  # an int whose repr Python refuses (> 4300 digits)
+        Camera(**_base(K=10 ** 5000))
+    assert str(err.value).endswith("found <a huge number>")
+
+
+def test_load_errors_name_the_camera_file(tmp_path):
+    with pytest.raises(CameraError, match=r"a directory \(expected the camera.json file\)"):
+        Camera.load(tmp_path)
+    (tmp_path / "f").write_text("{}")
+    with pytest.raises(CameraError, match=r"f/camera.json: cannot be read \(Not a directory\)$"):
+        Camera.load(tmp_path / "f" / "camera.json")
