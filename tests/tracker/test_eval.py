@@ -457,3 +457,87 @@ def test_the_report_of_a_2d_tracker_without_extras():
     # a speed without a decoding figure reads 0.0
     assert metrics_table(dict(res, fps=10.0, fps_with_decode=None)).endswith(
         "speed: 10.0 frames/s (method only), 0.0 with decoding\n")
+
+
+def test_reid_window_bounds_and_rate_by_hand():
+    # window = 2 frames.  Per vehicle, by frame: state (n normal, T total) and matched track id.
+    timeline = {
+        1: "n1 n- n- T- n1",   # the one match before lies 3 frames back: outside → never tracked before
+        2: "n- n2 T- n2",      # 1 frame back → id before 2; after 2: same id
+        3: "n3 T- n- n- n3",   # the match after lies 3 frames on: outside → not found after
+        4: "n4 T- n8",         # from frame 0 (start − window < 0); after: track 8 → new id
+        5: "n5 T6 n- T- n5",   # track 6 matched the totally occluded vehicle: not an id before
+    }
+    n_frames = 5
+    box = {v: [20.0 * v, 0.0, 20.0 * v + 10.0, 10.0] for v in timeline}
+    gt, tr = [], []
+    for k in range(n_frames):
+        rows, tracks = [], []
+        for v, line in timeline.items():
+            cells = line.split()
+            if k >= len(cells):
+                continue
+            state, tid = cells[k][0], cells[k][1:]
+            rows.append((v, None if state == "T" else box[v], box[v], "total" if state == "T" else "normal"))
+            if tid != "-":
+                tracks.append((int(tid), box[v]))
+        gt.append(gt_frame(k, rows))
+        tr.append(tracks)
+    tr = frames_of(tr)
+    r = reid_after_total_occlusion(gt, tr, match_frames(gt, tr), window=2)
+    got = {(e["vehicle"], e["first_frame"]): (e["id_before"], e["id_after"], e["outcome"]) for e in r["details"]}
+    assert got == {
+        (1, 3): (None, 1, "never tracked before"),
+        (2, 2): (2, 2, "same id"),
+        (3, 1): (3, None, "not found after"),
+        (4, 1): (4, 8, "new id"),
+        (5, 1): (5, None, "not found after"),
+        (5, 3): (None, 5, "never tracked before"),
+    }
+    # 6 episodes, 4 with an id before, 1 of them the same id back
+    assert (r["episodes"], r["scored"], r["reidentified"]) == (6, 4, 1) and r["rate"] == pytest.approx(1 / 4)
+    # without a window: every earlier and later matched frame counts (totally occluded ones never)
+    r = reid_after_total_occlusion(gt, tr, match_frames(gt, tr))
+    got = {(e["vehicle"], e["first_frame"]): (e["id_before"], e["id_after"], e["outcome"]) for e in r["details"]}
+    assert got[(1, 3)] == (1, 1, "same id") and got[(3, 1)] == (3, 3, "same id")
+    assert got[(5, 1)] == (5, 5, "same id") and got[(5, 3)] == (5, 5, "same id")
+    assert (r["episodes"], r["scored"], r["reidentified"]) == (6, 6, 5) and r["rate"] == pytest.approx(5 / 6)
+
+
+def test_every_output_figure_by_hand():
+    # A in 3 frames, found by track 1 in each; a false positive (track 2) in frame 0.
+    #   TP 3, FN 0, FP 1; IDTP 3: IDR = 3/3, IDP = 3/4; DetRe = 1, DetPr = 3/4; LocA = MOTP = 1
+    gt = [gt_frame(k, [(1, A, A, "normal")]) for k in range(3)]
+    m = trackeval_metrics(sequence_data(gt, frames_of([[(1, A), (2, FP)], [(1, A)], [(1, A)]])))
+    assert set(m) == {"HOTA", "DetA", "AssA", "LocA", "DetRe", "DetPr", "MOTA", "MOTP", "IDSW", "Frag", "MT", "PT",
+                      "ML", "TP", "FN", "FP", "recall", "precision", "IDF1", "IDR", "IDP", "gt_dets", "tracker_dets",
+                      "gt_ids", "tracker_ids"}
+    assert (m["TP"], m["FN"], m["FP"], m["IDSW"], m["Frag"]) == (3, 0, 1, 0, 0)
+    assert (m["gt_dets"], m["tracker_dets"], m["gt_ids"], m["tracker_ids"]) == (3, 4, 1, 2)
+    assert m["IDR"] == 1.0 and m["IDP"] == pytest.approx(3 / 4) and m["IDF1"] == pytest.approx(6 / 7)
+    assert m["DetRe"] == 1.0 and m["DetPr"] == pytest.approx(3 / 4) and m["LocA"] == pytest.approx(1.0)
+    assert m["MOTP"] == pytest.approx(1.0) and m["MOTA"] == pytest.approx(1 - 1 / 3)
+    assert m["recall"] == 1.0 and m["precision"] == pytest.approx(3 / 4)
+    # mostly / partly tracked / lost: the toy's A is found in 5 of 5 frames, B in 4 of 5 (80 %: partly)
+    gt, tr = toy()
+    m = trackeval_metrics(sequence_data(gt, tr))
+    assert (m["MT"], m["PT"], m["ML"]) == (1, 1, 0)
+    assert isinstance(m["IDSW"], int) and isinstance(m["HOTA"], float)
+
+
+def test_sequence_data_of_empty_frames_and_an_empty_sequence():
+    d = sequence_data([], [])
+    assert (d["num_timesteps"], d["num_gt_ids"], d["num_tracker_ids"], d["num_gt_dets"], d["num_tracker_dets"]) \
+        == (0, 0, 0, 0, 0)
+    assert d["gt_id_values"].size == 0 and d["tracker_id_values"].size == 0
+    # frames with nothing in them
+    d = sequence_data([gt_frame(0, []), gt_frame(1, [])], frames_of([[], []]))
+    assert (d["num_timesteps"], d["num_gt_ids"], d["num_gt_dets"], d["num_tracker_dets"]) == (2, 0, 0, 0)
+    assert [s.shape for s in d["similarity_scores"]] == [(0, 0), (0, 0)]
+
+
+def test_a_vehicle_exactly_at_the_visible_fraction_limit_is_scored():
+    gt = [GTFrame(0, np.array([1]), np.array([A], float), np.array([A], float), np.array([1]),
+                  np.array([0.25]), np.full((1, 16, 3), np.nan))]
+    assert sequence_data(gt, frames_of([[]]), min_visible_fraction=0.25)["num_gt_dets"] == 1
+    assert sequence_data(gt, frames_of([[]]), min_visible_fraction=0.2500001)["num_gt_dets"] == 0
