@@ -358,3 +358,9 @@ def test_load_errors_name_the_camera_file(tmp_path):
     (tmp_path / "f").write_text("{}")
     with pytest.raises(CameraError, match=r"f/camera.json: cannot be read \(Not a directory\)$"):
         Camera.load(tmp_path / "f" / "camera.json")
+
+
+@pytest.mark.parametrize("hfov", [0.5, 179.5])
+def test_any_field_of_view_inside_0_180_is_accepted(hfov):
+    K = intrinsics_from_fov(64, 48, hfov)
+    assert K[0, 0] == pytest.approx(32.0 / np.tan(np.radians(hfov) / 2.0))
