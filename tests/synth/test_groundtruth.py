@@ -1,5 +1,6 @@
 """Ground truth from geometry and label buffers, without GL: the buffers here are
 rasterised with cv2 from the same model, so every expected value is analytic."""
+import json
 from types import SimpleNamespace
 
 import cv2
@@ -264,3 +265,53 @@ def test_plate_visible_fraction_counts_the_plate_pixels(end, position):
     # the face the plate sits on is seen too; the opposite face is not
     k_face, k_other = (0, 6) if end == "front" else (6, 0)
     assert g.kernel_visible_fraction[k_face] > 0.5 and g.kernel_visible_fraction[k_other] == 0.0
+
+
+# -- the JSON record of a vehicle and a frame, field by field ----------------------------
+def _vehicle_gt(**change):
+    from synth.groundtruth import VehicleGT
+    V = np.arange(48, dtype=float).reshape(16, 3) / 7.0  # values that need rounding
+    uv = np.arange(32, dtype=float).reshape(16, 2) / 3.0
+    uv[5] = np.nan  # a vertex behind the camera
+    kw = dict(id=3, vehicle_type="van", plate="AB-123", shape=preset("van"), pose=Pose(1.0 / 3.0, -2.0, 0.5),
+              speed_mps=12.3456789, vertices_world=V, vertices_image=uv, vertex_depth_m=np.full(16, 5.0),
+              vertex_visible=np.arange(16) % 3 == 0, kernel_visible_fraction=np.linspace(0, 1, 11) / 3.0,
+              bbox_visible=(1.5, 2.5, 30.5, 40.5), bbox_amodal=(0.5, 2.5, 30.5, 44.5), visible_px=300, amodal_px=400,
+              occlusion="partial", occluded_by=(0, 2),
+              plate_corners_image={"front": np.full((4, 2), 1.0 / 3.0), "rear": np.full((4, 2), np.nan)},
+              plate_visible_fraction={"front": 2.0 / 3.0, "rear": 0.0})
+    kw.update(change)
+    return VehicleGT(**kw)
+
+
+def test_vehicle_record_holds_every_field_rounded_as_documented():
+    d = _vehicle_gt().to_json_dict()
+    assert list(d) == ["id", "type", "plate", "shape", "pose", "speed_mps", "vertices_world", "vertices_image",
+                       "vertex_visible", "kernel_visible_fraction", "bbox_visible", "bbox_amodal", "visible_px",
+                       "amodal_px", "visible_fraction", "occlusion", "occluded_by", "plate_corners_image"]
+    assert (d["id"], d["type"], d["plate"], d["occlusion"], d["occluded_by"]) == (3, "van", "AB-123", "partial", [0, 2])
+    assert d["shape"] == {k: round(v, 6) for k, v in preset("van").as_dict().items()}
+    assert d["pose"] == {"x": 0.333333, "y": -2.0, "yaw": 0.5} and d["speed_mps"] == 12.345679
+    assert d["vertices_world"][1] == [0.428571, 0.571429, 0.714286] and len(d["vertices_world"]) == 16
+    # image points to 4 decimals; a point behind the camera is null
+    assert d["vertices_image"][1] == [0.6667, 1.0] and d["vertices_image"][5] == [None, None]
+    assert d["vertices_image"][15] == [10.0, 10.3333]
+    assert d["vertex_visible"] == [k % 3 == 0 for k in range(16)] and type(d["vertex_visible"][0]) is bool
+    assert d["kernel_visible_fraction"][1] == 0.033333 and len(d["kernel_visible_fraction"]) == 11
+    assert d["bbox_visible"] == [1.5, 2.5, 30.5, 40.5] and d["bbox_amodal"] == [0.5, 2.5, 30.5, 44.5]
+    assert (d["visible_px"], d["amodal_px"], d["visible_fraction"]) == (300, 400, 0.75)
+    assert d["plate_corners_image"] == {
+        "front": {"corners": [[0.3333, 0.3333]] * 4, "visible_fraction": 0.666667},
+        "rear": {"corners": [[None, None]] * 4, "visible_fraction": 0.0}}
+    json.dumps(d, allow_nan=False)  # plain JSON, no NaN
+
+
+def test_a_hidden_vehicle_record_has_null_boxes_and_the_frame_record_rounds_time():
+    from synth.groundtruth import FrameGT
+    v = _vehicle_gt(bbox_visible=None, bbox_amodal=None, visible_px=0, occlusion="total", occluded_by=())
+    d = v.to_json_dict()
+    assert d["bbox_visible"] is None and d["bbox_amodal"] is None and d["visible_fraction"] == 0.0
+    f = FrameGT(frame=7, time_s=7 / 30 + 1e-12, vehicles=(v, _vehicle_gt(id=4))).to_json_dict()
+    assert list(f) == ["frame", "time_s", "vehicles"]
+    assert f["frame"] == 7 and f["time_s"] == round(7 / 30, 9) and [x["id"] for x in f["vehicles"]] == [3, 4]
+    assert FrameGT(frame=0, time_s=0.0, vehicles=()).to_json_dict() == {"frame": 0, "time_s": 0.0, "vehicles": []}
