@@ -315,3 +315,80 @@ def test_a_hidden_vehicle_record_has_null_boxes_and_the_frame_record_rounds_time
     assert list(f) == ["frame", "time_s", "vehicles"]
     assert f["frame"] == 7 and f["time_s"] == round(7 / 30, 9) and [x["id"] for x in f["vehicles"]] == [3, 4]
     assert FrameGT(frame=0, time_s=0.0, vehicles=()).to_json_dict() == {"frame": 0, "time_s": 0.0, "vehicles": []}
+
+
+# -- the culling helpers: exact answers at their edges --------------------------------------
+@pytest.mark.parametrize("b, overlap", [
+    # a = [0, 0, 10, 10], pad 2: b overlaps unless a gap wider than 2 px separates them on some side
+    ([12.0, 0, 20, 10], True), ([12.01, 0, 20, 10], False),      # right of a
+    ([-10, 0, -2.0, 10], True), ([-10, 0, -2.01, 10], False),     # left of a
+    ([0, 12.0, 10, 20], True), ([0, 12.01, 10, 20], False),      # below a
+    ([0, -10, 10, -2.0], True), ([0, -10, 10, -2.01], False),     # above a
+    ([12.01, 12.01, 20, 20], False), ([-10, 12.01, -2.01, 20], False),  # apart on two sides
+    ([20, 3, 30, 4], False), ([3, 20, 4, 30], False),             # apart on one side only
+])
+def test_boxes_overlap_within_the_pad_on_every_side(b, overlap):
+    from synth.groundtruth import _boxes_overlap
+    a = np.array([0.0, 0.0, 10.0, 10.0])
+    assert _boxes_overlap(a, np.array(b, float)) is overlap
+    assert _boxes_overlap(np.array(b, float), a) is overlap  # symmetric
+
+
+@pytest.mark.parametrize("box, crop", [
+    ([10.2, 20.7, 30.1, 40.0], (8, 18, 34, 43)),    # floor(x0 − 2), ceil(x1 + 2) + 1 (exclusive)
+    ([-5.0, -3.0, 10.0, 12.0], (0, 0, 13, 15)),     # clipped at the top left
+    ([50.0, 40.0, 70.0, 60.0], (48, 38, 64, 48)),   # clipped at the bottom right (64 × 48)
+    ([-np.inf, -np.inf, np.inf, np.inf], (0, 0, 64, 48)),  # straddling the camera plane: the image
+    ([70.0, 10.0, 80.0, 20.0], None),               # right of the image
+    ([10.0, -30.0, 20.0, -2.5], (8, 0, 23, 1)),     # ½ px above the image: its first row
+    ([10.0, -30.0, 20.0, -3.0], None),               # above the image (padded box ends at −1)
+    ([10.0, 50.01, 20.0, 60.0], None),               # below: y0 = 48 = H
+])
+def test_crop_of_pads_and_clips(box, crop):
+    from synth.groundtruth import _crop_of
+    assert _crop_of(np.array(box), 64, 48) == crop
+
+
+def test_silhouette_superset_is_the_fill_dilated_by_2_px():
+    from synth.groundtruth import _Projected, _silhouette_superset
+    # two triangles covering pixel centres 10 … 19 × 20 … 29 (a square from 9.5 to 19.5)
+    sq = np.array([[9.5, 19.5], [19.5, 19.5], [19.5, 29.5], [9.5, 29.5]])
+    uv = np.concatenate([sq[[0, 1, 2]], sq[[0, 2, 3]]])
+    obj = _Projected(1, np.zeros((2, 3, 3)), uv, np.full(6, 5.0))
+    m = _silhouette_superset(obj, (5, 15, 30, 40))
+    assert m.dtype == bool and m.shape == (25, 25)
+    cols, rows = np.flatnonzero(m.any(axis=0)) + 5, np.flatnonzero(m.any(axis=1)) + 15
+    # cv2 fills 10…19 (its fill rule may take the closing edge too: at most 20), ±2 px of dilation
+    assert cols[0] in (7, 8) and cols[-1] in (21, 22) and rows[0] in (17, 18) and rows[-1] in (31, 32)
+    assert m[20 - 15, 15 - 5] and m.sum() == (cols[-1] - cols[0] + 1) * (rows[-1] - rows[0] + 1)  # a filled rectangle
+    assert not m[:, :2].any() and not m[:2].any()
+    # an object reaching behind the camera may cover the whole crop
+    behind = _Projected(1, np.zeros((2, 3, 3)), uv, np.array([5.0, 5.0, -1.0, 5.0, 5.0, 5.0]))
+    whole = _silhouette_superset(behind, (5, 15, 30, 40))
+    assert whole.dtype == bool and whole.shape == (25, 25) and whole.all()
+
+
+def test_local_box_corners_are_the_8_corners_of_the_bounds():
+    from synth.groundtruth import _local_box_corners
+    tri = np.array([[[1.0, -2.0, 0.5], [3.0, 4.0, 0.0], [2.0, 0.0, 1.5]],
+                    [[-1.0, 1.0, 0.2], [0.0, 0.0, 0.0], [2.5, 5.0, 0.1]]])
+    corners = _local_box_corners(tri)
+    expected = {(x, y, z) for x in (-1.0, 3.0) for y in (-2.0, 5.0) for z in (0.0, 1.5)}
+    assert corners.shape == (8, 3) and {tuple(c) for c in corners.tolist()} == expected
+
+
+def test_mask_box_of_one_row_and_of_nothing():
+    from synth.groundtruth import _mask_box
+    m = np.zeros((6, 8), bool)
+    assert _mask_box(m) is None
+    m[3, 2:5] = True
+    assert _mask_box(m) == (1.5, 2.5, 4.5, 3.5)
+
+
+def test_disjoint_groups_put_overlapping_vehicles_apart():
+    from synth.groundtruth import _disjoint_groups
+    boxes = {1: np.array([0.0, 0, 10, 10]), 2: np.array([5.0, 0, 15, 10]), 3: np.array([40.0, 0, 50, 10]),
+             4: np.array([11.0, 0, 20, 10])}
+    # 2 overlaps 1; 3 is apart from 1; 4 overlaps 2 (and 1 within the pad), not 3
+    assert _disjoint_groups([1, 2, 3, 4], boxes) == [[1, 3], [2], [4]]
+    assert _disjoint_groups([], boxes) == []
