@@ -392,3 +392,51 @@ def test_disjoint_groups_put_overlapping_vehicles_apart():
     # 2 overlaps 1; 3 is apart from 1; 4 overlaps 2 (and 1 within the pad), not 3
     assert _disjoint_groups([1, 2, 3, 4], boxes) == [[1, 3], [2], [4]]
     assert _disjoint_groups([], boxes) == []
+
+
+def test_polygon_area_through_a_lens_follows_the_bent_edges():
+    # A 2 m square 8 m ahead, seen near the image corner through a strong barrel lens: its
+    # image edges bend, and the area from 8 samples per edge matches a 2000-sample boundary.
+    from synth.groundtruth import polygons_area_px
+    cam = Camera.look_at([0.0, 0.0, 0.0], [0.0, 10.0, 0.0], 640, 480, hfov_deg=80.0, dist=[-0.3, 0.08, 0, 0, 0])
+    sq = np.array([[2.0, 8.0, 1.0], [4.0, 8.0, 1.0], [4.0, 8.0, 3.0], [2.0, 8.0, 3.0]])
+    s = np.linspace(0.0, 1.0, 2000, endpoint=False)[:, None]
+    dense = np.concatenate([a + s * (b - a) for a, b in zip(sq, np.roll(sq, -1, axis=0))])
+    uv = cam.project(dense)[0]
+    ref = 0.5 * abs(np.sum(uv[:, 0] * np.roll(uv[:, 1], -1) - np.roll(uv[:, 0], -1) * uv[:, 1]))
+    pinhole = polygon_area_px(Camera.look_at([0.0, 0.0, 0.0], [0.0, 10.0, 0.0], 640, 480, hfov_deg=80.0), sq)
+    assert abs(pinhole - ref) > 0.01 * ref  # the lens matters here
+    # a batch of two, padded to 6 corners by repeating the last: the square from two starting corners
+    pad = lambda p: np.concatenate([p, p[-1:], p[-1:]])  # noqa: E731
+    both = polygons_area_px(cam, np.stack([pad(sq), pad(np.roll(sq, 1, axis=0))]))
+    assert both.shape == (2,)
+    assert polygon_area_px(cam, sq) == pytest.approx(ref, rel=2e-3)
+    np.testing.assert_allclose(both, ref, rtol=2e-3)
+
+
+def test_polygon_area_is_zero_only_for_a_polygon_reaching_behind_the_camera():
+    from synth.groundtruth import polygons_area_px
+    cam = Camera.look_at([0.0, 0.0, 0.0], [0.0, 10.0, 0.0], 640, 480, hfov_deg=80.0)
+    near = np.array([[0.0, 0.5, 0.0], [0.1, 0.5, 0.0], [0.1, 0.5, 0.1], [0.0, 0.5, 0.1]])  # 0.5 m ahead
+    behind = near * [1, -1, 1]
+    straddling = np.array([[0.0, -1.0, 0.0], [0.1, 1.0, 0.0], [0.1, 1.0, 0.1], [0.0, -1.0, 0.1]])
+    areas = polygons_area_px(cam, np.stack([near, behind, straddling]))
+    f = 320.0 / np.tan(np.radians(40.0))
+    assert areas[0] == pytest.approx((0.1 / 0.5 * f) ** 2, rel=1e-9)
+    assert areas[1] == 0.0 and areas[2] == 0.0
+
+
+@pytest.mark.parametrize("z, box", [
+    ([5.0] * 6, [1.0, 2.0, 7.0, 9.0]),                      # in front: the image box of its points
+    ([0.5] * 6, [1.0, 2.0, 7.0, 9.0]),                      # in front at half a metre
+    ([-1.0] * 6, [np.inf, np.inf, -np.inf, -np.inf]),       # wholly behind: an empty box
+    ([5.0, 5.0, 5.0, -1.0, 5.0, 5.0], [-np.inf, -np.inf, np.inf, np.inf]),  # straddling: unbounded
+])
+def test_projected_object_box(z, box):
+    from synth.groundtruth import _Projected
+    uv = np.array([[1.0, 2.0], [7.0, 3.0], [4.0, 9.0], [2.0, 2.0], [3.0, 3.0], [5.0, 4.0]])
+    obj = _Projected(2, np.zeros((2, 3, 3)), uv, np.array(z))
+    assert obj.box_px.tolist() == box
+    assert (obj.z_min_m, obj.z_max_m) == (min(z), max(z))
+    assert (obj.triangles_uv is not None) == (min(z) > 0)
+    assert obj.triangle_z_min_m.tolist() == [min(z[:3]), min(z[3:])]
