@@ -1,6 +1,6 @@
 # make demo   — set up a fresh machine, render the demo scenario, run and score the baseline tracker
 # make test   — set up if needed, run the whole test suite
-# make mutants — mutation testing of the modules behind the numbers (docs/testing.md; not CI, ~40 min)
+# make mutants — mutation testing of the modules behind the numbers (docs/testing.md; not CI, ~25 min)
 SHELL := /bin/bash
 VENV ?= .venv
 PY := $(VENV)/bin/python
