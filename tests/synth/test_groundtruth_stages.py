@@ -4,6 +4,7 @@ from types import SimpleNamespace
 
 import cv2
 import numpy as np
+import pytest
 
 from synth.camera import Camera
 from synth.groundtruth import (LabelBuffers, SceneObject, amodal_masks, frame_geometry, model_points,
@@ -78,3 +79,84 @@ def test_a_static_wall_in_front_is_a_candidate_and_asks_for_an_amodal_pass():
     (s,) = silhouettes([seen], masks, buffers)
     assert s.amodal_px == np.count_nonzero(full.vehicle_id_px == 1)
     assert 0 < s.visible_px < s.amodal_px and s.occluded_by == (0,)
+
+
+def _kept(vehicle, crop=(0, 0, W, H), visible=None, amodal=None, occluded_by=()):
+    """A stage-3 Silhouette holding what the later stages read of it."""
+    from synth.groundtruth import Silhouette, VehicleInView
+    visible = np.zeros((crop[3] - crop[1], crop[2] - crop[0]), bool) if visible is None else visible
+    view = VehicleInView(vehicle, None, crop, np.zeros(32, np.int64), (), amodal is not None)
+    return Silhouette(view, visible, int(visible.sum()), amodal,
+                      int(amodal.sum()) if amodal is not None else int(visible.sum()), occluded_by)
+
+
+def _camera_shifted(du=0.0, dv=0.0):
+    """CAM's pose with a pinhole K whose principal point is moved by (du, dv) px:
+    every image point moves by exactly that much."""
+    K = np.array([[250.0, 0.0, 159.5 + du], [0.0, 250.0, 119.5 + dv], [0.0, 0.0, 1.0]])
+    return Camera.look_at([-12.0, 10.0, 8.0], [0.0, 0.0, 0.8], W, H, K=K)
+
+
+def test_box_x_comes_from_the_mask_columns_and_y_from_its_rows_offset_by_the_crop():
+    from synth.groundtruth import assemble
+    v, w = _vehicle(1, Pose(0.0, 0.0, 0.0)), _vehicle(2, Pose(3.0, -2.0, 0.5))
+    crop = (7, 3, 47, 33)  # x0 ≠ y0
+    visible = np.zeros((30, 40), bool)
+    visible[2:5, 10:16] = True  # rows 2..4, columns 10..15 of the crop
+    amodal = visible.copy()
+    amodal[1:9, 10:30] = True  # rows 1..8, columns 10..29
+    kept = [_kept(v, crop, visible, amodal, (0, 2)), _kept(w, crop, np.zeros((30, 40), bool), amodal)]
+    points = model_points(CAM, kept)
+    vis = np.zeros((2, 16), bool)
+    vis[1, 5] = True
+    fr = np.arange(26, dtype=float).reshape(2, 13) / 26
+    a, b = assemble(kept, points, vis, fr)
+    assert a.bbox_visible == (7 + 9.5, 3 + 1.5, 7 + 15.5, 3 + 4.5)
+    assert a.bbox_amodal == (7 + 9.5, 3 + 0.5, 7 + 29.5, 3 + 8.5)
+    assert (a.id, a.vehicle_type, a.plate, a.occluded_by) == (1, "sedan", "AB-0001", (0, 2))
+    assert a.visible_px == 18 and a.amodal_px == int(amodal.sum()) and a.occlusion == "partial"
+    # a hidden vehicle: no visible box, its amodal box still given; the second vehicle's own points
+    assert b.bbox_visible is None and b.bbox_amodal == a.bbox_amodal and b.occlusion == "total"
+    assert (b.id, b.plate) == (2, "AB-0002")
+    np.testing.assert_array_equal(b.vertices_world, points.vertices_world[1])
+    np.testing.assert_array_equal(b.vertices_image, points.vertices_uv[1])
+    np.testing.assert_array_equal(b.vertex_depth_m, points.vertex_depth_m[1])
+    np.testing.assert_array_equal(b.vertex_visible, vis[1])
+    np.testing.assert_array_equal(b.kernel_visible_fraction, fr[1, :11])
+    assert b.plate_visible_fraction == {"front": fr[1, 11], "rear": fr[1, 12]}
+    np.testing.assert_array_equal(b.plate_corners_image["front"], points.plates_uv[1, :4])
+    np.testing.assert_array_equal(b.plate_corners_image["rear"], points.plates_uv[1, 4:])
+    # unhidden (no amodal mask): the amodal box is the visible one
+    (c,) = assemble([_kept(v, crop, visible)], model_points(CAM, [_kept(v, crop, visible)]), vis[:1], fr[:1])
+    assert c.bbox_amodal == c.bbox_visible == a.bbox_visible
+
+
+@pytest.mark.parametrize("axis,end", [(0, "low"), (0, "high"), (1, "low"), (1, "high")])
+def test_a_vertex_is_in_the_image_up_to_the_outer_half_pixel_of_each_edge(axis, end):
+    v = _vehicle(1, Pose(0.0, 0.0, 0.0))
+    kept = [_kept(v)]
+    uv = model_points(_camera_shifted(), kept).vertices_uv[0, :, axis]
+    i = int(np.argmin(uv) if end == "low" else np.argmax(uv))
+    edge = -0.5 if end == "low" else (W, H)[axis] - 0.5
+    eps = 1e-3
+    for inside, target in ((True, edge + eps if end == "low" else edge - eps),
+                           (False, edge - eps if end == "low" else edge + eps)):
+        shift = [0.0, 0.0]
+        shift[axis] = target - uv[i]
+        points = model_points(_camera_shifted(*shift), kept)
+        assert points.vertices_uv[0, i, axis] == pytest.approx(target, abs=1e-6)
+        expect = np.ones(16, bool)
+        expect[i] = inside
+        # the others are well inside (the vehicle is ~100 px across)
+        np.testing.assert_array_equal(points.in_image[0], expect)
+
+
+def test_a_vertex_half_a_metre_in_front_of_the_camera_is_in_the_image():
+    v = _vehicle(1, Pose(0.0, 0.0, 0.0))
+    V = transform_points(v.pose.T_world_from_vehicle(), vertices_vehicle(v.shape))
+    i = int(np.argmax(V[:, 2] - V[:, 0]))  # a rear top vertex
+    out = V[i] - V.mean(axis=0)
+    cam = Camera.look_at(V[i] + 0.5 * out / np.linalg.norm(out), V[i], W, H, hfov_deg=60.0)
+    points = model_points(cam, [_kept(v)])
+    assert points.vertex_depth_m[0, i] == pytest.approx(0.5)
+    assert points.in_image[0, i]
