@@ -328,7 +328,7 @@ def test_a_hidden_vehicle_record_has_null_boxes_and_the_frame_record_rounds_time
     ([20, 3, 30, 4], False), ([3, 20, 4, 30], False),             # apart on one side only
 ])
 def test_boxes_overlap_within_the_pad_on_every_side(b, overlap):
-    from synth.groundtruth import _boxes_overlap
+    from synth.groundtruth.projection import boxes_overlap as _boxes_overlap
     a = np.array([0.0, 0.0, 10.0, 10.0])
     assert _boxes_overlap(a, np.array(b, float)) is overlap
     assert _boxes_overlap(np.array(b, float), a) is overlap  # symmetric
@@ -345,12 +345,12 @@ def test_boxes_overlap_within_the_pad_on_every_side(b, overlap):
     ([10.0, 50.01, 20.0, 60.0], None),               # below: y0 = 48 = H
 ])
 def test_crop_of_pads_and_clips(box, crop):
-    from synth.groundtruth import _crop_of
+    from synth.groundtruth.projection import crop_of as _crop_of
     assert _crop_of(np.array(box), 64, 48) == crop
 
 
 def test_silhouette_superset_is_the_fill_dilated_by_2_px():
-    from synth.groundtruth import _Projected, _silhouette_superset
+    from synth.groundtruth.projection import ProjectedObject as _Projected, silhouette_superset as _silhouette_superset
     # two triangles covering pixel centres 10 … 19 × 20 … 29 (a square from 9.5 to 19.5)
     sq = np.array([[9.5, 19.5], [19.5, 19.5], [19.5, 29.5], [9.5, 29.5]])
     uv = np.concatenate([sq[[0, 1, 2]], sq[[0, 2, 3]]])
@@ -369,7 +369,7 @@ def test_silhouette_superset_is_the_fill_dilated_by_2_px():
 
 
 def test_local_box_corners_are_the_8_corners_of_the_bounds():
-    from synth.groundtruth import _local_box_corners
+    from synth.groundtruth.projection import local_box_corners as _local_box_corners
     tri = np.array([[[1.0, -2.0, 0.5], [3.0, 4.0, 0.0], [2.0, 0.0, 1.5]],
                     [[-1.0, 1.0, 0.2], [0.0, 0.0, 0.0], [2.5, 5.0, 0.1]]])
     corners = _local_box_corners(tri)
@@ -378,7 +378,7 @@ def test_local_box_corners_are_the_8_corners_of_the_bounds():
 
 
 def test_mask_box_of_one_row_and_of_nothing():
-    from synth.groundtruth import _mask_box
+    from synth.groundtruth.projection import mask_box as _mask_box
     m = np.zeros((6, 8), bool)
     assert _mask_box(m) is None
     m[3, 2:5] = True
@@ -386,7 +386,7 @@ def test_mask_box_of_one_row_and_of_nothing():
 
 
 def test_disjoint_groups_put_overlapping_vehicles_apart():
-    from synth.groundtruth import _disjoint_groups
+    from synth.groundtruth.projection import disjoint_groups as _disjoint_groups
     boxes = {1: np.array([0.0, 0, 10, 10]), 2: np.array([5.0, 0, 15, 10]), 3: np.array([40.0, 0, 50, 10]),
              4: np.array([11.0, 0, 20, 10])}
     # 2 overlaps 1; 3 is apart from 1; 4 overlaps 2 (and 1 within the pad), not 3
@@ -433,7 +433,7 @@ def test_polygon_area_is_zero_only_for_a_polygon_reaching_behind_the_camera():
     ([5.0, 5.0, 5.0, -1.0, 5.0, 5.0], [-np.inf, -np.inf, np.inf, np.inf]),  # straddling: unbounded
 ])
 def test_projected_object_box(z, box):
-    from synth.groundtruth import _Projected
+    from synth.groundtruth.projection import ProjectedObject as _Projected
     uv = np.array([[1.0, 2.0], [7.0, 3.0], [4.0, 9.0], [2.0, 2.0], [3.0, 3.0], [5.0, 4.0]])
     obj = _Projected(2, np.zeros((2, 3, 3)), uv, np.array(z))
     assert obj.box_px.tolist() == box
