@@ -160,3 +160,99 @@ def test_a_vertex_half_a_metre_in_front_of_the_camera_is_in_the_image():
     points = model_points(cam, [_kept(v)])
     assert points.vertex_depth_m[0, i] == pytest.approx(0.5)
     assert points.in_image[0, i]
+
+
+def _painted(vehicles):
+    """Label buffers of vehicles painted far to near, each its silhouette (kernel 1)."""
+    vid = np.zeros((H, W), np.uint16)
+    part = np.zeros((H, W), np.uint8)
+    for v in vehicles:
+        b = _silhouette_buffers(v)
+        vid = np.where(b.vehicle_id_px > 0, b.vehicle_id_px, vid).astype(np.uint16)
+        part = np.where(b.vehicle_id_px > 0, b.part_px, part).astype(np.uint8)
+    return LabelBuffers(vid, part)
+
+
+@pytest.mark.parametrize("x, y, where", [
+    (10.0, 0.0, "wholly in the top-left quarter"), (-4.0, 0.0, "wholly in the bottom-right quarter"),
+    (2.0, 6.0, "across the left edge"), (-8.0, -6.0, "across the right edge"), (-2.0, 6.0, "across the bottom edge"),
+])
+def test_a_vehicle_anywhere_in_the_image_or_across_its_edge_gets_its_ground_truth(x, y, where):
+    from synth.groundtruth import frame_ground_truth
+    v = _vehicle(1, Pose(x, y, 0.0))
+    buffers = _silhouette_buffers(v)
+    far_behind = _vehicle(2, Pose(-60.0, 50.0, 0.0))
+    tris = {1: _body_triangles(v.shape), 2: _body_triangles(far_behind.shape)}
+    uv, _ = CAM.project(transform_points(v.pose.T_world_from_vehicle(), vertices_vehicle(v.shape)))
+    across = (uv.min(axis=0) < -0.5).any() or (uv.max(axis=0) > [W - 0.5, H - 0.5]).any()
+    assert across == where.startswith("across")
+    geo = frame_geometry(CAM, [far_behind, v], tris)
+    assert [w.id for w in geo.near_view] == [1]
+    gt = frame_ground_truth(0, 0.0, [far_behind, v], tris, [], CAM, buffers.vehicle_id_px, buffers.part_px,
+                            lambda ids: _painted([v]).vehicle_id_px)
+    (g,) = gt.vehicles
+    ys, xs = np.nonzero(buffers.vehicle_id_px == 1)
+    assert g.visible_px == xs.size and g.bbox_visible == (xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5,
+                                                           ys.max() + 0.5)
+    assert g.vertex_visible.any() and (~g.vertex_visible).any()  # some seen, some behind its own body
+
+
+def test_vehicles_off_the_image_but_near_it_are_kept_for_culling_only_and_give_no_record():
+    from synth.groundtruth import frame_ground_truth
+    near_left = _vehicle(1, Pose(8.0, 8.0, 0.0))  # image u ≈ −80 … −21: off the image, inside the grown view
+    seen = _vehicle(2, Pose(0.0, 0.0, 0.0))
+    tris = {1: _body_triangles(near_left.shape), 2: _body_triangles(seen.shape)}
+    geo = frame_geometry(CAM, [near_left, seen], tris)
+    assert [w.id for w in geo.near_view] == [1, 2]
+    buffers = _painted([seen])
+    (only,) = occlusion_candidates(CAM, geo, [], buffers)
+    assert only.vehicle.id == 2
+    gt = frame_ground_truth(3, 0.1, [near_left, seen], tris, [], CAM, buffers.vehicle_id_px, buffers.part_px,
+                            lambda ids: buffers.vehicle_id_px)
+    assert [g.id for g in gt.vehicles] == [2]
+
+
+def test_a_vehicle_across_the_camera_plane_is_kept_and_its_crop_is_the_whole_image():
+    v = _vehicle(1, Pose(-15.0, 12.5, 0.0))  # beside and behind the camera's foot point
+    V = transform_points(v.pose.T_world_from_vehicle(), vertices_vehicle(v.shape))
+    _, z = CAM.project(V)
+    assert (z > 0).any() and (z < 0).any()
+    geo = frame_geometry(CAM, [v], {1: _body_triangles(v.shape)})
+    assert [w.id for w in geo.near_view] == [1]
+    buffers = LabelBuffers(np.zeros((H, W), np.uint16), np.zeros((H, W), np.uint8))
+    (seen,) = occlusion_candidates(CAM, geo, [], buffers)
+    assert seen.crop == (0, 0, W, H) and seen.needs_amodal  # no pixel shown: drawn alone
+
+
+def test_a_nearer_vehicle_hides_part_of_the_farther_one_and_its_vertices():
+    from synth.groundtruth import frame_ground_truth
+    near, far = _vehicle(1, Pose(-2.0, 2.0, 0.0)), _vehicle(2, Pose(0.0, 0.0, 0.0))
+    tris = {1: _body_triangles(near.shape), 2: _body_triangles(far.shape)}
+    buffers = _painted([far, near])
+    alone = {i: _painted([w]).vehicle_id_px for i, w in ((1, near), (2, far))}
+    calls = []
+
+    def render_ids(ids):
+        calls.append(sorted(ids))
+        return np.max([alone[i] for i in ids], axis=0).astype(np.uint16)
+
+    gt = frame_ground_truth(0, 0.0, [near, far], tris, [], CAM, buffers.vehicle_id_px, buffers.part_px, render_ids)
+    g_near, g_far = sorted(gt.vehicles, key=lambda g: g.id)
+    n_alone = np.count_nonzero(alone[2])
+    assert g_far.amodal_px == n_alone and 0 < g_far.visible_px < n_alone
+    assert g_far.occluded_by == (1,) and g_far.occlusion in ("partial", "total")
+    assert g_near.occluded_by == () and g_near.visible_px == g_near.amodal_px == np.count_nonzero(alone[1])
+    assert [2] in calls or any(2 in c for c in calls)
+    # the amodal box is the far vehicle's whole silhouette, the visible one its shown part
+    ys, xs = np.nonzero(alone[2])
+    assert g_far.bbox_amodal == (xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5, ys.max() + 0.5)
+    ys, xs = np.nonzero(buffers.vehicle_id_px == 2)
+    assert g_far.bbox_visible == (xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5, ys.max() + 0.5)
+    # vertices: hidden by the near body only where its silhouette covers them
+    (g_alone,) = frame_ground_truth(0, 0.0, [far], {2: tris[2]}, [], CAM, alone[2],
+                                    _painted([far]).part_px, render_ids).vehicles
+    newly_hidden = g_alone.vertex_visible & ~g_far.vertex_visible
+    assert newly_hidden.any()
+    px = np.round(g_far.vertices_image[newly_hidden]).astype(int)
+    assert (alone[1][px[:, 1], px[:, 0]] == 1).all()
+    assert not (g_far.vertex_visible & ~g_alone.vertex_visible).any()
