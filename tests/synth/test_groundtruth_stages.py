@@ -256,3 +256,31 @@ def test_a_nearer_vehicle_hides_part_of_the_farther_one_and_its_vertices():
     px = np.round(g_far.vertices_image[newly_hidden]).astype(int)
     assert (alone[1][px[:, 1], px[:, 0]] == 1).all()
     assert not (g_far.vertex_visible & ~g_alone.vertex_visible).any()
+
+
+def test_a_frame_with_no_vehicle_in_view_keeps_its_frame_number_and_time():
+    from synth.groundtruth import frame_ground_truth
+    off = _vehicle(1, Pose(-60.0, 50.0, 0.0))
+    empty = np.zeros((H, W), np.uint16)
+    for vehicles in ([], [off]):
+        gt = frame_ground_truth(7, 0.25, vehicles, {1: _body_triangles(off.shape)}, [], CAM, empty,
+                                empty.astype(np.uint8), lambda ids: empty)
+        assert (gt.frame, gt.time_s, gt.vehicles) == (7, 0.25, ())
+
+
+def test_self_blockers_limit_which_own_triangles_hide_the_vehicle_and_default_to_all():
+    from synth.groundtruth import frame_ground_truth
+    v = _vehicle(1, Pose(0.0, 0.0, 0.0))
+    tris = {1: _body_triangles(v.shape)}
+    b = _silhouette_buffers(v)
+
+    def run(self_blockers):
+        (g,) = frame_ground_truth(0, 0.0, [v], tris, [], CAM, b.vehicle_id_px, b.part_px, lambda ids: b.vehicle_id_px,
+                                  self_blockers).vehicles
+        return g.vertex_visible
+
+    default = run(None)
+    assert default.any() and not default.all()  # the body hides its far vertices
+    np.testing.assert_array_equal(run({2: 0}), default)  # an id not in the mapping: all its triangles
+    np.testing.assert_array_equal(run({1: len(tris[1])}), default)
+    assert run({1: 0}).all()  # no own triangle may hide it: every vertex (all in the image) seen
