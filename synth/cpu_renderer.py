@@ -22,7 +22,7 @@ import numpy as np
 
 from .assets import Part
 from .camera import Camera
-from .renderer import MAX_VEHICLE_ID, RenderBuffers
+from .renderer import MAX_VEHICLE_ID, RenderBuffers, checked_poses
 from .scenario import Lighting
 
 __all__ = ["CpuRenderer"]
@@ -134,16 +134,7 @@ class CpuRenderer:
     # -- passes -------------------------------------------------------------------
     def render(self, T_world_from_vehicle: Mapping[int, np.ndarray]) -> RenderBuffers:
         """As :meth:`synth.gl.GLRenderer.render`."""
-        poses = {}
-        for vid, T in T_world_from_vehicle.items():
-            if int(vid) not in self._vehicles:
-                unknown = sorted(set(int(k) for k in T_world_from_vehicle) - set(self._vehicles))
-                raise KeyError(f"render: vehicle id(s) {unknown} were never added (add_vehicle) to this renderer")
-            T = np.array(T, dtype=np.float64)
-            if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-                raise ValueError(f"render: T_world_from_vehicle[{vid}]: expected a finite (4, 4) matrix, "
-                                 f"found shape {T.shape}")
-            poses[int(vid)] = T
+        poses = checked_poses(T_world_from_vehicle, self._vehicles)
         self._poses = poses
         frame = _Frame(self.height, self.width, np.asarray(self._lighting.sky_color_rgb, np.float64))
         self._draw(frame, 0, self._static, np.eye(4))

@@ -18,7 +18,7 @@ from .assets import Part
 from .camera import Camera
 from .scenario import Lighting
 
-__all__ = ["MAX_VEHICLE_ID", "RenderBuffers", "Renderer", "RendererFactory", "open_gl_renderer"]
+__all__ = ["MAX_VEHICLE_ID", "RenderBuffers", "Renderer", "RendererFactory", "checked_poses", "open_gl_renderer"]
 
 #: Vehicle ids fit 16 bits (the label buffers are uint16; 0 = no vehicle).
 MAX_VEHICLE_ID = 0xFFFF
@@ -92,3 +92,20 @@ def open_gl_renderer(camera: Camera, static_parts: Sequence[Part], lighting: Lig
     from .gl import GLRenderer
 
     return GLRenderer(camera, static_parts, lighting, platform, **options)
+
+
+def checked_poses(T_world_from_vehicle: Mapping[int, np.ndarray], added: Iterable[int]) -> dict[int, np.ndarray]:
+    """A frame's poses as ``{int id: float64 (4, 4)}``, checked the same way by every
+    backend: each id was added (``add_vehicle``), each pose a finite 4 × 4 matrix."""
+    added = set(added)
+    poses = {}
+    for vid, T in T_world_from_vehicle.items():
+        if int(vid) not in added:
+            unknown = sorted(set(int(k) for k in T_world_from_vehicle) - added)
+            raise KeyError(f"render: vehicle id(s) {unknown} were never added (add_vehicle) to this renderer")
+        T = np.array(T, dtype=np.float64)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise ValueError(f"render: T_world_from_vehicle[{vid}]: expected a finite (4, 4) matrix, "
+                             f"found shape {T.shape}")
+        poses[int(vid)] = T
+    return poses

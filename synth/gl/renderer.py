@@ -28,7 +28,7 @@ import numpy as np
 
 from ..assets import Part
 from ..camera import Camera
-from ..renderer import MAX_VEHICLE_ID, RenderBuffers
+from ..renderer import MAX_VEHICLE_ID, RenderBuffers, checked_poses
 from ..scenario import Lighting
 from .compat import import_pyrender
 from .context import GLContext
@@ -218,16 +218,7 @@ class GLRenderer:
 
     # -- per frame ------------------------------------------------------------------
     def _pose_vehicles(self, T_world_from_vehicle: Mapping[int, np.ndarray]) -> None:
-        poses = {}
-        for vid, T in T_world_from_vehicle.items():
-            if int(vid) not in self._vehicles:
-                unknown = sorted(set(int(k) for k in T_world_from_vehicle) - set(self._vehicles))
-                raise KeyError(f"render: vehicle id(s) {unknown} were never added (add_vehicle) to this renderer")
-            T = np.array(T, dtype=np.float64)
-            if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-                raise ValueError(f"render: T_world_from_vehicle[{vid}]: expected a finite (4, 4) matrix, "
-                                 f"found shape {T.shape}")
-            poses[int(vid)] = T
+        poses = checked_poses(T_world_from_vehicle, self._vehicles)
         for vid, T in poses.items():
             self._scene.set_pose(self._vehicles[vid].root, T)  # for pyrender's shadow pass
         self._poses = poses
