@@ -22,7 +22,7 @@ import numpy as np
 
 from .assets import Part
 from .camera import Camera
-from .renderer import MAX_VEHICLE_ID, RenderBuffers, checked_poses
+from .renderer import RenderBuffers, checked_poses, checked_vehicle_id
 from .scenario import Lighting
 
 __all__ = ["CpuRenderer"]
@@ -117,14 +117,7 @@ class CpuRenderer:
     # -- objects ------------------------------------------------------------------
     def add_vehicle(self, vehicle_id: int, parts: Sequence[Part]) -> None:
         """As :meth:`synth.gl.GLRenderer.add_vehicle`."""
-        if isinstance(vehicle_id, bool) or not isinstance(vehicle_id, (int, np.integer)) \
-                or not 1 <= int(vehicle_id) <= MAX_VEHICLE_ID:
-            raise ValueError(f"vehicle_id: expected an integer in 1..{MAX_VEHICLE_ID}, found {vehicle_id!r}")
-        vehicle_id = int(vehicle_id)
-        if vehicle_id in self._vehicles:
-            raise ValueError(f"vehicle_id {vehicle_id}: already added to this renderer")
-        if not parts:
-            raise ValueError(f"vehicle_id {vehicle_id}: expected at least one part, found none")
+        vehicle_id = checked_vehicle_id(vehicle_id, parts, self._vehicles)
         self._vehicles[vehicle_id] = _mesh_of(parts)
 
     @property

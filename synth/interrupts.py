@@ -97,9 +97,9 @@ def checkpoint() -> None:
 
 
 @contextlib.contextmanager
-def deferred() -> Iterator[None]:
-    """Signals inside the block are only recorded; a pending one is raised when the
-    block ends normally (no effect outside the main thread)."""
+def shielded() -> Iterator[None]:
+    """Signals inside the block are only recorded and stay pending; never raises: for
+    clean-up on the way out, which must finish (no effect outside the main thread)."""
     global _depth
     if not _is_main_thread():
         yield
@@ -109,23 +109,16 @@ def deferred() -> Iterator[None]:
         yield
     finally:
         _depth -= 1
-    if _depth == 0:
-        checkpoint()
 
 
 @contextlib.contextmanager
-def shielded() -> Iterator[None]:
-    """Like :func:`deferred` but never raises: for clean-up on the way out, which
-    must finish; the signal stays pending."""
-    global _depth
-    if not _is_main_thread():
+def deferred() -> Iterator[None]:
+    """Like :func:`shielded`, then a pending signal is raised when the outermost such
+    block ends normally."""
+    with shielded():
         yield
-        return
-    _depth += 1
-    try:
-        yield
-    finally:
-        _depth -= 1
+    if _depth == 0 and _is_main_thread():
+        checkpoint()
 
 
 def run_command(prog: str, main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None) -> int:
@@ -134,7 +127,7 @@ def run_command(prog: str, main: Callable[[Sequence[str] | None], int], argv: Se
     On a signal: one line on stderr and 128 + signum (130 SIGINT, 143 SIGTERM).
     Called from a library (tests), the previous handlers are restored afterwards.
     """
-    global _depth, _pending, _console
+    global _depth, _pending
     if not _is_main_thread():
         return main(argv)
     previous = None if _console else {s: signal.getsignal(s) for s in SIGNALS}

@@ -18,7 +18,8 @@ from .assets import Part
 from .camera import Camera
 from .scenario import Lighting
 
-__all__ = ["MAX_VEHICLE_ID", "RenderBuffers", "Renderer", "RendererFactory", "checked_poses", "open_gl_renderer"]
+__all__ = ["MAX_VEHICLE_ID", "RenderBuffers", "Renderer", "RendererFactory", "checked_poses", "checked_vehicle_id",
+           "open_gl_renderer"]
 
 #: Vehicle ids fit 16 bits (the label buffers are uint16; 0 = no vehicle).
 MAX_VEHICLE_ID = 0xFFFF
@@ -92,6 +93,20 @@ def open_gl_renderer(camera: Camera, static_parts: Sequence[Part], lighting: Lig
     from .gl import GLRenderer
 
     return GLRenderer(camera, static_parts, lighting, platform, **options)
+
+
+def checked_vehicle_id(vehicle_id, parts: Sequence[Part], added: Iterable[int]) -> int:
+    """``add_vehicle``'s argument check, the same for every backend: an integer id in
+    1..MAX_VEHICLE_ID not added before, with at least one part; returns it as an int."""
+    if isinstance(vehicle_id, bool) or not isinstance(vehicle_id, (int, np.integer)) \
+            or not 1 <= int(vehicle_id) <= MAX_VEHICLE_ID:
+        raise ValueError(f"vehicle_id: expected an integer in 1..{MAX_VEHICLE_ID}, found {vehicle_id!r}")
+    vehicle_id = int(vehicle_id)
+    if vehicle_id in set(added):
+        raise ValueError(f"vehicle_id {vehicle_id}: already added to this renderer")
+    if not parts:
+        raise ValueError(f"vehicle_id {vehicle_id}: expected at least one part, found none")
+    return vehicle_id
 
 
 def checked_poses(T_world_from_vehicle: Mapping[int, np.ndarray], added: Iterable[int]) -> dict[int, np.ndarray]:

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from .io import InputError
 from .methods import REGISTRY as METHODS
-from .methods import ParamError, PluginError, get_method, method_names
+from .methods import ParamError, PluginError
 
 __all__ = ["main"]
 

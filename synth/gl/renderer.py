@@ -28,7 +28,7 @@ import numpy as np
 
 from ..assets import Part
 from ..camera import Camera
-from ..renderer import MAX_VEHICLE_ID, RenderBuffers, checked_poses
+from ..renderer import RenderBuffers, checked_poses, checked_vehicle_id
 from ..scenario import Lighting
 from .compat import import_pyrender
 from .context import GLContext
@@ -199,14 +199,7 @@ class GLRenderer:
 
         ``vehicle_id`` in 1..65535, unique per renderer.  Part codes must fit 1..255.
         """
-        if isinstance(vehicle_id, bool) or not isinstance(vehicle_id, (int, np.integer)) \
-                or not 1 <= int(vehicle_id) <= MAX_VEHICLE_ID:
-            raise ValueError(f"vehicle_id: expected an integer in 1..{MAX_VEHICLE_ID}, found {vehicle_id!r}")
-        vehicle_id = int(vehicle_id)
-        if vehicle_id in self._vehicles:
-            raise ValueError(f"vehicle_id {vehicle_id}: already added to this renderer")
-        if not parts:
-            raise ValueError(f"vehicle_id {vehicle_id}: expected at least one part, found none")
+        vehicle_id = checked_vehicle_id(vehicle_id, parts, self._vehicles)
         root = self._pr.Node(name=f"vehicle_{vehicle_id}", matrix=np.eye(4))
         self._scene.add_node(root)
         self._vehicles[vehicle_id] = self._add_group(vehicle_id, parts, parent=root)

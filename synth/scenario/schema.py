@@ -7,7 +7,6 @@ limits are :data:`~synth.scenario.reader.SCHEMA_LIMITS`.  Vehicles are read by
 """
 from __future__ import annotations
 
-import math
 import re
 from typing import Any
 
