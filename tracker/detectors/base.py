@@ -17,7 +17,7 @@ import numpy as np
 from synth.camera import Camera
 
 from ..detections import FrameDetections
-from ..methods.base import ParamError
+from ..methods.base import ParamError, checked_fps_and_params
 
 __all__ = ["Detector", "ParamError"]
 
@@ -38,13 +38,8 @@ class Detector(abc.ABC):
     uses_ground_truth: ClassVar[bool] = False
 
     def __init__(self, camera: Camera, fps: float, params: Any = None, run_dir: str | Path | None = None):
-        if not (isinstance(fps, (int, float)) and fps > 0):
-            raise ParamError(f"{self.name}: 'fps': expected a positive frame rate, found {fps!r}")
-        if params is None:
-            params = self.Params()
-        if not isinstance(params, self.Params):
-            raise ParamError(f"{self.name}: 'params': expected {self.Params.__name__}, found {type(params).__name__}")
-        self.camera, self.fps, self.params = camera, float(fps), params
+        self.fps, self.params = checked_fps_and_params(self.name, fps, params, self.Params)
+        self.camera = camera
         self.run_dir = Path(run_dir) if run_dir is not None else None
 
     def n_frames(self) -> int | None:

@@ -26,11 +26,24 @@ from ..track import Track
 if typing.TYPE_CHECKING:
     from ..detections import FrameDetections
 
-__all__ = ["Method", "ParamError", "parse_params", "params_as_dict"]
+__all__ = ["Method", "ParamError", "checked_fps_and_params", "parse_params", "params_as_dict"]
 
 
 class ParamError(ValueError):
     """A method parameter is unknown or has a bad value; the message names it."""
+
+
+
+def checked_fps_and_params(name: str, fps: Any, params: Any, Params: type) -> tuple[float, Any]:
+    """A method's or detector's construction arguments, checked the same way: ``fps`` a
+    positive number, ``params`` an instance of its ``Params`` (None: the defaults)."""
+    if not (isinstance(fps, (int, float)) and fps > 0):
+        raise ParamError(f"{name}: 'fps': expected a positive frame rate, found {fps!r}")
+    if params is None:
+        params = Params()
+    if not isinstance(params, Params):
+        raise ParamError(f"{name}: 'params': expected {Params.__name__}, found {type(params).__name__}")
+    return float(fps), params
 
 
 class Method(abc.ABC):
@@ -57,13 +70,8 @@ class Method(abc.ABC):
         return {}
 
     def __init__(self, camera: Camera, fps: float, params: Any = None):
-        if not (isinstance(fps, (int, float)) and fps > 0):
-            raise ParamError(f"{self.name}: 'fps': expected a positive frame rate, found {fps!r}")
-        if params is None:
-            params = self.Params()
-        if not isinstance(params, self.Params):
-            raise ParamError(f"{self.name}: 'params': expected {self.Params.__name__}, found {type(params).__name__}")
-        self.camera, self.fps, self.params = camera, float(fps), params
+        self.fps, self.params = checked_fps_and_params(self.name, fps, params, self.Params)
+        self.camera = camera
         self.dt = 1.0 / self.fps
 
     @abc.abstractmethod
