@@ -33,6 +33,7 @@ from .eval.comparison import labelled, plot_idf1_vs_noise, ran_on_detections, so
 from .eval.evaluate import _jsonable, evaluate, write_metrics
 from .eval.groundtruth import read_ground_truth
 from .eval.page import html_page, result_files
+from .eval.paper_tables import table2, table2_markdown
 from .eval.report import markdown_table, overlay_video, plot_per_frame
 from synth import interrupts
 from synth.outputs import OutputDir
@@ -217,12 +218,17 @@ def _bench_json(results: list, files: list, meta: dict, runs: dict) -> dict:
         row["files"] = f
         slim.append(row)
     return {"bench": "tracker-bench", "paths": "relative to this report's directory, except run directories",
-            "metadata": meta, "runs": runs, "results": slim}
+            "metadata": meta, "runs": runs, "results": slim, "table2": table2(labelled(results))}
 
 
 NOTES = ("HOTA/CLEAR/Identity from TrackEval on box IoU ≥ 0.5 against bbox_visible; totally occluded "
          "vehicles are don't care (docs/evaluation.md). Recall per occlusion state; 'recall total' scores "
          "the amodal box of totally occluded vehicles. fps: the method's update() only, measured in this bench.")
+
+T2_NOTE = ("Eq. 6: the sum over the 16 model vertices of the distance to the ground truth's (metres), averaged "
+           "per vehicle over its matched frames, then over vehicles; 'all scenarios' pools every vehicle. By "
+           "occlusion state: the ground truth's state of the frame. The paper (real video, 65 vehicles): "
+           "3.172 m for its tracker, 4.729 m for the particle-filter baseline.")
 
 
 def _is_run(run_dir: Path) -> bool:
@@ -266,7 +272,9 @@ def _markdown(results, files, scenarios, meta, plots=()) -> str:
     git = meta.get("git")
     m = meta["machine"]
     named = labelled(results)
-    md = ["# Tracker bench", "", NOTES, "", *_source_sections(results, plots), markdown_table(named), "",
+    t2 = table2_markdown(named)
+    t2 = ["## Lee 2013 Table II: eq. 6 average error per vehicle", "", T2_NOTE, "", t2, ""] if t2 else []
+    md = ["# Tracker bench", "", NOTES, "", *_source_sections(results, plots), markdown_table(named), "", *t2,
           f"`{meta['command']}` — {meta['started']}, {meta['wall_s']} s; "
           f"source {git['commit'] + (' (dirty)' if git['dirty'] else '') if git else 'not a git tree'}; "
           f"{m['cpu']}, {m['cores_usable']} cores, {m['os']}, {m['python']}. Details: bench.json, index.html.", ""]
