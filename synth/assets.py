@@ -376,6 +376,8 @@ def occluder_parts(occ: Occluder) -> tuple[Part, ...]:
     ``pole``: cylinder ``width_m`` across; ``tree``: trunk and a low-poly crown of
     ``width_m`` across, top at ``height_m``; ``wall``: box ``width_m`` × ``depth_m`` ×
     ``height_m``; ``building``: the same box with a window facade texture;
+    ``overpass``: a deck ``width_m`` (span, along x) × ``depth_m`` × ``panel_height_m``
+    with its top at ``height_m``, on a pier (1.2 m × 0.8 ``depth_m``) at each end;
     ``parked_truck``: the ``truck`` preset's vehicle parts parked there.
     """
     if occ.kind not in OCCLUDER_KINDS:
@@ -417,6 +419,13 @@ def occluder_parts(occ: Occluder) -> tuple[Part, ...]:
         local += [Part("tree_trunk", trunk, _BARK, code), Part("tree_crown", crown, _LEAVES, code)]
     elif occ.kind == "wall":
         local.append(Part("wall", _box_mesh((W, D, H), (0, 0, H / 2)), body, code))
+    elif occ.kind == "overpass":
+        deck_t = min(float(occ.panel_height_m), 0.9 * H)
+        pier_w = min(1.2, W / 4)  # a pier at each end of the span, under the deck
+        local.append(Part("overpass_deck", _box_mesh((W, D, deck_t), (0, 0, H - deck_t / 2)), body, code))
+        for side in (-1.0, 1.0):
+            pier = _box_mesh((pier_w, 0.8 * D, H - deck_t), (side * (W - pier_w) / 2, 0, (H - deck_t) / 2))
+            local.append(Part("overpass_pier", pier, body, code))
     elif occ.kind == "building":
         sides, uvs, roof = _box_quads(W, D, H)
         facade = Material(base_color_rgba=(1.0, 1.0, 1.0, 1.0), roughness=0.85, texture=_windows_texture(rgb))

@@ -136,7 +136,8 @@ def occluder_boxes_world(occluder: Occluder) -> list[np.ndarray]:
     ``sign``: the panel (``width_m`` along the yaw, ``depth_m`` thick, its top at
     ``height_m``) and a 10 cm pole under it; ``pole``: a ``width_m`` square
     column; ``tree``: a 0.4 m trunk and a crown box ``width_m`` wide over the top
-    65 % of ``height_m``; ``wall``/``building``: the box; ``parked_truck``: the
+    65 % of ``height_m``; ``wall``/``building``: the box; ``overpass``: the deck and
+    its two piers; ``parked_truck``: the
     truck preset's body box above its clearance.  For geometry checks (who hides
     whom), not for drawing.
     """
@@ -148,6 +149,15 @@ def occluder_boxes_world(occluder: Occluder) -> list[np.ndarray]:
     if o.kind == "tree":
         return [_box_corners(o.x_m, o.y_m, o.yaw_rad, o.width_m, o.width_m, 0.35 * o.height_m, o.height_m),
                 _box_corners(o.x_m, o.y_m, o.yaw_rad, 0.4, 0.4, 0.0, 0.35 * o.height_m)]
+    if o.kind == "overpass":
+        deck_t = min(o.panel_height_m, 0.9 * o.height_m)
+        pier_w = min(1.2, o.width_m / 4)
+        c, s = math.cos(o.yaw_rad), math.sin(o.yaw_rad)
+        # the piers' centres: (x, y) ± ((W − w_p)/2) (cos yaw, sin yaw)
+        off = (o.width_m - pier_w) / 2
+        return [_box_corners(o.x_m, o.y_m, o.yaw_rad, o.width_m, o.depth_m, o.height_m - deck_t, o.height_m)] + [
+            _box_corners(o.x_m + k * off * c, o.y_m + k * off * s, o.yaw_rad, pier_w, 0.8 * o.depth_m, 0.0,
+                         o.height_m - deck_t) for k in (-1.0, 1.0)]
     if o.kind == "parked_truck":
         t = preset("truck")
         return [_box_corners(o.x_m, o.y_m, o.yaw_rad, t.length, t.width, t.clearance, t.clearance + t.roof_height)]

@@ -26,7 +26,7 @@ __all__ = [
 ]
 
 ROAD_KINDS = ("straight", "intersection")
-OCCLUDER_KINDS = ("sign", "pole", "tree", "wall", "building", "parked_truck")
+OCCLUDER_KINDS = ("sign", "pole", "tree", "wall", "building", "overpass", "parked_truck")
 #: Travel directions on the road, as world unit vectors.
 DIRECTIONS: dict[str, tuple[float, float]] = {
     "east": (1.0, 0.0), "west": (-1.0, 0.0), "north": (0.0, 1.0), "south": (0.0, -1.0),
@@ -47,12 +47,14 @@ OCCLUDER_SIZE_DEFAULTS: dict[str, dict[str, float]] = {
     "tree": {"width_m": 4.0, "height_m": 7.0},
     "wall": {"width_m": 10.0, "depth_m": 0.3, "height_m": 2.5},
     "building": {"width_m": 12.0, "depth_m": 8.0, "height_m": 8.0},
+    "overpass": {"width_m": 30.0, "depth_m": 10.0, "height_m": 7.0, "panel_height_m": 1.2},
     "parked_truck": {},
 }
 #: Each occluder kind's colour when the file gives none.
 OCCLUDER_COLORS: dict[str, tuple[float, float, float]] = {
     "sign": (0.10, 0.30, 0.65), "pole": (0.45, 0.45, 0.47), "tree": (0.18, 0.38, 0.14),
-    "wall": (0.70, 0.68, 0.62), "building": (0.72, 0.66, 0.58), "parked_truck": (0.85, 0.85, 0.82),
+    "wall": (0.70, 0.68, 0.62), "building": (0.72, 0.66, 0.58), "overpass": (0.62, 0.62, 0.60),
+    "parked_truck": (0.85, 0.85, 0.82),
 }
 
 
@@ -116,6 +118,8 @@ class Occluder:
     - ``pole``: a cylinder of ``width_m`` diameter and ``height_m``;
     - ``tree``: a trunk plus a crown of ``width_m`` diameter, total ``height_m``;
     - ``wall`` / ``building``: a box ``width_m`` (along its yaw) × ``depth_m`` × ``height_m``;
+    - ``overpass``: a deck ``width_m`` long (its span, along its yaw) × ``depth_m`` wide,
+      ``panel_height_m`` thick, its top at ``height_m``, on a pier at each end of the span;
     - ``parked_truck``: the truck model's shape, parked (not a tracked vehicle).
     """
 

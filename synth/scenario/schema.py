@@ -238,9 +238,10 @@ def read_occluder(r: FieldReader, data: Any, path: str) -> Occluder:
     yaw_deg = r.number(m.get("yaw_deg", 0.0), join_path(path, "yaw_deg"), lo=-360.0, hi=360.0)
     color = r.rgb(m.get("color", list(OCCLUDER_COLORS[kind])), join_path(path, "color"))
     size = {k: r.number(m.get(k, v), join_path(path, k), lo=0.0, hi=500.0, lo_open=True) for k, v in sizes.items()}
-    if kind == "sign" and size["panel_height_m"] >= size["height_m"]:
+    if kind in ("sign", "overpass") and size["panel_height_m"] >= size["height_m"]:
+        on = "the panel sits on the pole" if kind == "sign" else "the deck sits on its piers"
         r.fail(join_path(path, "panel_height_m"),
-               f"less than height_m = {size['height_m']:g} (the panel sits on the pole)", size["panel_height_m"])
+               f"less than height_m = {size['height_m']:g} ({on})", size["panel_height_m"])
     if kind == "parked_truck":
         t = preset("truck")
         dims = {"width_m": t.length, "depth_m": t.width, "height_m": t.clearance + t.roof_height, "panel_height_m": 0.0}

@@ -18,7 +18,8 @@ from synth.vehicle import SHAPE_PARAMETERS, preset
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 CANONICAL = ("demo", "partial_occlusion", "total_occlusion", "sign_occlusion", "turning", "passing",
-             "highway_multi", "dense_50", "plates_10")
+             "highway_multi", "dense_50", "plates_10", "aerial_multi", "aerial_turning", "aerial_passing",
+             "aerial_sign")
 
 BASE = """\
 name: t
@@ -41,7 +42,9 @@ def base() -> dict:
 def test_canonical_scenarios_load(name):
     sc = load_scenario(SCENARIOS / f"{name}.yaml")
     assert sc.name == name and sc.description
-    assert (sc.width, sc.height, sc.fps) == (640, 480, 30.0)
+    # the aerial clips are low-resolution video at 15 fps, as the first paper's
+    expected = (320, 240, 15.0) if name.startswith("aerial_") else (640, 480, 30.0)
+    assert (sc.width, sc.height, sc.fps) == expected
     assert sc.n_frames >= 60
     json.dumps(sc.resolved)  # plain JSON
 

@@ -16,7 +16,8 @@ def test_list_names_every_canonical_scenario(capsys):
     out = capsys.readouterr().out
     names = [line.split()[0] for line in out.splitlines()]
     for name in ("demo", "partial_occlusion", "total_occlusion", "sign_occlusion", "turning", "passing",
-                 "highway_multi", "dense_50", "plates_10"):
+                 "highway_multi", "dense_50", "plates_10", "aerial_multi", "aerial_turning", "aerial_passing",
+                 "aerial_sign"):
         assert name in names
 
 

@@ -234,7 +234,8 @@ def _oriented_overlap(a, b) -> bool:
 
 
 @pytest.mark.parametrize("name", ["demo", "partial_occlusion", "total_occlusion", "sign_occlusion", "turning",
-                                  "passing", "highway_multi", "dense_50", "plates_10"])
+                                  "passing", "highway_multi", "dense_50", "plates_10", "aerial_multi",
+                                  "aerial_turning", "aerial_passing", "aerial_sign"])
 def test_no_two_vehicles_collide(name):
     sc = scenario(name)
     world = World(sc)
@@ -302,6 +303,7 @@ def test_partial_occlusion_is_partial():
 @pytest.mark.parametrize("name, vid, occ, total", [
     ("total_occlusion", 1, 0, True),  # the hatchback behind the parked truck
     ("sign_occlusion", 1, 0, True),  # the sedan wholly behind the sign
+    ("aerial_sign", 1, 0, True),  # the sedan wholly under the overpass
 ])
 def test_vehicle_disappears_behind_the_occluder_and_reappears(name, vid, occ, total):
     s = _series(name, vid, occ)
