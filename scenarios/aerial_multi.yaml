@@ -15,6 +15,8 @@ camera:
   position: [0.0, -18.0, 90.0]
   look_at: [0.0, 0.0, 0.0]
   hfov_deg: 45.0
+  motion:  # hovering: a small, smooth, seeded shake of the platform
+    jitter: {position_m: 0.4, rotation_deg: 0.25, frequency_hz: 0.4}
 road: {kind: intersection, lanes_per_direction: 2, length_m: 240.0, shoulder_m: 2.0}
 occluders:
   - {kind: building, position: [-30.0, 27.0], width_m: 26.0, depth_m: 20.0, height_m: 18.0}

@@ -14,6 +14,9 @@ camera:
   position: [-12.0, -18.0, 90.0]
   look_at: [-12.0, 0.0, 0.0]
   hfov_deg: 45.0
+  motion:  # a straight pass east along the road at 5 m/s, 90 m up, with a slight shake
+    pass: {speed_mps: 5.0, heading_deg: 0.0}
+    jitter: {position_m: 0.2, rotation_deg: 0.1, frequency_hz: 0.6}
 road: {kind: intersection, lanes_per_direction: 2, length_m: 240.0}
 occluders:
   - {kind: building, position: [-30.0, 26.0], width_m: 24.0, depth_m: 18.0, height_m: 16.0}
@@ -24,7 +27,7 @@ vehicles:
   - id: 1
     type: sedan
     color: white
-    trajectory: {route: straight, direction: east, lane: 0, from_m: -55.0, to_m: 120.0, speed_mps: 12.0}
+    trajectory: {route: straight, direction: east, lane: 0, from_m: -45.0, to_m: 120.0, speed_mps: 12.0}
   - id: 2
     type: hatchback
     color: red
@@ -32,7 +35,7 @@ vehicles:
   - id: 3
     type: suv
     color: silver
-    trajectory: {route: straight, direction: east, lane: 1, from_m: -70.0, to_m: 120.0, speed_mps: 10.0, start_s: 0.5}
+    trajectory: {route: straight, direction: east, lane: 1, from_m: -50.0, to_m: 120.0, speed_mps: 10.0}
   - id: 4
     type: minivan
     color: green

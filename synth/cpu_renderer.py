@@ -22,7 +22,7 @@ import numpy as np
 
 from .assets import Part
 from .camera import Camera
-from .renderer import RenderBuffers, checked_poses, checked_vehicle_id
+from .renderer import RenderBuffers, checked_poses, checked_vehicle_id, moved_camera
 from .scenario import Lighting
 
 __all__ = ["CpuRenderer"]
@@ -123,6 +123,10 @@ class CpuRenderer:
     @property
     def vehicle_ids(self) -> tuple[int, ...]:
         return tuple(self._vehicles)
+
+    def set_camera_pose(self, R: np.ndarray, t: np.ndarray) -> None:
+        """As :meth:`synth.gl.GLRenderer.set_camera_pose`."""
+        self.camera = moved_camera(self.camera, R, t)
 
     # -- passes -------------------------------------------------------------------
     def render(self, T_world_from_vehicle: Mapping[int, np.ndarray]) -> RenderBuffers:

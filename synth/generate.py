@@ -82,27 +82,36 @@ class FrameOutput:
     depth_m: np.ndarray  # (H, W) float32 camera z, 0 where nothing
     part: np.ndarray  # (H, W) uint8 part code (synth.assets.PartCode)
     ground_truth: dict  # FrameGT.to_json_dict()
+    camera: Camera | None = None  # the frame's camera (None: the run's one, static camera)
 
 
 class ScenePipeline:
     """Renders world states of one scenario and computes their ground truth.
 
     Owns the (one per process) GL renderer: vehicles' meshes are uploaded once.
-    Use as a context manager, or call :meth:`close`.
+    A moving camera (``scenario.camera_moves``) is posed for each frame: the
+    renderer's (``set_camera_pose``), the static occluders' projection and the
+    ground truth follow it, and each frame's record holds its camera.  Use as a
+    context manager, or call :meth:`close`.
     """
 
     def __init__(self, scenario: Scenario, platform: str | None = None, renderer_factory: RendererFactory | None = None):
+        self.scenario = scenario
         self.camera: Camera = scenario.camera
         render_camera, self._remap = render_camera_for(self.camera)
         occluders = [occluder_parts(o) for o in scenario.occluders]
         static_all = tuple(road_parts(scenario.road)) + tuple(p for ps in occluders for p in ps)
-        self._static_objects = project_static(self.camera, [SceneObject(0, parts_triangles(ps)) for ps in occluders])
+        self._occluder_objects = [SceneObject(0, parts_triangles(ps)) for ps in occluders]
+        self._static_objects = project_static(self.camera, self._occluder_objects)
         factory = renderer_factory or open_gl_renderer
         self.renderer: Renderer = factory(render_camera, static_all, scenario.lighting, platform=platform)
         try:
             self._tris_local: dict[int, np.ndarray] = {}
             self._self_blockers: dict[int, int] = {}
             camera_z = float(self.camera.center_world[2])
+            if scenario.camera_moves:  # the lowest the camera gets
+                R_all, t_all = scenario.camera_poses()
+                camera_z = min(camera_z, float(np.min(-np.einsum("fji,fj->fi", R_all, t_all)[:, 2])))
             for spec in scenario.vehicles:
                 parts = vehicle_parts(spec.shape, spec.color_rgb, spec.plate_text, spec.plate_style)
                 self.renderer.add_vehicle(spec.id, parts)
@@ -129,17 +138,28 @@ class ScenePipeline:
         ids_img = self.renderer.render_ids(vehicle_ids)
         return self._remap.labels(ids_img) if self._remap is not None else ids_img
 
+    def _camera_of(self, frame: int) -> tuple[Camera, list]:
+        """The camera of ``frame`` and the static occluders projected with it; a moving
+        camera is posed in the renderer too."""
+        if not self.scenario.camera_moves:
+            return self.camera, self._static_objects
+        camera = self.scenario.camera_at(frame)
+        self.renderer.set_camera_pose(camera.R, camera.t)  # the render camera: same pose, K with the lens margin
+        return camera, project_static(camera, self._occluder_objects)
+
     def frame(self, world) -> FrameOutput:
         """Render one ``WorldState`` and compute its ground truth."""
+        camera, static_objects = self._camera_of(world.frame)
         poses = {v.id: v.pose.T_world_from_vehicle() for v in world.vehicles}
         buf = self.renderer.render(poses)
         color, vid, part, depth = buf.color, buf.vehicle_id, buf.part, buf.depth_m
         if self._remap is not None:
             color, vid, part = self._remap.color(color), self._remap.labels(vid), self._remap.labels(part)
             depth = self._remap.labels(depth)
-        fgt = frame_ground_truth(world.frame, world.time_s, world.vehicles, self._tris_local, self._static_objects,
-                                 self.camera, vid, part, self._render_ids, self._self_blockers)
-        return FrameOutput(color, vid, depth, part, fgt.to_json_dict())
+        moves = self.scenario.camera_moves
+        fgt = frame_ground_truth(world.frame, world.time_s, world.vehicles, self._tris_local, static_objects,
+                                 camera, vid, part, self._render_ids, self._self_blockers, record_camera=moves)
+        return FrameOutput(color, vid, depth, part, fgt.to_json_dict(), camera if moves else None)
 
     def close(self) -> None:
         self.renderer.close()
@@ -220,7 +240,9 @@ class RunWriter:
         if self._preview is not None:
             self._preview.write(_draw_preview(out.color, fgt))
         self._mot.writelines(r + "\n" for r in gt_rows(fgt))
-        self._kitti.writelines(r + "\n" for r in label_rows(fgt, self.camera, self._calib))
+        # a moving camera: the frame's camera, turned by the run's (frame 0's) R0_rect (docs/ground-truth.md)
+        camera = self.camera if out.camera is None else out.camera
+        self._kitti.writelines(r + "\n" for r in label_rows(fgt, camera, self._calib))
         self.frames += 1
 
     def _raise_pending(self) -> None:
@@ -298,7 +320,10 @@ def render_scenario(scenario: Scenario, out_dir: str | Path, options: RenderOpti
     atomic = OutputDir(out_dir, "synth-run", overwrite=overwrite, planned=planned)
     t_start = time.perf_counter()
     with atomic as tmp:
-        write_json(tmp / L.CAMERA_JSON, camera.to_json_dict(fps=scenario.fps))
+        camera_json = camera.to_json_dict(fps=scenario.fps)
+        if scenario.camera_moves:  # frame 0's camera; each frame's R, t in ground_truth.jsonl
+            camera_json["moves"] = True
+        write_json(tmp / L.CAMERA_JSON, camera_json)
         (tmp / L.SCENARIO_RESOLVED).write_text(
             f"# resolved by synth {__version__} from {scenario.source} (seed {scenario.seed}):\n"
             "# every default and random choice written out; rendering this file gives the same run\n"

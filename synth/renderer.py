@@ -19,7 +19,7 @@ from .camera import Camera
 from .scenario import Lighting
 
 __all__ = ["MAX_VEHICLE_ID", "RenderBuffers", "Renderer", "RendererFactory", "checked_poses", "checked_vehicle_id",
-           "open_gl_renderer"]
+           "open_gl_renderer", "moved_camera"]
 
 #: Vehicle ids fit 16 bits (the label buffers are uint16; 0 = no vehicle).
 MAX_VEHICLE_ID = 0xFFFF
@@ -51,7 +51,8 @@ class Renderer(Protocol):
 
     Made by a :data:`RendererFactory` from ``(camera, static_parts, lighting,
     platform=...)``: the camera (pinhole; ``camera.dist`` is ignored), the static
-    parts (road, markings, occluders; world frame) and the lighting never change.
+    parts (road, markings, occluders; world frame) and the lighting never change,
+    except the camera's pose, which :meth:`set_camera_pose` moves (a moving camera).
     Use from one thread; ``close()`` (or ``with``) frees what it holds.
     """
 
@@ -62,6 +63,10 @@ class Renderer(Protocol):
         """Add a vehicle (id 1..:data:`MAX_VEHICLE_ID`, unique; parts in its vehicle
         frame) once; it is hidden until a :meth:`render` poses it.  Raises
         ValueError for a bad or repeated id, or no parts."""
+
+    def set_camera_pose(self, R: np.ndarray, t: np.ndarray) -> None:
+        """Move the camera to ``x_cam = R x_world + t`` (intrinsics and image size kept)
+        for the renders that follow; a bad pose raises ValueError (``CameraError``)."""
 
     def render(self, T_world_from_vehicle: Mapping[int, np.ndarray]) -> RenderBuffers:
         """Render a frame: colour, vehicle ids, part codes, depth.  Vehicles not in
@@ -124,3 +129,10 @@ def checked_poses(T_world_from_vehicle: Mapping[int, np.ndarray], added: Iterabl
                              f"found shape {T.shape}")
         poses[int(vid)] = T
     return poses
+
+
+def moved_camera(camera: Camera, R: np.ndarray, t: np.ndarray) -> Camera:
+    """``set_camera_pose``'s camera, the same for every backend: ``camera``'s
+    intrinsics, distortion and size at the pose ``x_cam = R x_world + t`` (checked
+    by :class:`~synth.camera.Camera`: a rotation, finite numbers)."""
+    return Camera(K=camera.K, R=R, t=t, width=camera.width, height=camera.height, dist=camera.dist)

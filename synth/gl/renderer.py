@@ -28,7 +28,7 @@ import numpy as np
 
 from ..assets import Part
 from ..camera import Camera
-from ..renderer import RenderBuffers, checked_poses, checked_vehicle_id
+from ..renderer import RenderBuffers, checked_poses, checked_vehicle_id, moved_camera
 from ..scenario import Lighting
 from .compat import import_pyrender
 from .context import GLContext
@@ -154,16 +154,29 @@ class GLRenderer:
         except BaseException:
             self.close()
             raise
-        # the camera never moves: pyrender's matrices, once (V = pose⁻¹, P from the intrinsics)
-        V, P = self._colour._get_camera_matrices(self._scene)
-        self._V32, self._P32 = np.asarray(V, np.float32), np.asarray(P, np.float32)
-        self._cam_loc = self._scene.get_pose(cam_node)[:3, 3]
+        # pyrender's matrices, once per camera pose (V = pose⁻¹, P from the intrinsics)
+        self._cam_node = cam_node
+        self._shadow_extent_m = float(shadow_extent_m)
+        self._camera_matrices()
         self._vehicles: dict[int, _Vehicle] = {}
         self._static = self._add_group(0, tuple(static_parts))
         self._poses: dict[int, np.ndarray] = {}
+
+    def _camera_matrices(self) -> None:
+        """V, P (float32), the camera's location and the shadow map's box of the current camera."""
+        V, P = self._colour._get_camera_matrices(self._scene)
+        self._V32, self._P32 = np.asarray(V, np.float32), np.asarray(P, np.float32)
+        self._cam_loc = self._scene.get_pose(self._cam_node)[:3, 3]
         if self.shadows:  # pyrender fits the map to the whole scene: ~1 m texels for a 700 m ground
-            extent_m = float(shadow_extent_m)
-            self._colour.shadow_box = (_shadow_centre(camera, extent_m), extent_m)
+            self._colour.shadow_box = (_shadow_centre(self.camera, self._shadow_extent_m), self._shadow_extent_m)
+
+    def set_camera_pose(self, R: np.ndarray, t: np.ndarray) -> None:
+        """Move the camera to ``x_cam = R x_world + t`` (intrinsics and size kept) for the
+        renders that follow: the camera node's pose (colour pass), V and the camera's
+        location (label pass) and the shadow map's box follow it."""
+        self.camera = moved_camera(self.camera, R, t)
+        self._scene.set_pose(self._cam_node, gl_camera_pose(self.camera))
+        self._camera_matrices()
 
     # -- construction -------------------------------------------------------------
     def _add_group(self, vehicle_id: int, parts: Sequence[Part], parent=None) -> _Vehicle:

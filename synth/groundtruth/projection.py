@@ -85,7 +85,8 @@ def project_object(camera: Camera, owner_id: int, triangles_world: np.ndarray,
 
 
 def project_static(camera: Camera, objects: Sequence[SceneObject]) -> list[ProjectedObject]:
-    """Project the static occluders once per run, for :func:`frame_ground_truth`."""
+    """Project the static occluders once per run (once per frame for a moving camera), for
+    :func:`frame_ground_truth`."""
     return [project_object(camera, o.owner_id, o.triangles_world) for o in objects]
 
 

@@ -8,6 +8,7 @@ from typing import Mapping
 import numpy as np
 
 from ..assets import PartCode
+from ..camera import Camera
 from ..vehicle import Pose, VehicleShape
 
 __all__ = ["OCCLUSION_STATES", "NORMAL_MIN_VISIBLE_FRACTION", "occlusion_state", "VehicleGT", "FrameGT",
@@ -97,10 +98,16 @@ class VehicleGT:
 
 @dataclass(frozen=True)
 class FrameGT:
+    """One frame's records; ``camera`` the frame's camera where it moves (None: static)."""
+
     frame: int
     time_s: float
     vehicles: tuple[VehicleGT, ...]
+    camera: Camera | None = None
 
     def to_json_dict(self) -> dict:
-        return {"frame": self.frame, "time_s": round(self.time_s, 9),
-                "vehicles": [v.to_json_dict() for v in self.vehicles]}
+        out: dict = {"frame": self.frame, "time_s": round(self.time_s, 9)}
+        if self.camera is not None:  # a moving camera: its exact pose (x_cam = R x_world + t), unrounded
+            out["camera"] = {"R": self.camera.R.tolist(), "t": self.camera.t.tolist()}
+        out["vehicles"] = [v.to_json_dict() for v in self.vehicles]
+        return out

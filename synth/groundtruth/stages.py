@@ -329,6 +329,7 @@ def frame_ground_truth(
     part_px: np.ndarray,
     render_ids: Callable[[Sequence[int]], np.ndarray],
     self_blockers: Mapping[int, int] | None = None,
+    record_camera: bool = False,
 ) -> FrameGT:
     """Ground truth of one frame: the stages of this module in order.
 
@@ -337,8 +338,8 @@ def frame_ground_truth(
     vehicles : the vehicles present in the world (``VehicleState``: id, shape, pose …)
     vehicle_triangles_local : id → (M, 3, 3) triangles of everything drawn for the
         vehicle (body, wheels, plates), vehicle frame, metres
-    static_objects : :func:`project_static` of the static occluders (once per run)
-    camera : the output camera (distortion included)
+    static_objects : :func:`project_static` of the static occluders (once per run; per frame for a moving camera)
+    camera : the output camera of this frame (distortion included)
     vehicle_id_px : (H, W) uint16 rendered vehicle ids (0 = none), in the output image
     part_px : (H, W) uint8 rendered part codes (kernel k+1, plates 12/13, occluder 30 …)
     render_ids : ids → (H, W) uint16 id image of those vehicles drawn with nothing
@@ -346,6 +347,7 @@ def frame_ground_truth(
         vehicles that something may really hide
     self_blockers : id → how many leading triangles of ``vehicle_triangles_local[id]``
         can hide the vehicle's own vertices (default: all of them)
+    record_camera : keep ``camera`` in the record (a moving camera's frame)
 
     Returns
     -------
@@ -355,9 +357,10 @@ def frame_ground_truth(
     geometry = frame_geometry(camera, vehicles, vehicle_triangles_local)
     in_view = occlusion_candidates(camera, geometry, static_objects, buffers)
     kept = silhouettes(in_view, amodal_masks(in_view, render_ids), buffers)
+    cam = camera if record_camera else None
     if not kept:
-        return FrameGT(frame=frame, time_s=time_s, vehicles=())
+        return FrameGT(frame=frame, time_s=time_s, vehicles=(), camera=cam)
     points = model_points(camera, kept)
     vertex_visible = vertex_visibility(camera, kept, points, self_blockers)
     fractions = face_visibility(camera, kept, points)
-    return FrameGT(frame=frame, time_s=time_s, vehicles=assemble(kept, points, vertex_visible, fractions))
+    return FrameGT(frame=frame, time_s=time_s, vehicles=assemble(kept, points, vertex_visible, fractions), camera=cam)

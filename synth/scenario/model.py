@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..camera import Camera
+from ..camera_path import CameraPath
 from ..vehicle import VehicleShape
 
 __all__ = [
@@ -162,22 +163,35 @@ class Lighting:
 @dataclass(frozen=True)
 class CameraSpec:
     """The camera as a scenario places it: world position and target (metres),
-    up direction, intrinsics ``K`` (3×3 px) and OpenCV distortion (k1 k2 p1 p2 k3)."""
+    up direction, intrinsics ``K`` (3×3 px) and OpenCV distortion (k1 k2 p1 p2 k3);
+    ``motion`` the path of a moving camera (:class:`synth.camera_path.CameraPath`,
+    starting from this pose at t = 0), None for a static one."""
 
     position: tuple[float, float, float]
     look_at: tuple[float, float, float]
     up: tuple[float, float, float]
     K: tuple[tuple[float, float, float], ...]
     dist: tuple[float, ...]
+    motion: CameraPath | None = None
 
     def build(self, width: int, height: int) -> Camera:
-        """The calibrated :class:`~synth.camera.Camera` (raises ``CameraError``)."""
-        return Camera.look_at(list(self.position), list(self.look_at), width, height, K=np.array(self.K),
-                              dist=np.array(self.dist), up_world=list(self.up))
+        """The calibrated :class:`~synth.camera.Camera` (at t = 0 for a moving one; raises ``CameraError``)."""
+        if self.motion is None:
+            return Camera.look_at(list(self.position), list(self.look_at), width, height, K=np.array(self.K),
+                                  dist=np.array(self.dist), up_world=list(self.up))
+        R, t = self.motion.poses_at(np.zeros(1))
+        return self.posed(width, height, R[0], t[0])
+
+    def posed(self, width: int, height: int, R: np.ndarray, t: np.ndarray) -> Camera:
+        """This camera's intrinsics and distortion at the pose ``x_cam = R x_world + t``."""
+        return Camera(K=np.array(self.K), R=R, t=t, width=width, height=height, dist=np.array(self.dist))
 
     def as_dict(self) -> dict:
-        return {"position": list(self.position), "look_at": list(self.look_at), "up": list(self.up),
-                "K": [list(row) for row in self.K], "dist": list(self.dist)}
+        out = {"position": list(self.position), "look_at": list(self.look_at), "up": list(self.up),
+               "K": [list(row) for row in self.K], "dist": list(self.dist)}
+        if self.motion is not None:
+            out["motion"] = self.motion.as_dict()
+        return out
 
 
 @dataclass(frozen=True)
@@ -253,8 +267,29 @@ class Scenario:
 
     @functools.cached_property
     def camera(self) -> Camera:
-        """The calibrated camera of ``camera_spec`` at this resolution."""
+        """The calibrated camera of ``camera_spec`` at this resolution (a moving one's at frame 0)."""
         return self.camera_spec.build(self.width, self.height)
+
+    @property
+    def camera_moves(self) -> bool:
+        """Whether the camera has a path (``camera.motion``): its pose changes from frame to frame."""
+        return self.camera_spec.motion is not None
+
+    def camera_poses(self, frames: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(F, 3, 3) R and (F, 3) t of the camera at ``frames`` (default all), frame k at t = k / fps;
+        the one pose repeated for a static camera."""
+        frames = np.arange(self.n_frames) if frames is None else np.asarray(frames).reshape(-1)
+        if self.camera_spec.motion is None:
+            cam = self.camera
+            return np.repeat(cam.R[None], len(frames), axis=0), np.repeat(cam.t[None], len(frames), axis=0)
+        return self.camera_spec.motion.poses_at(frames / self.fps)
+
+    def camera_at(self, frame: int) -> Camera:
+        """The calibrated camera of frame ``frame`` (``camera`` itself for a static one)."""
+        if self.camera_spec.motion is None:
+            return self.camera
+        R, t = self.camera_poses(np.array([frame]))
+        return self.camera_spec.posed(self.width, self.height, R[0], t[0])
 
     def as_dict(self) -> dict:
         """Plain data (JSON and safe-YAML writable) with every default and choice

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..camera import Camera, CameraError, intrinsics_from_fov
+from ..camera_path import CameraJitter, CameraKeyframe, CameraPath, CameraPathError
 from ..vehicle import preset
 from .errors import MISSING, Verbatim, describe_found, short_repr
 from .model import (OCCLUDER_COLORS, OCCLUDER_KINDS, OCCLUDER_SIZE_DEFAULTS, ROAD_KINDS, CameraSpec, Lighting,
@@ -20,13 +21,16 @@ from .model import (OCCLUDER_COLORS, OCCLUDER_KINDS, OCCLUDER_SIZE_DEFAULTS, ROA
 from .reader import SCHEMA_LIMITS, FieldReader, join_path
 from .vehicles import read_vehicles
 
-__all__ = ["scenario_from_dict", "read_road", "read_camera", "read_lighting", "read_occluder", "MAX_SEED"]
+__all__ = ["scenario_from_dict", "read_road", "read_camera", "read_camera_motion", "read_lighting", "read_occluder",
+           "MAX_SEED", "MAX_CAMERA_KEYFRAMES"]
 
 # Matched whole (re.fullmatch: a trailing newline is not allowed, as ``$`` would).
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
 _TOP_REQUIRED = ("name", "duration_s", "camera", "vehicles")
 _TOP_OPTIONAL = ("description", "seed", "fps", "resolution", "road", "lighting", "occluders")
 MAX_SEED = 2 ** 63 - 1
+#: Keyframes a camera path may have.
+MAX_CAMERA_KEYFRAMES = 1000
 
 
 def scenario_from_dict(data: Any, source: str = "<memory>", seed: int | None = None) -> Scenario:
@@ -65,6 +69,9 @@ def scenario_from_dict(data: Any, source: str = "<memory>", seed: int | None = N
     width, height = _read_resolution(r, top)
     road = read_road(r, top.get("road", {}), "road")
     camera_spec = read_camera(r, top["camera"], "camera", width, height)
+    if isinstance(top["camera"], dict) and "motion" in top["camera"]:
+        times_s = np.arange(int(round(duration_s * fps))) / fps
+        camera_spec = read_camera_motion(r, top["camera"]["motion"], "camera.motion", camera_spec, seed, times_s)
     lighting = read_lighting(r, top.get("lighting", {}), "lighting")
     occ_in = r.items(top.get("occluders", []), "occluders", "a list of occluders", SCHEMA_LIMITS.max_occluders)
     occluders = tuple(read_occluder(r, o, join_path("occluders", i)) for i, o in enumerate(occ_in))
@@ -116,7 +123,7 @@ def read_camera(r: FieldReader, data: Any, path: str, width: int, height: int) -
     """Position, target, up, distortion and exactly one form of intrinsics; the
     camera must build, and a lens distortion must be one the renderer can invert."""
     intr = ("fx", "fy", "cx", "cy")
-    m = r.mapping(data, path, ("position", "look_at"), ("hfov_deg", "K", *intr, "dist", "up"))
+    m = r.mapping(data, path, ("position", "look_at"), ("hfov_deg", "K", *intr, "dist", "up", "motion"))
     position = r.vector(m["position"], join_path(path, "position"), 3)
     look_at = r.vector(m["look_at"], join_path(path, "look_at"), 3)
     up = r.vector(m.get("up", [0.0, 0.0, 1.0]), join_path(path, "up"), 3)
@@ -141,6 +148,50 @@ def read_camera(r: FieldReader, data: Any, path: str, width: int, height: int) -
     if camera.has_distortion:
         _check_distortion(r, camera, join_path(path, "dist"), dist)
     return spec
+
+
+def read_camera_motion(r: FieldReader, data: Any, path: str, spec: CameraSpec, seed: int,
+                       times_s: np.ndarray) -> CameraSpec:
+    """``camera.motion``: ``keyframes`` or ``pass``, and/or ``jitter`` (docs/scenarios.md).
+    The pose must be defined at every frame (``times_s``).  A motion that moves
+    nothing (no keyframes, a pass at 0 m/s, no jitter) leaves the camera static."""
+    m = r.mapping(data, path, (), ("keyframes", "pass", "jitter"))
+    if "keyframes" in m and "pass" in m:
+        r.fail(path, "one of keyframes or pass, not both", Verbatim("both"))
+    keys, speed, heading, jitter = [], None, 0.0, None
+    if "keyframes" in m:
+        kp = join_path(path, "keyframes")
+        items = r.items(m["keyframes"], kp, "a list of keyframes {time_s, position, look_at}", MAX_CAMERA_KEYFRAMES, 1)
+        last = 0.0
+        for i, k in enumerate(items):
+            ki = join_path(kp, i)
+            km = r.mapping(k, ki, ("time_s", "position", "look_at"))
+            t = r.number(km["time_s"], join_path(ki, "time_s"), lo=last, hi=3600.0, lo_open=True)
+            keys.append(CameraKeyframe(t, r.vector(km["position"], join_path(ki, "position"), 3),
+                                       r.vector(km["look_at"], join_path(ki, "look_at"), 3)))
+            last = t
+    if "pass" in m:
+        pp = join_path(path, "pass")
+        pm = r.mapping(m["pass"], pp, ("speed_mps",), ("heading_deg",))
+        speed = r.number(pm["speed_mps"], join_path(pp, "speed_mps"), lo=0.0, hi=300.0)
+        heading = r.number(pm.get("heading_deg", 0.0), join_path(pp, "heading_deg"), lo=-360.0, hi=360.0)
+    if "jitter" in m:
+        jp = join_path(path, "jitter")
+        jm = r.mapping(m["jitter"], jp, (), ("position_m", "rotation_deg", "frequency_hz", "seed"))
+        jitter = CameraJitter(
+            position_m=r.number(jm.get("position_m", 0.0), join_path(jp, "position_m"), lo=0.0, hi=10.0),
+            rotation_deg=r.number(jm.get("rotation_deg", 0.0), join_path(jp, "rotation_deg"), lo=0.0, hi=10.0),
+            frequency_hz=r.number(jm.get("frequency_hz", 0.5), join_path(jp, "frequency_hz"), lo=0.0, hi=10.0,
+                                  lo_open=True),
+            seed=r.integer(jm.get("seed", seed), join_path(jp, "seed"), lo=0, hi=MAX_SEED))
+    try:
+        motion = CameraPath(spec.position, spec.look_at, spec.up, tuple(keys), speed, heading, jitter)
+        if not motion.moves:
+            return spec
+        motion.poses_at(times_s)  # defined at every frame
+    except CameraPathError as exc:
+        r.fail(path, "a camera path whose view is defined at every frame", Verbatim(str(exc)))
+    return CameraSpec(spec.position, spec.look_at, spec.up, spec.K, spec.dist, motion)
 
 
 def _read_intrinsics(r: FieldReader, m: dict, path: str, width: int, height: int) -> np.ndarray:

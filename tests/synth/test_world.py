@@ -419,3 +419,70 @@ def test_ray_box_helper_on_a_known_case():
     box = _box_corners(5.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0)
     pts = np.array([[10.0, 0.0, 0.5], [3.0, 0.0, 0.5], [10.0, 3.0, 0.5]])
     assert ray_hits_box_before(cam, pts, box).tolist() == [True, False, False]
+
+
+# -- the aerial scenarios (a near-top-down, possibly moving camera: each frame's own) -------------
+AERIAL = ("aerial_multi", "aerial_turning", "aerial_passing", "aerial_sign")
+
+
+def _aerial_in_view(cam, v) -> bool:
+    """At least half the projected hull in the image and 8 px long (a car is ~ 20 × 8 px here)."""
+    hull = vehicle_hull_px(cam, v)
+    return hull is not None and fraction_in_image(cam, hull) >= 0.5 and np.ptp(hull, axis=0).max() >= 8.0
+
+
+@pytest.mark.parametrize("name", AERIAL)
+def test_aerial_cameras_look_nearly_straight_down_from_50_to_150_m(name):
+    sc = scenario(name)
+    R, t = sc.camera_poses()
+    C = -np.einsum("fji,fj->fi", R, t)  # C = −Rᵀ t
+    assert np.all((C[:, 2] >= 50.0) & (C[:, 2] <= 150.0))
+    # the optical axis (R's third row) within 25° of the nadir (0, 0, −1)
+    assert np.all(-R[:, 2, 2] > math.cos(math.radians(25.0)))
+    assert (sc.width, sc.height) == (320, 240)
+    assert sc.camera_moves == (name != "aerial_sign")
+
+
+def test_aerial_multi_has_a_dozen_in_view_and_dark_slow_ones_start_halfway():
+    sc, frames = _frames("aerial_multi")
+    counts = [sum(_aerial_in_view(sc.camera_at(ws.frame), v) for v in ws.vehicles) for ws in frames]
+    assert min(counts) >= 12, counts
+    present = [{v.id for v in ws.vehicles} for ws in frames]
+    assert len(present[-1] - present[0]) >= 5 and len(present[0] - present[-1]) >= 3  # entering and leaving
+    half = sc.n_frames // 2
+    for vid in (1, 2, 3):
+        spec = next(s for s in sc.vehicles if s.id == vid)
+        assert sum(spec.color_rgb) < 0.4  # dark
+        speeds = [next(v.speed_mps for v in ws.vehicles if v.id == vid) for ws in frames]
+        assert all(s == 0.0 for s in speeds[:half]) and speeds[-1] > 0.5 and max(speeds) <= 4.0
+        assert all(_aerial_in_view(sc.camera_at(ws.frame), next(v for v in ws.vehicles if v.id == vid))
+                   for ws in frames)
+
+
+def test_aerial_turning_vehicle_turns_right_in_view_of_the_moving_camera():
+    sc, frames = _frames("aerial_turning")
+    track = [(ws.frame, v) for ws in frames for v in ws.vehicles if v.id == 1]
+    yaws = np.unwrap([v.pose.yaw for _, v in track])
+    assert yaws[0] == pytest.approx(math.pi / 2, abs=1e-6) and yaws.min() == pytest.approx(0.0, abs=0.015)
+    assert any(v.speed_mps == 0.0 for _, v in track)  # the stop at the stop line
+    turning = [(k, v) for (k, v), y in zip(track, yaws) if 0.05 < y < math.pi / 2 - 0.05]
+    assert turning and all(fraction_in_image(sc.camera_at(k), vehicle_hull_px(sc.camera_at(k), v))
+                           == pytest.approx(1.0) for k, v in turning)
+
+
+def test_aerial_passing_cars_pass_in_view_of_the_passing_camera():
+    sc, frames = _frames("aerial_passing")
+    for a, b in ((1, 2), (3, 4)):
+        dx = []
+        for ws in frames:
+            v = {u.id: u for u in ws.vehicles}
+            if a in v and b in v:
+                dx.append(v[b].pose.x - v[a].pose.x)
+                if abs(dx[-1]) < 5.0:
+                    cam = sc.camera_at(ws.frame)
+                    assert all(fraction_in_image(cam, vehicle_hull_px(cam, v[i])) == pytest.approx(1.0) for i in (a, b))
+        assert dx[0] > 0 and dx[-1] < 0
+    # the camera flies east along the road at 5 m/s, 90 m up
+    R, t = sc.camera_poses()
+    C = -np.einsum("fji,fj->fi", R, t)
+    assert (C[-1, 0] - C[0, 0]) / ((sc.n_frames - 1) / sc.fps) == pytest.approx(5.0, abs=0.2)
