@@ -92,3 +92,47 @@ def test_agrees_with_the_gl_backend(gl_platform):
     occ = lambda out: {v["id"]: v["occlusion"] for v in out.ground_truth["vehicles"]}  # noqa: E731
     agree = [occ(a)[k] == occ(b)[k] for k in occ(b)]
     assert set(occ(a)) == set(occ(b)) and np.mean(agree) > 0.9
+
+
+def test_a_moving_camera_run_records_each_frames_camera(tmp_path):
+    # aerial_passing: a straight pass with a shake; the whole run through the CPU stand-in
+    import cv2
+
+    from synth.camera import Camera
+    from synth.run.kitti import KittiCalib
+
+    sc = _load("aerial_passing", duration=1.0)
+    assert sc.camera_moves
+    run = render_scenario(sc, tmp_path / "run", RenderOptions(progress=False), renderer_factory=CpuRenderer)
+    cam_json = json.loads((run / L.CAMERA_JSON).read_text())
+    assert cam_json["moves"] is True
+    assert Camera.from_json_dict(cam_json) == sc.camera == sc.camera_at(0)  # frame 0's camera
+    frames = [json.loads(line) for line in (run / L.GROUND_TRUTH_JSONL).read_text().splitlines()]
+    assert len(frames) == sc.n_frames == 15
+    jsonschema = pytest.importorskip("jsonschema")
+    schema = json.loads((ROOT / "docs" / "schema" / "ground_truth.schema.json").read_text())
+    for fr in frames:  # the per-frame camera is in the schema
+        jsonschema.validate(fr, schema)
+    calib = KittiCalib.from_camera(sc.camera)
+    labels = [line.split() for line in (run / L.KITTI_LABEL_TXT).read_text().splitlines()]
+    seen = 0
+    for fr in frames:
+        k = fr["frame"]
+        cam = sc.camera_at(k)
+        # each frame's exact pose, read back bit for bit
+        assert np.array_equal(fr["camera"]["R"], cam.R) and np.array_equal(fr["camera"]["t"], cam.t)
+        mask = cv2.imread(str(run / L.mask_name(k)), cv2.IMREAD_UNCHANGED)
+        for v in fr["vehicles"]:
+            ys, xs = np.nonzero(mask == v["id"])
+            if v["bbox_visible"] is not None:
+                assert v["bbox_visible"] == [xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5, ys.max() + 0.5]
+            uv, _ = cam.project(np.array(v["vertices_world"]))
+            assert np.abs(uv - np.array(v["vertices_image"], dtype=float)).max() < 1e-4
+            # KITTI: the run's one calibration projects this frame's label onto this frame
+            row = next(r for r in labels if int(r[0]) == k and int(r[1]) == v["id"])
+            x_rect = np.array([float(c) for c in row[13:16]])
+            p = calib.P2 @ np.append(x_rect, 1.0)
+            bottom, _ = cam.project(np.array([v["pose"]["x"], v["pose"]["y"], 0.0]), distort=False)
+            assert p[:2] / p[2] == pytest.approx(bottom, abs=0.02)  # labels are written to 0.1 mm
+            seen += 1
+    assert seen >= 20

@@ -51,12 +51,21 @@ def _face_silhouette(camera, vertices_world):
     return mask.reshape(camera.height, camera.width)
 
 
-def test_ground_truth_agrees_with_the_render(gl_platform):
-    scenario = _load("partial_occlusion", duration=3.0)
+def _check_against_the_render(scenario, frames):
+    """The exactness checks of a render's ground truth, each frame against its own camera:
+    visible boxes and pixel counts are the masks', visible vertices lie on their masks at
+    their depth, unhidden silhouettes have no offset and unhidden roofs their area.
+    Returns (vertices checked at depth, roofs checked, silhouette centroid offsets)."""
     checked_vertices = 0
     centroid_offsets = []
     roofs_checked = 0
-    for world, out in _pipeline_frames(gl_platform, scenario, every=6):
+    for world, out in frames:
+        camera = scenario.camera_at(world.frame)
+        if scenario.camera_moves:  # the record holds the frame's exact camera
+            assert out.ground_truth["camera"] == {"R": camera.R.tolist(), "t": camera.t.tolist()}
+            assert out.camera == camera
+        else:
+            assert "camera" not in out.ground_truth and out.camera is None
         for v in out.ground_truth["vehicles"]:
             mask = out.vehicle_id == v["id"]
             # bbox_visible is the mask's box
@@ -66,6 +75,9 @@ def test_ground_truth_agrees_with_the_render(gl_platform):
                 ys, xs = np.nonzero(mask)
                 assert v["bbox_visible"] == [xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5, ys.max() + 0.5]
                 assert v["visible_px"] == mask.sum()
+            # the image points are the world points projected with this frame's camera
+            uv, _ = camera.project(np.array(v["vertices_world"]))
+            assert np.abs(uv - np.array(v["vertices_image"], dtype=float)).max() < 1e-4
             # each visible vertex lies on its own mask, at its own camera depth (where the
             # vehicle is large enough for its faces to be resolved: ≥ 40 px tall)
             big = v["bbox_amodal"][3] - v["bbox_amodal"][1] >= 40
@@ -77,7 +89,7 @@ def test_ground_truth_agrees_with_the_render(gl_platform):
                 win = (slice(max(y0 - 2, 0), y0 + 4), slice(max(x0 - 2, 0), x0 + 4))
                 own = out.vehicle_id[win] == v["id"]
                 assert own.any(), f"frame {world.frame} vehicle {v['id']} vertex {i} not on its mask"
-                z = scenario.camera.world_to_camera(np.array(v["vertices_world"][i]))[2]
+                z = camera.world_to_camera(np.array(v["vertices_world"][i]))[2]
                 if not big:
                     continue
                 d = np.where(own, out.depth_m[win], np.nan)
@@ -91,7 +103,7 @@ def test_ground_truth_agrees_with_the_render(gl_platform):
                     and v["bbox_amodal"][1] > 2 and v["bbox_amodal"][2] < scenario.width - 3 \
                     and v["bbox_amodal"][3] < scenario.height - 3:
                 body = mask & (out.part != PartCode.WHEEL)  # wheels show below the model's body
-                poly = _face_silhouette(scenario.camera, v["vertices_world"])
+                poly = _face_silhouette(camera, v["vertices_world"])
                 if poly.sum() > 400:
                     assert (poly & body).sum() / (poly | body).sum() > 0.97
                     ys, xs = np.nonzero(body)
@@ -108,10 +120,52 @@ def test_ground_truth_agrees_with_the_render(gl_platform):
                         assert v["kernel_visible_fraction"][3] == pytest.approx(min(1.0, roof_px / area), abs=1e-4)
                         assert v["kernel_visible_fraction"][3] > 0.85
                         roofs_checked += 1
-    assert checked_vertices > 30 and roofs_checked > 3
+    return checked_vertices, roofs_checked, centroid_offsets
+
+
+def _assert_no_offset(centroid_offsets):
     if centroid_offsets:
         off = np.mean(centroid_offsets, axis=0)
         assert np.all(np.abs(off) < 0.1), f"systematic silhouette offset {off} px"
+
+
+def test_ground_truth_agrees_with_the_render(gl_platform):
+    scenario = _load("partial_occlusion", duration=3.0)
+    checked_vertices, roofs_checked, offsets = _check_against_the_render(
+        scenario, _pipeline_frames(gl_platform, scenario, every=6))
+    assert checked_vertices > 30 and roofs_checked > 3
+    _assert_no_offset(offsets)
+
+
+def _moving(name, motion, resolution=(320, 240), duration=3.0):
+    """The canonical scenario ``name`` with ``camera.motion`` set."""
+    from synth.scenario import scenario_from_dict
+
+    data = dict(load_scenario(SCENARIOS / f"{name}.yaml").resolved)
+    data["camera"] = {**data["camera"], "motion": motion}
+    scenario = apply_overrides(scenario_from_dict(data, f"{name}+motion"), resolution, duration)
+    assert scenario.camera_moves
+    return scenario
+
+
+#: partial_occlusion's camera (at [-18, -14, 6.5]) drifting and turning, shaken
+MOVING = {"keyframes": [{"time_s": 1.5, "position": [-14.0, -16.0, 7.5], "look_at": [6.0, 1.0, 0.5]},
+                        {"time_s": 3.0, "position": [-9.0, -15.0, 6.0], "look_at": [10.0, 0.0, 0.5]}],
+          "jitter": {"position_m": 0.15, "rotation_deg": 0.3, "frequency_hz": 1.0}}
+
+
+def test_moving_camera_ground_truth_agrees_with_the_render(gl_platform):
+    scenario = _moving("partial_occlusion", MOVING)
+    checked_vertices, roofs_checked, offsets = _check_against_the_render(
+        scenario, _pipeline_frames(gl_platform, scenario, every=6))
+    assert checked_vertices > 30 and roofs_checked > 3
+    _assert_no_offset(offsets)
+
+
+def test_aerial_passing_ground_truth_agrees_with_the_render(gl_platform):
+    scenario = _load("aerial_passing", duration=2.0)
+    assert scenario.camera_moves
+    _check_against_the_render(scenario, _pipeline_frames(gl_platform, scenario, every=5))
 
 
 def test_total_occlusion_has_an_empty_mask(gl_platform):

@@ -284,3 +284,30 @@ def test_labels_and_depth_come_from_one_exact_pass(scene):
     r, buf, T = scene
     assert np.all((buf.depth_m > 0) == (buf.part != PartCode.NONE))
     assert np.all(buf.depth_m[buf.vehicle_id == 1] < buf.depth_m[buf.part == PartCode.ROAD].max())
+
+
+def test_a_moved_camera_renders_as_a_renderer_made_at_that_pose(backend):
+    # set_camera_pose (a moving camera): every buffer equal to a new renderer's at that pose
+    T = POSE.T_world_from_vehicle()
+    there = _camera((4.0, 7.5, 6.0), (0.0, -0.5, 0.5))
+    moved = _renderer(CAMERA, road_parts(Road()), backend)
+    fresh = _renderer(there, road_parts(Road()), backend)
+    try:
+        first = moved.render({1: T})
+        moved.set_camera_pose(there.R, there.t)
+        assert moved.camera == there
+        a, b = moved.render({1: T}), fresh.render({1: T})
+        for name in ("color", "depth_m", "vehicle_id", "part"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+        assert not np.array_equal(a.vehicle_id, first.vehicle_id)
+        np.testing.assert_array_equal(moved.render_ids([1]), fresh.render_ids([1]))
+        # and back: the first pose's frame again
+        moved.set_camera_pose(CAMERA.R, CAMERA.t)
+        np.testing.assert_array_equal(moved.render({1: T}).vehicle_id, first.vehicle_id)
+        with pytest.raises(ValueError, match="rotation"):
+            moved.set_camera_pose(2.0 * np.eye(3), np.zeros(3))
+        with pytest.raises(ValueError, match="finite"):
+            moved.set_camera_pose(np.eye(3), [0.0, np.nan, 1.0])
+    finally:
+        moved.close()
+        fresh.close()
