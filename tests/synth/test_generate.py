@@ -256,3 +256,31 @@ def test_lens_distortion_ground_truth_lands_on_the_distorted_render(gl_platform)
                 assert (out.vehicle_id[win] == v["id"]).any(), f"vertex {i} of {v['id']} off its distorted mask"
                 checked += 1
     assert checked > 30
+
+
+def test_moving_camera_with_lens_distortion_lands_on_the_distorted_render(gl_platform):
+    from synth.scenario import scenario_from_dict
+
+    data = dict(load_scenario(SCENARIOS / "demo.yaml").resolved)
+    data["camera"] = {**data["camera"], "dist": [-0.28, 0.08, 0.0005, -0.0005, 0.0],
+                      "motion": {"pass": {"speed_mps": 2.0, "heading_deg": 20.0},
+                                 "jitter": {"position_m": 0.1, "rotation_deg": 0.3}}}
+    scenario = apply_overrides(scenario_from_dict(data, "demo+distortion+pass"), (320, 240), 3.0)
+    assert scenario.camera.has_distortion and scenario.camera_moves
+    checked = 0
+    for world, out in _pipeline_frames(gl_platform, scenario, every=10):
+        camera = scenario.camera_at(world.frame)
+        for v in out.ground_truth["vehicles"]:
+            mask = out.vehicle_id == v["id"]
+            if v["bbox_visible"] is not None:
+                ys, xs = np.nonzero(mask)
+                assert v["bbox_visible"] == [xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5, ys.max() + 0.5]
+            uv, _ = camera.project(np.array(v["vertices_world"]))  # distortion applied
+            assert np.abs(uv - np.array(v["vertices_image"], dtype=float)).max() < 1e-4
+            for i in np.flatnonzero(v["vertex_visible"]):
+                u, vv = v["vertices_image"][i]
+                x0, y0 = int(np.floor(u)), int(np.floor(vv))
+                win = (slice(max(y0 - 1, 0), y0 + 3), slice(max(x0 - 1, 0), x0 + 3))
+                assert (out.vehicle_id[win] == v["id"]).any(), f"vertex {i} of {v['id']} off its distorted mask"
+                checked += 1
+    assert checked > 30
