@@ -13,11 +13,11 @@ duration_s: 9.0
 resolution: [320, 240]
 camera:
   position: [-6.0, -26.0, 80.0]
-  look_at: [2.0, -4.0, 0.0]
+  look_at: [-2.0, -4.0, 0.0]
   hfov_deg: 45.0
   motion:  # drifts north-east and down while the sedan turns, keeping the intersection in view
     keyframes:
-      - {time_s: 4.5, position: [2.0, -20.0, 76.0], look_at: [6.0, -1.0, 0.0]}
+      - {time_s: 4.5, position: [2.0, -20.0, 76.0], look_at: [4.0, -1.0, 0.0]}
       - {time_s: 9.0, position: [10.0, -16.0, 72.0], look_at: [10.0, 0.0, 0.0]}
 road: {kind: intersection, lanes_per_direction: 2, length_m: 200.0}
 occluders:
