@@ -1,0 +1,130 @@
+"""Three-frame change detection (Roberts 2008 §2.1): the moving regions of a frame.
+
+With the frames I_{t−2}, I_{t−1}, I_t registered to I_{t−1} (a still camera needs no
+registration), the change mask of the middle frame is
+
+    D_{t−1}(x) = [|I_{t−1}(x) − I_{t−2}(x)| > τ_d] ∧ [|I_t(x) − I_{t−1}(x)| > τ_d]
+
+— a pixel the object covers at t−1 differs from both neighbours, while the place it has
+just left (or is about to enter) differs from only one.  That holds for a textured object;
+a flat-shaded one (the rendered vehicles) differs only where its silhouette moves, and the
+AND keeps almost nothing of it (measured on ``turning``: a 1-pixel outline of the SUV).  The
+``"or"`` rule keeps either difference,
+
+    D_{t−1}(x) = [|I_{t−1}(x) − I_{t−2}(x)| > τ_d] ∨ [|I_t(x) − I_{t−1}(x)| > τ_d],
+
+the region swept from t−2 to t (one frame's motion larger than the vehicle at t−1 on each
+side), which the closing fills.  The mask is then denoised
+(an opening) and its pieces joined into vehicles (a closing), with elements sized from
+the expected vehicle size at each image band (the paper: "morphological filters, whose
+parameters are determined from the average size of vehicles").  A flat-shaded vehicle
+changes only along its edges; the closing fills it.  Components smaller than
+``min_area_m2`` of road are dropped.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from synth.camera import Camera
+
+from ...detect import pixels_per_metre
+
+__all__ = ["three_frame_change", "ChangeMask", "ChangeRegions"]
+
+
+RULES = ("and", "or")
+
+
+def three_frame_change(g_prev2: np.ndarray, g_prev: np.ndarray, g_cur: np.ndarray, tau_d: float,
+                       rule: str = "and") -> np.ndarray:
+    """D_{t−1} of the three registered grey frames (each (h, w)); (h, w) bool.  ``rule``:
+    ``"and"`` (both differences, the classic three-frame rule) or ``"or"`` (either)."""
+    if rule not in RULES:
+        raise ValueError(f"change rule: expected 'and' or 'or', found {rule!r}")
+    a, b, c = (np.asarray(g, dtype=np.float32) for g in (g_prev2, g_prev, g_cur))
+    d_back, d_fwd = np.abs(b - a) > tau_d, np.abs(c - b) > tau_d
+    # D = [|I_{t−1} − I_{t−2}| > τ_d] ∧ (or ∨) [|I_t − I_{t−1}| > τ_d]
+    return (d_back & d_fwd) if rule == "and" else (d_back | d_fwd)
+
+
+@dataclass(frozen=True)
+class ChangeRegions:
+    """The cleaned change mask of one frame and its components.
+
+    Attributes
+    ----------
+    mask : (h, w) uint8 cleaned mask (255 = moving), the closing included
+    labels : (h, w) int32, component i has label i + 1, background 0
+    bbox_px : (N, 4) float64 ``x1, y1, x2, y2`` (exclusive) of the raw changed pixels of each
+        component (the closing's fill is not counted: a box hugs what moved)
+    """
+
+    mask: np.ndarray
+    labels: np.ndarray
+    bbox_px: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.bbox_px.shape[0])
+
+
+class ChangeMask:
+    """The cleaning of :func:`three_frame_change` masks, sized for one camera.
+
+    ``open_m`` and ``close_m`` are the element sizes in metres of road at each band's
+    nearest row, ``min_area_m2`` the smallest component (metres² at its lowest row).
+    """
+
+    def __init__(self, camera: Camera, open_m: float, close_m: float, min_area_m2: float, n_bands: int = 4):
+        H = camera.height
+        ppm = pixels_per_metre(camera, np.arange(H, dtype=float))
+        finite = np.isfinite(ppm) & (ppm > 0)
+        self._ppm_row = np.where(finite, ppm, float(ppm[finite].min()) if finite.any() else 1.0)
+        self.min_area_m2 = float(min_area_m2)
+        edges = np.linspace(0, H, int(n_bands) + 1).round().astype(int)
+        self._bands = []
+        for a, b in zip(edges[:-1], edges[1:]):
+            s = float(self._ppm_row[b - 1])
+            k_open = int(np.clip(round(open_m * s), 1, 15))
+            k_close = int(np.clip(round(close_m * s), 1, 81))
+            self._bands.append((a, b, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_open, k_open)),
+                                cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k_close, k_close)), k_close))
+
+    def clean(self, change: np.ndarray) -> ChangeRegions:
+        """Open and close ``change`` ((h, w) bool) band by band, label its components."""
+        raw = change.astype(np.uint8) * 255
+        opened = np.zeros_like(raw)
+        closed = np.zeros_like(raw)
+        H = raw.shape[0]
+        for a, b, k_open, k_close, pad in self._bands:
+            lo, hi = max(0, a - pad), min(H, b + pad)  # each band sees its neighbours' rows
+            o = cv2.morphologyEx(raw[lo:hi], cv2.MORPH_OPEN, k_open)
+            opened[a:b] = o[a - lo:b - lo]
+        for a, b, k_open, k_close, pad in self._bands:
+            lo, hi = max(0, a - pad), min(H, b + pad)
+            c = cv2.morphologyEx(opened[lo:hi], cv2.MORPH_CLOSE, k_close)
+            closed[a:b] = c[a - lo:b - lo]
+        closed = np.maximum(closed, opened)
+        n, labels = cv2.connectedComponents(closed, connectivity=8)
+        return self._components(opened, closed, labels.astype(np.int32), n - 1)
+
+    def _components(self, opened: np.ndarray, closed: np.ndarray, labels: np.ndarray, n: int) -> ChangeRegions:
+        """Boxes of each component's opened pixels; small components are dropped and the rest relabelled."""
+        if n == 0:
+            return ChangeRegions(closed, labels, np.zeros((0, 4)))
+        ys, xs = np.nonzero(opened)
+        lab = labels[ys, xs] - 1
+        x1 = np.full(n, np.inf); y1 = np.full(n, np.inf); x2 = np.full(n, -np.inf); y2 = np.full(n, -np.inf)
+        np.minimum.at(x1, lab, xs); np.minimum.at(y1, lab, ys)
+        np.maximum.at(x2, lab, xs + 1); np.maximum.at(y2, lab, ys + 1)
+        area = np.bincount(labels.ravel(), minlength=n + 1)[1:]
+        rows = np.clip(np.nan_to_num(y2, neginf=0).astype(int) - 1, 0, len(self._ppm_row) - 1)
+        keep = np.isfinite(x1) & (area >= self.min_area_m2 * self._ppm_row[rows] ** 2)
+        # relabel: kept component i → its rank among the kept (+1), the others → 0
+        new = np.zeros(n + 1, np.int32)
+        new[1:][keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
+        labels = new[labels]
+        bbox = np.stack([x1, y1, x2, y2], axis=1)[keep]
+        return ChangeRegions(np.where(labels > 0, closed, 0).astype(np.uint8), labels, bbox)

@@ -1,0 +1,353 @@
+"""``features``: the feature-point vehicle tracker of Roberts 2008 (§2, Fig. 1).
+
+Per frame t (the numbers are :meth:`Features.update`'s steps):
+
+1. register the frame to the previous one (:mod:`tracker.registration`; a still camera skips it);
+2. three-frame change detection on I_{t−2}, I_{t−1}, I_t registered to I_{t−1}, cleaned by
+   morphology sized from the expected vehicle size: the moving regions of frame t−1
+   (:mod:`.change`);
+3. which vehicles own which regions, by the regions under their points (:mod:`.grouping`);
+4. feature (re)selection on I_{t−1} (§2.1, §2.3): on the first frame with a mask and every
+   ``reselect_every`` frames, each vehicle alone in its region recovers as many points as it
+   lost (Harris quality over 5×5 above ``tau_c``, ``spacing_px`` apart, inside the region,
+   ``margin_px`` from the border: :mod:`.harris`); a region no vehicle owns is re-acquired by
+   a coasting vehicle whose predicted box it overlaps, or becomes a new vehicle;
+5. SSD tracking of every point from I_{t−1} into I_t (§2.2, :mod:`.ssd`): 7×7 window, the
+   search area centred on the constant-velocity prediction (the camera's motion undone):
+   ``search_first_px`` for a point without history, ``search_px`` after; a point whose best
+   SSD exceeds ``tau_ssd`` is dropped;
+6. each vehicle moves by its points' median displacement; points moving unlike it are dropped;
+7. boxes: a vehicle alone in its regions takes their box (moved on by its motion, t−1 → t);
+   in a merged region (vehicles passing) its own box moved by its points, pushed inside the
+   region; without a region (a stopped vehicle) its box moved by its points;
+8. life-cycle: a vehicle with ``min_points`` points is hit, one without misses and coasts;
+   the dead and those that left the image are deleted.
+
+Ids: a vehicle gets its id when confirmed (``life.n_init`` frames with points) and keeps it
+while it has points (or coasts, up to ``life.max_age`` frames).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from synth.camera import Camera
+
+from ...association import LifeCycleParams, assign
+from ...boxes import box_centre, box_iou, clip_boxes, foot_of_box, px_box_from_index, push_inside
+from ...registration import FrameRegistration, RegistrationParams, warp_to
+from ...track import Track
+from ...tracktable import BoxTrackTable, HoldPolicy
+from .. import register
+from ..base import Method
+from .change import ChangeMask, ChangeRegions, three_frame_change
+from .grouping import FeaturePoints, coherent_motion, ownership
+from .harris import harris_quality, select_features
+from .ssd import ssd_search
+
+__all__ = ["Features", "FeaturesParams"]
+
+
+@dataclass(frozen=True)
+class FeaturesParams:
+    """Parameters of ``features`` (Roberts 2008 §3: the user's choices, set from vehicle size).
+
+    Attributes
+    ----------
+    registration : frame-to-frame registration (:class:`tracker.registration.RegistrationParams`)
+    life : confirmation (``n_init`` frames with points) and coasting (``max_age``) of a vehicle
+    harris_window_px, harris_k : the 5×5 window and k of eq. 1
+    tau_c : Harris quality threshold (intensities in [0, 1])
+    spacing_px : minimum distance between feature points
+    margin_px : the boundary left out of consideration
+    ssd_window_px : the SSD window (7×7)
+    search_first_px, search_px : search-area radius without motion history (the second frame)
+        and with it (centred on the constant-velocity prediction)
+    tau_ssd : the largest best SSD of a kept point (grey levels², summed over the window)
+    tau_d : grey-level change of three-frame change detection
+    change_rule : ``"or"`` (either difference: flat-shaded vehicles) or ``"and"`` (both: the
+        classic rule, for textured ones); :mod:`.change` says why
+    vehicle_size_m : the expected vehicle size (length, metres of road)
+    open_fraction, close_fraction : the morphology's opening and closing elements, as fractions
+        of ``vehicle_size_m``
+    min_area_fraction : smallest region, as a fraction of vehicle_size_m² of road
+    reselect_every : frames between feature reselections (0: select only once per vehicle)
+    max_points : points selected per vehicle (and recovered up to)
+    min_points : points a vehicle needs in a region to own it, and to be hit
+    own_fraction : … or this fraction of its points on the mask, whichever is larger
+    outlier_px : a point moving more than this (or half its vehicle's motion) unlike its vehicle is dropped
+    reacquire_iou : IoU of a coasting vehicle's predicted box with a new region to re-acquire it
+    output_coast : a confirmed vehicle without points is reported for up to this many frames
+    off_mask_s : a point off the change mask this long is dropped (it has slid onto the
+        background; a vehicle that stops keeps its points this long)
+    """
+
+    registration: RegistrationParams = field(default_factory=RegistrationParams)
+    life: LifeCycleParams = field(default_factory=lambda: LifeCycleParams(n_init=3, max_age=10))
+    harris_window_px: int = 5
+    harris_k: float = 0.04
+    tau_c: float = 1e-5
+    spacing_px: int = 3
+    margin_px: int = 6
+    ssd_window_px: int = 7
+    search_first_px: int = 10
+    search_px: int = 3
+    tau_ssd: float = 49 * 20.0 ** 2
+    tau_d: float = 8.0
+    change_rule: str = "or"
+    vehicle_size_m: float = 4.5
+    open_fraction: float = 0.0
+    close_fraction: float = 0.35
+    min_area_fraction: float = 0.05
+    reselect_every: int = 5
+    max_points: int = 30
+    min_points: int = 2
+    own_fraction: float = 0.2
+    outlier_px: float = 1.5
+    reacquire_iou: float = 0.1
+    output_coast: int = 3
+    off_mask_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("harris_window_px", "ssd_window_px", "search_first_px", "search_px", "max_points",
+                     "min_points", "spacing_px"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"features {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
+        for name in ("harris_window_px", "ssd_window_px"):
+            if int(getattr(self, name)) % 2 == 0:
+                raise ValueError(f"features {name!r}: expected an odd window, found {getattr(self, name)!r}")
+        for name in ("tau_ssd", "tau_d", "vehicle_size_m", "close_fraction", "own_fraction", "outlier_px"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"features {name!r}: expected > 0, found {getattr(self, name)!r}")
+        if self.change_rule not in ("and", "or"):
+            raise ValueError(f"features 'change_rule': expected 'and' or 'or', found {self.change_rule!r}")
+        for name in ("margin_px", "reselect_every"):
+            if int(getattr(self, name)) < 0:
+                raise ValueError(f"features {name!r}: expected ≥ 0, found {getattr(self, name)!r}")
+
+
+class Features(Method):
+    name = "features"
+    summary = "Roberts 2008: Harris features in a three-frame change mask, SSD-tracked, grouped into vehicles"
+    Params = FeaturesParams
+
+    def __init__(self, camera: Camera, fps: float, params: FeaturesParams | None = None):
+        super().__init__(camera, fps, params)
+        P = self.params
+        L = P.vehicle_size_m
+        self.registration = FrameRegistration(P.registration, camera.width, camera.height)
+        self.change = ChangeMask(camera, P.open_fraction * L, P.close_fraction * L, P.min_area_fraction * L * L)
+        self.tracks = BoxTrackTable(P.life, HoldPolicy(0.0, 0))
+        self.points = FeaturePoints()
+        self._off_mask_frames = int(round(P.off_mask_s * self.fps))
+        self._target: dict[int, int] = {}  # vehicle key → the points it had at its last (re)selection
+        self._grey: list[np.ndarray] = []  # I_{t−2}, I_{t−1} (float32)
+        self._H_prev: np.ndarray | None = None  # H_{t−1 ← t−2}
+        self._H_now: np.ndarray | None = None  # H_{t ← t−1}
+        self._frame = 0
+        self._selected_once = False
+        self.regions: ChangeRegions | None = None  # frame t−1's regions (for inspection)
+
+    def feature_points_px(self) -> np.ndarray:
+        """(N, 2) float32: this frame's feature points (x, y), every vehicle's."""
+        return self.points.xy.copy()
+
+    # -- the loop -------------------------------------------------------------------
+    def update(self, frame_bgr: np.ndarray, detections=None) -> list[Track]:
+        """See :meth:`Method.update`: call every frame, in order; returns this frame's confirmed vehicles.
+
+        1. register; 2. change regions of t−1; 3. ownership; 4. (re)selection on I_{t−1};
+        5. SSD tracking into I_t; 6. coherent motion; 7. boxes; 8. life-cycle and deaths.
+        """
+        grey = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        H = self.registration.update(grey.astype(np.uint8))  # 1: H_{t ← t−1} (None: no motion)
+        self._H_now = H
+        if len(self._grey) == 2:
+            regions = self._regions(grey, H)  # 2
+            self.regions = regions
+            rows = self.tracks.rows_of(self.points.owner)
+            labels = self.points.labels_under(regions.labels)
+            # a point off the mask too long has slid onto the background (a stopped vehicle's stay)
+            self.points.off = np.where(labels > 0, 0, self.points.off + 1)
+            keep = self.points.off <= self._off_mask_frames
+            self.points.keep(keep)
+            rows, labels = rows[keep], labels[keep]
+            owns = ownership(rows, labels, len(self.tracks), len(regions), self.params.min_points,
+                             self.params.own_fraction)  # 3
+            owns = self._reselect(regions, owns)  # 4
+            self._track_points(grey, H)  # 5
+            vel = self._motion()  # 6
+            hit = self._boxes(regions, owns, vel)  # 7
+            self._life_cycle(hit)  # 8
+        elif self._grey:
+            self._track_points(grey, H)
+        self._H_prev = H
+        self._grey = (self._grey + [grey])[-2:]
+        self._frame += 1
+        return self._output()
+
+    def _regions(self, grey: np.ndarray, H: np.ndarray | None) -> ChangeRegions:
+        """Step 2: D_{t−1} from I_{t−2}, I_{t−1}, I_t, the outer two registered to I_{t−1}."""
+        g2, g1 = self._grey
+        size = (self.camera.width, self.camera.height)
+        a = warp_to(g2, self._H_prev, size)  # I_{t−2} → t−1:  H_{t−1←t−2}
+        c = warp_to(grey, None if H is None else np.linalg.inv(H), size)  # I_t → t−1:  H_{t←t−1}⁻¹
+        return self.change.clean(three_frame_change(a, g1, c, self.params.tau_d, self.params.change_rule))
+
+    def _reselect(self, regions: ChangeRegions, owns: np.ndarray) -> np.ndarray:
+        """Step 4: on the first frame with a mask and every ``reselect_every`` frames: recover lost
+        points in regions a vehicle owns alone; re-acquire or give birth from unowned regions.
+        Returns the ownership with the new owners (a row per vehicle born)."""
+        P = self.params
+        due = not self._selected_once or (P.reselect_every > 0 and self._frame % P.reselect_every == 0)
+        if not due or not len(regions):
+            return owns
+        self._selected_once = True
+        C = harris_quality(self._grey[1].astype(np.uint8), P.harris_window_px, P.harris_k)
+        # every candidate of the mask at once, best first; each region takes its best ones
+        cand = select_features(C, P.tau_c, P.spacing_px, P.margin_px, regions.labels > 0, self.points.xy)
+        ij = cand.astype(np.int64)
+        cand_label = regions.labels[ij[:, 1], ij[:, 0]] if len(cand) else np.zeros(0, np.int32)
+        n_owners = owns.sum(axis=0)
+        keys = self.tracks.key
+        for r, c in zip(*np.nonzero(owns & (n_owners == 1)[None, :])):
+            self._select_into(cand[cand_label == c + 1], int(keys[r]))
+        free = np.nonzero(n_owners == 0)[0]
+        if free.size:
+            owns = self._reacquire_or_birth(cand, cand_label, regions, owns, free)
+        return owns
+
+    def _select_into(self, cand: np.ndarray, key: int) -> int:
+        """Give vehicle ``key`` its best candidates ``cand`` (M, 2), up to as many points as it
+        lost since its last selection (the paper's "recover as many features as we lost");
+        returns how many."""
+        have = int(np.count_nonzero(self.points.owner == key))
+        want = self._target.get(key, self.params.max_points) - have
+        if want <= 0 or not len(cand):
+            return 0
+        self.points.add(cand[:want], key)
+        return min(want, len(cand))
+
+    def _reacquire_or_birth(self, cand: np.ndarray, cand_label: np.ndarray, regions: ChangeRegions,
+                            owns: np.ndarray, free: np.ndarray) -> np.ndarray:
+        """Unowned regions: a vehicle owning no region (coasting, or its points off the mask) whose predicted box overlaps one
+        takes it (IoU, Hungarian) and new points in it; a region with ``min_points`` candidates
+        and no taker is born as a tentative vehicle."""
+        P, tr = self.params, self.tracks
+        # takers: the vehicles that own no region (coasting, or their points off the mask)
+        coasting = np.nonzero(~owns.any(axis=1))[0]
+        taken: dict[int, int] = {}
+        if coasting.size:
+            iou = box_iou(tr.predicted_boxes()[coasting], regions.bbox_px[free])
+            m, _, _ = assign(1.0 - iou, 1.0 - P.reacquire_iou)
+            taken = {int(free[b]): int(coasting[a]) for a, b in m}
+        for c in free.tolist():
+            mine = cand[cand_label == c + 1]
+            if len(mine) < P.min_points:
+                continue
+            if c not in taken:
+                taken[c] = int(tr.add(self._frame, regions.bbox_px[c:c + 1])[0])
+                owns = np.vstack([owns, np.zeros((1, owns.shape[1]), dtype=bool)])
+            key = int(tr.key[taken[c]])
+            self._target[key] = P.max_points
+            self._select_into(mine, key)
+            owns[taken[c], c] = True
+        return owns
+
+    def _track_points(self, grey: np.ndarray, H: np.ndarray | None) -> None:
+        """Step 5: SSD search of every point of I_{t−1} in I_t around its prediction
+        x̂ = H x + d (d: its last own motion; none yet: its vehicle's, and the large search area);
+        drop those whose best E exceeds ``tau_ssd`` or that leave the image's margin."""
+        P, pts = self.params, self.points
+        if not len(pts):
+            return
+        prev = self._grey[-1]
+        # x_H = H_{t←t−1} x  (the camera's motion undone)
+        xh = pts.xy.astype(np.float64)
+        if H is not None:
+            q = np.c_[xh, np.ones(len(xh))] @ H.T
+            xh = q[:, :2] / q[:, 2:3]
+        fresh = ~np.isfinite(pts.disp[:, 0])
+        vel = self.tracks.vel_px[self.tracks.rows_of(pts.owner)]
+        d = np.where(fresh[:, None], vel, pts.disp)
+        pred = xh + d
+        new = np.zeros_like(pts.xy)
+        E = np.zeros(len(pts))
+        for sel, radius in ((fresh, P.search_first_px), (~fresh, P.search_px)):
+            if sel.any():
+                new[sel], E[sel] = ssd_search(prev, grey, pts.xy[sel], pred[sel], radius, P.ssd_window_px)
+        pts.disp = new.astype(np.float64) - xh  # own motion: x_t − H x_{t−1}
+        pts.xy, pts.ssd = new, E
+        W, Hh, m = self.camera.width, self.camera.height, P.margin_px
+        inside = (new[:, 0] >= m) & (new[:, 0] <= W - 1 - m) & (new[:, 1] >= m) & (new[:, 1] <= Hh - 1 - m)
+        pts.keep((E <= P.tau_ssd) & inside)
+
+    def _motion(self) -> np.ndarray:
+        """Step 6: (V, 2) each vehicle's displacement t−1 → t in image pixels (the median of its
+        points', camera motion included); its points moving unlike it are dropped."""
+        tr, pts = self.tracks, self.points
+        rows = tr.rows_of(pts.owner)
+        own, has, outlier = coherent_motion(rows, pts.disp, len(tr), self.params.outlier_px)
+        pts.keep(~outlier)
+        tr.vel_px[has] = own[has]
+        # a box's image motion: its own plus the camera's at its centre, H c − c
+        c = box_centre(tr.box)
+        if self._H_now is None or not len(c):
+            return tr.vel_px.copy()
+        q = np.c_[c, np.ones(len(c))] @ self._H_now.T
+        return tr.vel_px + (q[:, :2] / q[:, 2:3] - c)
+
+    def _boxes(self, regions: ChangeRegions, owns: np.ndarray, vel: np.ndarray) -> np.ndarray:
+        """Step 7: this frame's box of every vehicle; returns (V,) bool: hit (has ``min_points`` points)."""
+        tr = self.tracks
+        shift = np.concatenate([vel, vel], axis=1)
+        n_owners = owns.sum(axis=0)
+        pred = tr.box + shift
+        for r in range(len(tr)):
+            mine = np.nonzero(owns[r])[0]
+            if not mine.size:
+                tr.box[r] = pred[r]
+                continue
+            rb = regions.bbox_px[mine]
+            union = np.array([rb[:, 0].min(), rb[:, 1].min(), rb[:, 2].max(), rb[:, 3].max()])
+            if self.params.change_rule == "or":  # the region swept t−2 … t: the box at t−1 grown by |d|
+                union += np.r_[self._sweep(r), -self._sweep(r)]
+            union += shift[r]
+            shared = mine[n_owners[mine] >= 2]
+            tr.box[r] = push_inside(pred[r], union)[0] if shared.size else union
+        return self.points.count(tr.key) >= self.params.min_points
+
+    def _sweep(self, r: int) -> np.ndarray:
+        """(2,) how far the "or" rule's region reaches past vehicle ``r``'s box at t−1 on each
+        side: one frame's own motion |d| per axis, at most a quarter of the region."""
+        return np.abs(self.tracks.vel_px[r])
+
+    def _life_cycle(self, hit: np.ndarray) -> None:
+        """Step 8: hit vehicles with points, coast the others; bury the dead and those out of the image."""
+        tr = self.tracks
+        tr.hit(np.nonzero(hit)[0])
+        tr.coast(np.nonzero(~hit)[0], tr.speed()[~hit])
+        b, W, H = tr.box, self.camera.width, self.camera.height
+        tr.bury((b[:, 2] < 0) | (b[:, 0] > W) | (b[:, 3] < 0) | (b[:, 1] > H))
+        self.points.keep(np.isin(self.points.owner, tr.key))
+        self._target = {k: v for k, v in self._target.items() if k in set(tr.key.tolist())}
+
+    def _output(self) -> list[Track]:
+        tr = self.tracks
+        rows = np.nonzero(tr.reported(self.params.output_coast))[0]
+        if not rows.size:
+            return []
+        boxes = clip_boxes(tr.box[rows], self.camera.width, self.camera.height)
+        out = []
+        for r, b in zip(rows.tolist(), boxes):
+            if b[2] - b[0] < 1 or b[3] - b[1] < 1:
+                continue
+            g = self.camera.ground_point(foot_of_box(b))[0, :2]
+            out.append(Track(id=tr.life[r].id, bbox=tuple(px_box_from_index(b).tolist()),
+                             ground_xy_m=tuple(g) if np.all(np.isfinite(g)) else None))
+        return out
+
+
+register(Features)
