@@ -82,6 +82,10 @@ class FeaturesParams:
     output_coast : a confirmed vehicle without points is reported for up to this many frames
     off_mask_s : a point off the change mask this long is dropped (it has slid onto the
         background; a vehicle that stops keeps its points this long)
+    max_accel_px : a point whose own motion changes by more than this (or half its speed) in a
+        frame has jumped onto another surface (a passing vehicle) and is dropped
+    min_confirm_motion_px : a vehicle is confirmed only once its box centre has moved this far
+        from where it was born (points on a static corner inside a region never move)
     """
 
     registration: RegistrationParams = field(default_factory=RegistrationParams)
@@ -109,6 +113,8 @@ class FeaturesParams:
     reacquire_iou: float = 0.1
     output_coast: int = 3
     off_mask_s: float = 2.0
+    max_accel_px: float = 0.75
+    min_confirm_motion_px: float = 3.0
 
     def __post_init__(self) -> None:
         for name in ("harris_window_px", "ssd_window_px", "search_first_px", "search_px", "max_points",
@@ -278,11 +284,14 @@ class Features(Method):
         for sel, radius in ((fresh, P.search_first_px), (~fresh, P.search_px)):
             if sel.any():
                 new[sel], E[sel] = ssd_search(prev, grey, pts.xy[sel], pred[sel], radius, P.ssd_window_px)
-        pts.disp = new.astype(np.float64) - xh  # own motion: x_t − H x_{t−1}
-        pts.xy, pts.ssd = new, E
+        d_new = new.astype(np.float64) - xh  # own motion: x_t − H x_{t−1}
+        # constant velocity: ‖d_t − d_{t−1}‖ ≤ max(max_accel_px, ½ ‖d_{t−1}‖), else it jumped to another surface
+        jump = ~fresh & (np.linalg.norm(d_new - pts.disp, axis=1)
+                         > np.maximum(P.max_accel_px, 0.5 * np.linalg.norm(np.nan_to_num(pts.disp), axis=1)))
+        pts.disp, pts.xy, pts.ssd = d_new, new, E
         W, Hh, m = self.camera.width, self.camera.height, P.margin_px
         inside = (new[:, 0] >= m) & (new[:, 0] <= W - 1 - m) & (new[:, 1] >= m) & (new[:, 1] <= Hh - 1 - m)
-        pts.keep((E <= P.tau_ssd) & inside)
+        pts.keep((E <= P.tau_ssd) & inside & ~jump)
 
     def _motion(self) -> np.ndarray:
         """Step 6: (V, 2) each vehicle's displacement t−1 → t in image pixels (the median of its
@@ -327,7 +336,9 @@ class Features(Method):
     def _life_cycle(self, hit: np.ndarray) -> None:
         """Step 8: hit vehicles with points, coast the others; bury the dead and those out of the image."""
         tr = self.tracks
-        tr.hit(np.nonzero(hit)[0])
+        rows = np.nonzero(hit)[0]
+        moved = np.linalg.norm(box_centre(tr.box[rows]) - tr.birth_px[rows], axis=1) >= self.params.min_confirm_motion_px
+        tr.hit(rows, may_confirm=moved)
         tr.coast(np.nonzero(~hit)[0], tr.speed()[~hit])
         b, W, H = tr.box, self.camera.width, self.camera.height
         tr.bury((b[:, 2] < 0) | (b[:, 0] > W) | (b[:, 3] < 0) | (b[:, 1] > H))

@@ -1,0 +1,61 @@
+"""Three-frame change detection of three synthetic frames, and its cleaning."""
+import numpy as np
+import pytest
+
+from synth.camera import Camera
+from tracker.methods.features import ChangeMask, three_frame_change
+
+
+def frames_with_a_moving_textured_square(step=4):
+    rng = np.random.default_rng(1)
+    tex = rng.choice([60, 220], size=(12, 12)).astype(np.uint8)
+    out = []
+    for k in range(3):
+        img = np.full((60, 80), 120, np.uint8)
+        x = 20 + step * k
+        img[20:32, x:x + 12] = tex
+        out.append(img)
+    return out
+
+
+def test_and_rule_marks_the_middle_frames_object_only():
+    f0, f1, f2 = frames_with_a_moving_textured_square()
+    D = three_frame_change(f0, f1, f2, 10, "and")
+    ys, xs = np.nonzero(D)
+    # the object at t−1 spans x ∈ [24, 36), y ∈ [20, 32); nothing outside it
+    assert xs.min() >= 24 and xs.max() < 36 and ys.min() >= 20 and ys.max() < 32
+    assert D[20:32, 24:36].mean() > 0.3
+    # the place it left (t−2 only) and the place it enters (t only) are not marked
+    assert not D[:, 20:24].any() and not D[:, 36:40].any()
+
+
+def test_or_rule_marks_the_swept_region():
+    f0, f1, f2 = frames_with_a_moving_textured_square()
+    D = three_frame_change(f0, f1, f2, 10, "or")
+    ys, xs = np.nonzero(D)
+    assert xs.min() >= 20 and xs.max() < 40 and D[:, 20:24].any() and D[:, 36:40].any()
+
+
+def test_a_still_scene_has_no_change():
+    f = frames_with_a_moving_textured_square()[0]
+    assert not three_frame_change(f, f, f, 1).any()
+    with pytest.raises(ValueError, match="'and' or 'or'"):
+        three_frame_change(f, f, f, 1, "xor")
+
+
+def top_down_camera():
+    # 10 m up looking straight down: a uniform scale of road at every row
+    return Camera.look_at((0.0, 0.0, 10.0), (0.0, 0.0, 0.0), 80, 60, hfov_deg=60.0, up_world=(0.0, 1.0, 0.0))
+
+
+def test_cleaning_joins_an_outline_and_drops_specks():
+    cam = top_down_camera()
+    D = np.zeros((60, 80), bool)
+    D[20, 20:40] = D[35, 20:40] = True  # the outline of a flat vehicle: two edges 15 px apart
+    D[20:36, 20] = D[20:36, 39] = True
+    D[50, 70] = True  # a speck
+    R = ChangeMask(cam, 0.0, 2.5, 0.5).clean(D)  # ≈ 6.9 px/m: a 17 px closing, 24 px² smallest
+    assert len(R) == 1
+    assert np.allclose(R.bbox_px[0], [20, 20, 40, 36])
+    assert R.labels[28, 30] == 1  # the inside is filled
+    assert R.labels[50, 70] == 0
