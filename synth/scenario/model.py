@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..camera import Camera
+from ..camera_path import CameraPath
 from ..vehicle import VehicleShape
 
 __all__ = [
@@ -26,7 +27,7 @@ __all__ = [
 ]
 
 ROAD_KINDS = ("straight", "intersection")
-OCCLUDER_KINDS = ("sign", "pole", "tree", "wall", "building", "parked_truck")
+OCCLUDER_KINDS = ("sign", "pole", "tree", "wall", "building", "overpass", "parked_truck")
 #: Travel directions on the road, as world unit vectors.
 DIRECTIONS: dict[str, tuple[float, float]] = {
     "east": (1.0, 0.0), "west": (-1.0, 0.0), "north": (0.0, 1.0), "south": (0.0, -1.0),
@@ -47,12 +48,14 @@ OCCLUDER_SIZE_DEFAULTS: dict[str, dict[str, float]] = {
     "tree": {"width_m": 4.0, "height_m": 7.0},
     "wall": {"width_m": 10.0, "depth_m": 0.3, "height_m": 2.5},
     "building": {"width_m": 12.0, "depth_m": 8.0, "height_m": 8.0},
+    "overpass": {"width_m": 30.0, "depth_m": 10.0, "height_m": 7.0, "panel_height_m": 1.2},
     "parked_truck": {},
 }
 #: Each occluder kind's colour when the file gives none.
 OCCLUDER_COLORS: dict[str, tuple[float, float, float]] = {
     "sign": (0.10, 0.30, 0.65), "pole": (0.45, 0.45, 0.47), "tree": (0.18, 0.38, 0.14),
-    "wall": (0.70, 0.68, 0.62), "building": (0.72, 0.66, 0.58), "parked_truck": (0.85, 0.85, 0.82),
+    "wall": (0.70, 0.68, 0.62), "building": (0.72, 0.66, 0.58), "overpass": (0.62, 0.62, 0.60),
+    "parked_truck": (0.85, 0.85, 0.82),
 }
 
 
@@ -116,6 +119,8 @@ class Occluder:
     - ``pole``: a cylinder of ``width_m`` diameter and ``height_m``;
     - ``tree``: a trunk plus a crown of ``width_m`` diameter, total ``height_m``;
     - ``wall`` / ``building``: a box ``width_m`` (along its yaw) × ``depth_m`` × ``height_m``;
+    - ``overpass``: a deck ``width_m`` long (its span, along its yaw) × ``depth_m`` wide,
+      ``panel_height_m`` thick, its top at ``height_m``, on a pier at each end of the span;
     - ``parked_truck``: the truck model's shape, parked (not a tracked vehicle).
     """
 
@@ -158,22 +163,35 @@ class Lighting:
 @dataclass(frozen=True)
 class CameraSpec:
     """The camera as a scenario places it: world position and target (metres),
-    up direction, intrinsics ``K`` (3×3 px) and OpenCV distortion (k1 k2 p1 p2 k3)."""
+    up direction, intrinsics ``K`` (3×3 px) and OpenCV distortion (k1 k2 p1 p2 k3);
+    ``motion`` the path of a moving camera (:class:`synth.camera_path.CameraPath`,
+    starting from this pose at t = 0), None for a static one."""
 
     position: tuple[float, float, float]
     look_at: tuple[float, float, float]
     up: tuple[float, float, float]
     K: tuple[tuple[float, float, float], ...]
     dist: tuple[float, ...]
+    motion: CameraPath | None = None
 
     def build(self, width: int, height: int) -> Camera:
-        """The calibrated :class:`~synth.camera.Camera` (raises ``CameraError``)."""
-        return Camera.look_at(list(self.position), list(self.look_at), width, height, K=np.array(self.K),
-                              dist=np.array(self.dist), up_world=list(self.up))
+        """The calibrated :class:`~synth.camera.Camera` (at t = 0 for a moving one; raises ``CameraError``)."""
+        if self.motion is None:
+            return Camera.look_at(list(self.position), list(self.look_at), width, height, K=np.array(self.K),
+                                  dist=np.array(self.dist), up_world=list(self.up))
+        R, t = self.motion.poses_at(np.zeros(1))
+        return self.posed(width, height, R[0], t[0])
+
+    def posed(self, width: int, height: int, R: np.ndarray, t: np.ndarray) -> Camera:
+        """This camera's intrinsics and distortion at the pose ``x_cam = R x_world + t``."""
+        return Camera(K=np.array(self.K), R=R, t=t, width=width, height=height, dist=np.array(self.dist))
 
     def as_dict(self) -> dict:
-        return {"position": list(self.position), "look_at": list(self.look_at), "up": list(self.up),
-                "K": [list(row) for row in self.K], "dist": list(self.dist)}
+        out = {"position": list(self.position), "look_at": list(self.look_at), "up": list(self.up),
+               "K": [list(row) for row in self.K], "dist": list(self.dist)}
+        if self.motion is not None:
+            out["motion"] = self.motion.as_dict()
+        return out
 
 
 @dataclass(frozen=True)
@@ -249,8 +267,29 @@ class Scenario:
 
     @functools.cached_property
     def camera(self) -> Camera:
-        """The calibrated camera of ``camera_spec`` at this resolution."""
+        """The calibrated camera of ``camera_spec`` at this resolution (a moving one's at frame 0)."""
         return self.camera_spec.build(self.width, self.height)
+
+    @property
+    def camera_moves(self) -> bool:
+        """Whether the camera has a path (``camera.motion``): its pose changes from frame to frame."""
+        return self.camera_spec.motion is not None
+
+    def camera_poses(self, frames: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(F, 3, 3) R and (F, 3) t of the camera at ``frames`` (default all), frame k at t = k / fps;
+        the one pose repeated for a static camera."""
+        frames = np.arange(self.n_frames) if frames is None else np.asarray(frames).reshape(-1)
+        if self.camera_spec.motion is None:
+            cam = self.camera
+            return np.repeat(cam.R[None], len(frames), axis=0), np.repeat(cam.t[None], len(frames), axis=0)
+        return self.camera_spec.motion.poses_at(frames / self.fps)
+
+    def camera_at(self, frame: int) -> Camera:
+        """The calibrated camera of frame ``frame`` (``camera`` itself for a static one)."""
+        if self.camera_spec.motion is None:
+            return self.camera
+        R, t = self.camera_poses(np.array([frame]))
+        return self.camera_spec.posed(self.width, self.height, R[0], t[0])
 
     def as_dict(self) -> dict:
         """Plain data (JSON and safe-YAML writable) with every default and choice
