@@ -134,7 +134,7 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
     plots: list[tuple[str, str]] = []
     output = OutputDir(out_dir, "tracker-bench", overwrite=overwrite,
                        planned=("index.md", "index.html", "bench.json", "tracks/", "plots/", "overlays/",
-                                "detections/"))
+                                "detections/", "features_comparison.md"))
     n_runs = len(scenarios) * len(pairs)
     with output as tmp, _progress_bar(n_runs, progress) as bar:
         for dname in ("tracks", "plots", "overlays"):
@@ -158,7 +158,8 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
         meta["finished"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
         meta["wall_s"] = round(time.perf_counter() - t0, 1)
         _write_page(tmp, results, files, scenarios, meta, runs, None, plots)
-        (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta, plots))
+        comparison = _features_comparison(Path(runs_dir), scenarios, methods, results, tmp, bar)
+        (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta, plots) + comparison)
         (tmp / "bench.json").write_text(json.dumps(_jsonable(_bench_json(results, files, meta, runs)), indent=1)
                                         + "\n")
     return Path(out_dir) / "index.html"
@@ -203,6 +204,20 @@ def _bench_scenario(scen: str, sources, pairs, runs_dir: Path, scenario_dir: Pat
             bar.update(1)
     plot_per_frame(tmp / "plots" / f"{scen}.png", scen, results)
     return results, files
+
+
+def _features_comparison(runs_dir: Path, scenarios, methods, results, tmp: Path, bar) -> str:
+    """Roberts 2008 §3's comparison (:mod:`tracker.eval.features_comparison`) when features ran;
+    written to features_comparison.md, and returned for index.md ('' when features did not run)."""
+    if "features" not in methods:
+        return ""
+    from .eval.features_comparison import comparison_markdown, paper_comparison
+
+    bar.set_postfix_str("the features comparison")
+    both = [m for m in ("features", "klt") if m in methods]
+    text = comparison_markdown({s: paper_comparison(runs_dir / s, both) for s in scenarios}, results)
+    (tmp / "features_comparison.md").write_text(text)
+    return "\n" + text
 
 
 def _bench_json(results: list, files: list, meta: dict, runs: dict) -> dict:

@@ -133,4 +133,5 @@ class FrameRegistration:
                 self.moving = True
             elif self._frame > self.params.probe_frames:
                 self.moving = False
-        return H if (H is not None and moved) else None
+        # once moving, every frame is registered: even a sub-pixel shift leaves strong edges in a difference
+        return H if (H is not None and (moved or self.moving)) else None

@@ -45,6 +45,7 @@ from ..boxes import box_centre, box_iou, box_overlap_fraction, box_union, clip_b
 from ..detect import BlobDetector, Detections, DetectorParams
 from ..detections import FrameDetections, boxes_to_blobs
 from ..ground import GroundPlane
+from ..registration import FrameRegistration, RegistrationParams
 from ..track import Track
 from ..tracktable import BoxTrackTable, HoldPolicy
 from . import register
@@ -60,6 +61,10 @@ class KLTParams:
     Attributes
     ----------
     detector, life : blob detection and life-cycle parameters
+    registration : frame-to-frame registration (:mod:`tracker.registration`; default ``auto``:
+        a still camera is found in the first frames and nothing changes; a moving camera's blobs
+        come from three-frame change detection on registered frames instead of background
+        subtraction, :class:`tracker.methods.features.change.ChangeDetector`)
     win_px : Lucas–Kanade window (square, pixels)
     max_level : pyramid levels above the base
     fb_max_px : largest forward–backward error of a surviving point
@@ -85,6 +90,7 @@ class KLTParams:
 
     detector: DetectorParams = field(default_factory=DetectorParams)
     life: LifeCycleParams = field(default_factory=LifeCycleParams)
+    registration: RegistrationParams = field(default_factory=RegistrationParams)
     win_px: int = 15
     max_level: int = 3
     fb_max_px: float = 1.0
@@ -161,6 +167,10 @@ class KLT(Method):
         super().__init__(camera, fps, params)
         P = self.params
         self.detector = BlobDetector(camera, P.detector, self.fps)  # unused with given detections
+        from .features.change import ChangeDetector
+
+        self.registration = FrameRegistration(P.registration, camera.width, camera.height)
+        self._change = ChangeDetector(camera)  # a moving camera's blobs
         self._ground = GroundPlane(camera)
         self.tracks = BoxTrackTable(P.life, HoldPolicy.from_seconds(P.stopped_px_per_frame, P.stopped_hold_s, self.fps))
         self.points = _Points()
@@ -187,8 +197,7 @@ class KLT(Method):
         10. delete the dead and those gone out of the image.
         """
         grey = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY)
-        det = self.detector(frame_bgr) if detections is None else \
-            boxes_to_blobs(detections, self.camera, self._ground)  # 1
+        det = self._detect(frame_bgr, grey, detections)  # 1
         self._track_points(grey, det)  # 2
         pred = self._motion()  # 3
         owns = self._ownership(det, pred)  # 4
@@ -201,6 +210,22 @@ class KLT(Method):
         self._prev = grey
         self._frame += 1
         return self._output()
+
+    def _detect(self, frame_bgr: np.ndarray, grey: np.ndarray, detections: FrameDetections | None) -> Detections:
+        """Step 1: the given boxes; or this frame's blobs — background subtraction for a still
+        camera, change detection on registered frames once registration finds it moving."""
+        if detections is not None:
+            return boxes_to_blobs(detections, self.camera, self._ground)
+        if self.registration.active:
+            H = self.registration.update(grey)
+            moving = self._change(grey, H)
+            if self.registration.moving:
+                return moving
+        return self.detector(frame_bgr)
+
+    def feature_points_px(self) -> np.ndarray:
+        """(N, 2) float32: this frame's feature points (x, y), every track's."""
+        return self.points.xy.copy()
 
     def _track_points(self, grey: np.ndarray, det: Detections) -> None:
         """Step 2: flow every point into ``grey``; keep those found, noting the blob under each;

@@ -32,7 +32,7 @@ from synth.camera import Camera
 
 from ...detect import pixels_per_metre
 
-__all__ = ["three_frame_change", "ChangeMask", "ChangeRegions"]
+__all__ = ["three_frame_change", "ChangeMask", "ChangeRegions", "ChangeDetector"]
 
 
 RULES = ("and", "or")
@@ -128,3 +128,56 @@ class ChangeMask:
         labels = new[labels]
         bbox = np.stack([x1, y1, x2, y2], axis=1)[keep]
         return ChangeRegions(np.where(labels > 0, closed, 0).astype(np.uint8), labels, bbox)
+
+
+class ChangeDetector:
+    """Blobs of a moving camera's frames from three-frame change detection on registered
+    frames, as :class:`tracker.detect.Detections` in the *current* frame's pixels (klt's
+    detector when :mod:`tracker.registration` finds the camera moving: background
+    subtraction needs a still camera).
+
+    Call once per frame with the frame and ``H_cur_from_prev`` (None: no motion); the
+    regions of t−1 are carried into t by H.
+    """
+
+    def __init__(self, camera: Camera, tau_d: float = 8.0, rule: str = "or", vehicle_size_m: float = 4.5,
+                 close_fraction: float = 0.35, min_area_fraction: float = 0.05):
+        from ...ground import GroundPlane
+
+        self.camera, self.tau_d, self.rule = camera, float(tau_d), rule
+        L = float(vehicle_size_m)
+        self.clean = ChangeMask(camera, 0.0, close_fraction * L, min_area_fraction * L * L).clean
+        self._ground = GroundPlane(camera)
+        self._grey: list[np.ndarray] = []
+        self._H_prev: np.ndarray | None = None
+
+    def __call__(self, grey: np.ndarray, H_cur_from_prev: np.ndarray | None):
+        from ...boxes import foot_of_box
+        from ...detect import Detections
+        from ...registration import warp_to
+
+        W, Hh = self.camera.width, self.camera.height
+        labels = np.zeros((Hh, W), np.int32)
+        if len(self._grey) == 2:
+            g2, g1 = self._grey
+            a = warp_to(g2, self._H_prev, (W, Hh))
+            c = warp_to(grey, None if H_cur_from_prev is None else np.linalg.inv(H_cur_from_prev), (W, Hh))
+            regions = self.clean(three_frame_change(a, g1, c, self.tau_d, self.rule))
+            labels = regions.labels if H_cur_from_prev is None else cv2.warpPerspective(
+                regions.labels.astype(np.float32), H_cur_from_prev, (W, Hh), flags=cv2.INTER_NEAREST).astype(np.int32)
+        self._grey = (self._grey + [grey])[-2:]
+        self._H_prev = H_cur_from_prev
+        n = int(labels.max())
+        # per label: its box (x1, y1, x2, y2) exclusive and its area
+        ys, xs = np.nonzero(labels)
+        lab = labels[ys, xs] - 1
+        x1 = np.full(n, W, np.float64); y1 = np.full(n, Hh, np.float64); x2 = np.zeros(n); y2 = np.zeros(n)
+        np.minimum.at(x1, lab, xs); np.minimum.at(y1, lab, ys); np.maximum.at(x2, lab, xs + 1); np.maximum.at(y2, lab, ys + 1)
+        area = np.bincount(lab, minlength=n).astype(np.int64)
+        keep = area > 0
+        lut = np.zeros(n + 1, np.int32)
+        lut[1:][keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
+        b = np.stack([x1, y1, x2, y2], axis=1)[keep]
+        foot = foot_of_box(b)
+        g = self._ground.point(foot) if len(b) else np.zeros((0, 2))
+        return Detections(b, foot, g, area[keep], lut[labels], (W, Hh), np.ones(len(b)))

@@ -66,14 +66,21 @@ class FeaturesParams:
     search_first_px, search_px : search-area radius without motion history (the second frame)
         and with it (centred on the constant-velocity prediction)
     tau_ssd : the largest best SSD of a kept point (grey levels², summed over the window)
-    tau_d : grey-level change of three-frame change detection
+    tau_d, tau_d_moving : grey-level change of three-frame change detection (a still camera; a
+        moving one, whose registered frames differ more)
     change_rule : ``"or"`` (either difference: flat-shaded vehicles) or ``"and"`` (both: the
         classic rule, for textured ones); :mod:`.change` says why
+    blur_px : σ of the Gaussian smoothing of the frames change detection compares when the camera
+        moves (pixels; 0: none): a moving camera's sub-pixel shifts re-alias thin lines (lane marks), which no
+        registration undoes; measured on aerial_turning, frame 41, |ΔI| > 15 after registration
+        on 4.3 % of the pixels unsmoothed, 0.5 % with σ = 1
     vehicle_size_m : the expected vehicle size (length, metres of road)
     open_fraction, close_fraction : the morphology's opening and closing elements, as fractions
         of ``vehicle_size_m``
     min_area_fraction : smallest region, as a fraction of vehicle_size_m² of road
-    reselect_every : frames between feature reselections (0: select only once per vehicle)
+    reselect_every : frames between feature reselections (0: only on the first frame with a mask)
+    refill : at a reselection, vehicles recover the points they lost (false: points are selected
+        once per vehicle, at its birth or re-acquisition — the paper's turning and passing runs)
     max_points : points selected per vehicle (and recovered up to)
     min_points : points a vehicle needs in a region to own it, and to be hit
     own_fraction : … or this fraction of its points on the mask, whichever is larger
@@ -101,11 +108,14 @@ class FeaturesParams:
     tau_ssd: float = 49 * 20.0 ** 2
     tau_d: float = 8.0
     change_rule: str = "or"
+    blur_px: float = 1.0
+    tau_d_moving: float = 15.0
     vehicle_size_m: float = 4.5
     open_fraction: float = 0.0
     close_fraction: float = 0.35
     min_area_fraction: float = 0.05
     reselect_every: int = 5
+    refill: bool = True
     max_points: int = 30
     min_points: int = 2
     own_fraction: float = 0.2
@@ -196,11 +206,18 @@ class Features(Method):
 
     def _regions(self, grey: np.ndarray, H: np.ndarray | None) -> ChangeRegions:
         """Step 2: D_{t−1} from I_{t−2}, I_{t−1}, I_t, the outer two registered to I_{t−1}."""
-        g2, g1 = self._grey
+        g2, g1 = (self._smooth(g) for g in self._grey)
+        grey = self._smooth(grey)
         size = (self.camera.width, self.camera.height)
         a = warp_to(g2, self._H_prev, size)  # I_{t−2} → t−1:  H_{t−1←t−2}
         c = warp_to(grey, None if H is None else np.linalg.inv(H), size)  # I_t → t−1:  H_{t←t−1}⁻¹
-        return self.change.clean(three_frame_change(a, g1, c, self.params.tau_d, self.params.change_rule))
+        tau_d = self.params.tau_d_moving if self.registration.moving else self.params.tau_d
+        return self.change.clean(three_frame_change(a, g1, c, tau_d, self.params.change_rule))
+
+    def _smooth(self, grey: np.ndarray) -> np.ndarray:
+        """The frame change detection compares: a moving camera's Gaussian-smoothed by ``blur_px``."""
+        s = self.params.blur_px
+        return cv2.GaussianBlur(grey, (0, 0), s) if s > 0 and self.registration.moving else grey
 
     def _reselect(self, regions: ChangeRegions, owns: np.ndarray) -> np.ndarray:
         """Step 4: on the first frame with a mask and every ``reselect_every`` frames: recover lost
@@ -218,7 +235,7 @@ class Features(Method):
         cand_label = regions.labels[ij[:, 1], ij[:, 0]] if len(cand) else np.zeros(0, np.int32)
         n_owners = owns.sum(axis=0)
         keys = self.tracks.key
-        for r, c in zip(*np.nonzero(owns & (n_owners == 1)[None, :])):
+        for r, c in zip(*np.nonzero(owns & (n_owners == 1)[None, :] & P.refill)):
             self._select_into(cand[cand_label == c + 1], int(keys[r]))
         free = np.nonzero(n_owners == 0)[0]
         if free.size:
@@ -269,7 +286,7 @@ class Features(Method):
         P, pts = self.params, self.points
         if not len(pts):
             return
-        prev = self._grey[-1]
+        prev, grey = self._smooth(self._grey[-1]), self._smooth(grey)  # a moving camera's: smoothed
         # x_H = H_{t←t−1} x  (the camera's motion undone)
         xh = pts.xy.astype(np.float64)
         if H is not None:
