@@ -36,6 +36,8 @@ class RegistrationParams:
     probe_frames : frames ``auto`` watches before it calls the camera still
     static_px : a homography that moves no image corner more than this is no motion
     max_corners, quality, min_distance_px : the Shi–Tomasi background corners
+    win_px, max_level : the Lucas–Kanade window and pyramid levels that follow them (the largest
+        frame-to-frame shift followed is about win_px · 2^max_level / 2)
     ransac_px : RANSAC reprojection threshold
     min_inliers : fewer RANSAC inliers than this: the frame is not registered (identity)
     """
@@ -43,16 +45,18 @@ class RegistrationParams:
     mode: str = "auto"
     probe_frames: int = 5
     static_px: float = 0.3
-    max_corners: int = 300
+    max_corners: int = 150
     quality: float = 0.01
     min_distance_px: int = 8
     ransac_px: float = 1.0
+    win_px: int = 15
+    max_level: int = 3
     min_inliers: int = 15
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"registration 'mode': expected one of {', '.join(MODES)}, found {self.mode!r}")
-        for name in ("probe_frames", "max_corners", "min_distance_px", "min_inliers"):
+        for name in ("probe_frames", "max_corners", "min_distance_px", "min_inliers", "win_px"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"registration {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
         for name in ("static_px", "quality", "ransac_px"):
@@ -71,7 +75,7 @@ def estimate_homography(prev_grey: np.ndarray, grey: np.ndarray, params: Registr
     p0 = cv2.goodFeaturesToTrack(prev_grey, P.max_corners, P.quality, P.min_distance_px, blockSize=5)
     if p0 is None or len(p0) < P.min_inliers:
         return None, 0
-    p1, st, _ = cv2.calcOpticalFlowPyrLK(prev_grey, grey, p0, None, winSize=(21, 21), maxLevel=4)
+    p1, st, _ = cv2.calcOpticalFlowPyrLK(prev_grey, grey, p0, None, winSize=(P.win_px, P.win_px), maxLevel=P.max_level)
     ok = st.ravel() == 1
     if np.count_nonzero(ok) < P.min_inliers:
         return None, 0

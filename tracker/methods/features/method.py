@@ -28,6 +28,7 @@ while it has points (or coasts, up to ``life.max_age`` frames).
 """
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 
 import cv2
@@ -89,6 +90,9 @@ class FeaturesParams:
     output_coast : a confirmed vehicle without points is reported for up to this many frames
     off_mask_s : a point off the change mask this long is dropped (it has slid onto the
         background; a vehicle that stops keeps its points this long)
+    min_region_fraction, shrink_rate : a vehicle's region narrower or lower than this fraction of
+        its box does not set the box (it is moved by its points); a smaller region shrinks the
+        box by this fraction of the difference a frame
     max_accel_px : a point whose own motion changes by more than this (or half its speed) in a
         frame has jumped onto another surface (a passing vehicle) and is dropped
     min_confirm_motion_px : a vehicle is confirmed only once its box centre has moved this far
@@ -105,7 +109,7 @@ class FeaturesParams:
     ssd_window_px: int = 7
     search_first_px: int = 10
     search_px: int = 3
-    tau_ssd: float = 49 * 20.0 ** 2
+    tau_ssd: float = 40000.0  # ≈ 49 · 28.6²: an RMS difference of 28.6 grey levels over the 7×7 window
     tau_d: float = 8.0
     change_rule: str = "or"
     blur_px: float = 1.0
@@ -123,6 +127,8 @@ class FeaturesParams:
     reacquire_iou: float = 0.1
     output_coast: int = 3
     off_mask_s: float = 2.0
+    min_region_fraction: float = 0.5
+    shrink_rate: float = 0.5
     max_accel_px: float = 0.75
     min_confirm_motion_px: float = 3.0
 
@@ -159,12 +165,15 @@ class Features(Method):
         self.points = FeaturePoints()
         self._off_mask_frames = int(round(P.off_mask_s * self.fps))
         self._target: dict[int, int] = {}  # vehicle key → the points it had at its last (re)selection
-        self._grey: list[np.ndarray] = []  # I_{t−2}, I_{t−1} (float32)
+        self._grey: list[np.ndarray] = []  # I_{t−2}, I_{t−1} (float32, as given: feature selection)
         self._H_prev: np.ndarray | None = None  # H_{t−1 ← t−2}
         self._H_now: np.ndarray | None = None  # H_{t ← t−1}
         self._frame = 0
+        self._seen: list[np.ndarray] = []  # the same two frames as compared (smoothed when moving)
+        self._seen_smoothed = False
         self._selected_once = False
         self.regions: ChangeRegions | None = None  # frame t−1's regions (for inspection)
+        self.dropped: Counter = Counter()  # points dropped, by reason (for inspection)
 
     def feature_points_px(self) -> np.ndarray:
         """(N, 2) float32: this frame's feature points (x, y), every vehicle's."""
@@ -180,34 +189,39 @@ class Features(Method):
         grey = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY).astype(np.float32)
         H = self.registration.update(grey.astype(np.uint8))  # 1: H_{t ← t−1} (None: no motion)
         self._H_now = H
+        seen = self._smooth(grey)
+        if len(self._seen) == 2 and (self.registration.moving is True) != self._seen_smoothed:
+            self._seen = [self._smooth(g) for g in self._grey]  # the camera was just found moving
+        self._seen_smoothed = self.registration.moving is True
         if len(self._grey) == 2:
-            regions = self._regions(grey, H)  # 2
+            regions = self._regions(seen, H)  # 2
             self.regions = regions
             rows = self.tracks.rows_of(self.points.owner)
             labels = self.points.labels_under(regions.labels)
             # a point off the mask too long has slid onto the background (a stopped vehicle's stay)
             self.points.off = np.where(labels > 0, 0, self.points.off + 1)
             keep = self.points.off <= self._off_mask_frames
+            self.dropped["off_mask"] += int(np.count_nonzero(~keep))
             self.points.keep(keep)
             rows, labels = rows[keep], labels[keep]
             owns = ownership(rows, labels, len(self.tracks), len(regions), self.params.min_points,
                              self.params.own_fraction)  # 3
             owns = self._reselect(regions, owns)  # 4
-            self._track_points(grey, H)  # 5
+            self._track_points(seen, H)  # 5
             vel = self._motion()  # 6
             hit = self._boxes(regions, owns, vel)  # 7
             self._life_cycle(hit)  # 8
         elif self._grey:
-            self._track_points(grey, H)
+            self._track_points(seen, H)
         self._H_prev = H
         self._grey = (self._grey + [grey])[-2:]
+        self._seen = (self._seen + [seen])[-2:]
         self._frame += 1
         return self._output()
 
     def _regions(self, grey: np.ndarray, H: np.ndarray | None) -> ChangeRegions:
         """Step 2: D_{t−1} from I_{t−2}, I_{t−1}, I_t, the outer two registered to I_{t−1}."""
-        g2, g1 = (self._smooth(g) for g in self._grey)
-        grey = self._smooth(grey)
+        g2, g1 = self._seen
         size = (self.camera.width, self.camera.height)
         a = warp_to(g2, self._H_prev, size)  # I_{t−2} → t−1:  H_{t−1←t−2}
         c = warp_to(grey, None if H is None else np.linalg.inv(H), size)  # I_t → t−1:  H_{t←t−1}⁻¹
@@ -215,7 +229,7 @@ class Features(Method):
         return self.change.clean(three_frame_change(a, g1, c, tau_d, self.params.change_rule))
 
     def _smooth(self, grey: np.ndarray) -> np.ndarray:
-        """The frame change detection compares: a moving camera's Gaussian-smoothed by ``blur_px``."""
+        """The frame change detection and SSD compare: a moving camera's Gaussian-smoothed by ``blur_px``."""
         s = self.params.blur_px
         return cv2.GaussianBlur(grey, (0, 0), s) if s > 0 and self.registration.moving else grey
 
@@ -286,7 +300,7 @@ class Features(Method):
         P, pts = self.params, self.points
         if not len(pts):
             return
-        prev, grey = self._smooth(self._grey[-1]), self._smooth(grey)  # a moving camera's: smoothed
+        prev = self._seen[-1]
         # x_H = H_{t←t−1} x  (the camera's motion undone)
         xh = pts.xy.astype(np.float64)
         if H is not None:
@@ -308,7 +322,11 @@ class Features(Method):
         pts.disp, pts.xy, pts.ssd = d_new, new, E
         W, Hh, m = self.camera.width, self.camera.height, P.margin_px
         inside = (new[:, 0] >= m) & (new[:, 0] <= W - 1 - m) & (new[:, 1] >= m) & (new[:, 1] <= Hh - 1 - m)
-        pts.keep((E <= P.tau_ssd) & inside & ~jump)
+        ok = (E <= P.tau_ssd) & inside & ~jump
+        self.dropped["ssd"] += int(np.count_nonzero(E > P.tau_ssd))
+        self.dropped["jump"] += int(np.count_nonzero(jump & (E <= P.tau_ssd)))
+        self.dropped["border"] += int(np.count_nonzero(~inside & (E <= P.tau_ssd) & ~jump))
+        pts.keep(ok)
 
     def _motion(self) -> np.ndarray:
         """Step 6: (V, 2) each vehicle's displacement t−1 → t in image pixels (the median of its
@@ -317,6 +335,7 @@ class Features(Method):
         rows = tr.rows_of(pts.owner)
         own, has, outlier = coherent_motion(rows, pts.disp, len(tr), self.params.outlier_px)
         pts.keep(~outlier)
+        self.dropped["outlier"] += int(np.count_nonzero(outlier))
         tr.vel_px[has] = own[has]
         # a box's image motion: its own plus the camera's at its centre, H c − c
         c = box_centre(tr.box)
@@ -342,8 +361,20 @@ class Features(Method):
                 union += np.r_[self._sweep(r), -self._sweep(r)]
             union += shift[r]
             shared = mine[n_owners[mine] >= 2]
-            tr.box[r] = push_inside(pred[r], union)[0] if shared.size else union
+            tr.box[r] = push_inside(pred[r], union)[0] if shared.size else self._settled(pred[r], union)
         return self.points.count(tr.key) >= self.params.min_points
+
+    def _settled(self, pred: np.ndarray, region: np.ndarray) -> np.ndarray:
+        """A vehicle's box from its own region ``region`` and its box moved by its points
+        ``pred``: a region much smaller than the box (a slowing vehicle changes only at its
+        ends) keeps the moved box; a smaller one shrinks the box only gradually,
+        s = s⁻ + β (s_region − s⁻) with β = ``shrink_rate``; a larger one is taken as it is."""
+        ws, wr = pred[2:] - pred[:2], region[2:] - region[:2]
+        if np.any(wr < self.params.min_region_fraction * ws):
+            return pred
+        size = np.where(wr >= ws, wr, ws + self.params.shrink_rate * (wr - ws))
+        c = 0.5 * (region[:2] + region[2:])
+        return np.r_[c - size / 2, c + size / 2]
 
     def _sweep(self, r: int) -> np.ndarray:
         """(2,) how far the "or" rule's region reaches past vehicle ``r``'s box at t−1 on each

@@ -1,0 +1,88 @@
+"""What ``features`` (Roberts 2008) claims on its paper's situations (§3.2–3.4), on short
+low-resolution renders (conftest.py): the turning vehicle kept through the turn with one id,
+passing vehicles keeping theirs, the vehicle re-acquired after the sign / overpass.  The
+aerial scenarios skip until they exist (conftest's render)."""
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from tracker.eval import match_frames, read_ground_truth
+from tracker.eval.features_comparison import TURNING_VEHICLE, turn_window
+
+pytestmark = [pytest.mark.gl, pytest.mark.slow]
+
+# Measured failures (deterministic renders, so strict): fix the method, then drop the mark.
+PASSING = ("passing at 320x240: the far pickup (vehicle 2) is 8x6 px when it enters; its few Harris points sit on "
+           "its silhouette, where the 7x7 SSD window is mostly road, so they stick to the background and are "
+           "dropped; it is re-born under new ids (measured: vehicle 2 got ids {2: 8, 3: 12}, matched 20 of 180 frames)")
+AERIAL_PASSING = ("aerial_passing: the moving camera's vehicles are ~10x5 px; the boxes from the change regions "
+                  "rarely reach IoU 0.5 and the points are lost within a second (measured: vehicle 1 ids {1: 8}, "
+                  "vehicle 4 never matched; HOTA 0.19)")
+AERIAL_TURNING = ("aerial_turning: the sedan stops 1.5 s at the line (no change there) and the moving camera's "
+                  "smoothed SSD loses its points; it is re-born after the stop (measured: ids {1: 12, 5: 7})")
+
+
+def matched_ids(runs, scenario, vid, frames=None):
+    """Counter of the track ids matched (IoU ≥ 0.5) to vehicle ``vid`` over ``frames`` (default all)."""
+    gt = read_ground_truth(runs.run_dir(scenario))
+    tracks = runs.tracks(scenario, "features")
+    out, seen = Counter(), 0
+    for g, tf, fm in zip(gt.frames, tracks, match_frames(gt.frames, tracks)):
+        if frames is not None and not frames[0] <= g.frame <= frames[1]:
+            continue
+        rows = np.nonzero(g.ids == vid)[0]
+        if rows.size and np.isfinite(g.bbox_visible[rows[0], 0]):
+            seen += 1
+        for row, ti in fm.pairs.items():
+            if int(g.ids[row]) == vid:
+                out[tf.tracks[ti].id] += 1
+    return out, seen
+
+
+@pytest.mark.parametrize("scenario", ["turning", pytest.param("aerial_turning", marks=pytest.mark.xfail(
+    strict=True, raises=AssertionError, reason=AERIAL_TURNING))])
+def test_the_turning_vehicle_keeps_one_id_through_the_turn(scenario_runs, scenario):
+    gt = read_ground_truth(scenario_runs.run_dir(scenario))
+    turn = turn_window(gt)
+    assert turn is not None, f"{scenario}: vehicle {TURNING_VEHICLE} does not turn in the render"
+    during, seen = matched_ids(scenario_runs, scenario, TURNING_VEHICLE, turn)
+    whole, _ = matched_ids(scenario_runs, scenario, TURNING_VEHICLE)
+    assert len(whole) == 1, f"{scenario}: the turning vehicle got ids {dict(whole)}"
+    # tracked through the turn: matched in at least 90 % of the turn's frames where it is visible
+    assert sum(during.values()) >= 0.9 * seen, f"{scenario}: matched {sum(during.values())} of {seen} turn frames"
+
+
+@pytest.mark.parametrize("scenario", [
+    pytest.param("passing", marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=PASSING)),
+    pytest.param("aerial_passing", marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=AERIAL_PASSING))])
+def test_passing_vehicles_keep_their_ids(scenario_runs, scenario):
+    gt = read_ground_truth(scenario_runs.run_dir(scenario))
+    vehicles = sorted({int(i) for g in gt.frames for i in g.ids})
+    owners = []
+    for vid in vehicles:
+        ids, seen = matched_ids(scenario_runs, scenario, vid)
+        assert ids, f"{scenario}: vehicle {vid} was never tracked"
+        assert len(ids) == 1, f"{scenario}: vehicle {vid} got ids {dict(ids)}"
+        assert sum(ids.values()) >= 0.5 * seen, f"{scenario}: vehicle {vid} matched {sum(ids.values())} of {seen}"
+        owners.append(ids.most_common(1)[0][0])
+    assert len(set(owners)) == len(owners), f"{scenario}: vehicles share a track: {owners}"
+
+
+def test_the_vehicle_is_reacquired_after_the_overpass(scenario_runs):
+    """aerial_sign (Roberts 2008 §3.4): vehicle 1 is lost completely under the overpass and
+    re-acquired by feature reselection when it reappears — a new id is allowed, as in the paper."""
+    scenario = "aerial_sign"
+    gt = read_ground_truth(scenario_runs.run_dir(scenario))
+    occ = np.array([int(g.occlusion[g.ids == 1][0]) if (g.ids == 1).any() else -1 for g in gt.frames])
+    hidden = np.nonzero(occ == 2)[0]
+    assert hidden.size, "the render has no total occlusion of vehicle 1"
+    back = int(hidden[-1]) + 1
+    before, _ = matched_ids(scenario_runs, scenario, 1, (0, int(hidden[0]) - 1))
+    after, seen = matched_ids(scenario_runs, scenario, 1, (back, len(gt.frames) - 1))
+    assert before, "vehicle 1 was not tracked before the overpass"
+    assert after, f"vehicle 1 was not re-acquired after the overpass (visible in {seen} frames after it)"
+    # re-acquired for good: tracked by one track for at least 5 frames (a third of a second) after the
+    # overpass — it comes out partly hidden and leaves the image about a second later (measured: a
+    # new id, 4, for 7 of the 21 frames in which it is visible after the overpass; id 1 before it)
+    assert max(after.values()) >= 5, f"re-acquired in {sum(after.values())} of {seen} frames: {dict(after)}"
