@@ -13,14 +13,17 @@ from tracker.eval.features_comparison import TURNING_VEHICLE, turn_window
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
 # Measured failures (deterministic renders, so strict): fix the method, then drop the mark.
-PASSING = ("passing at 320x240: the far pickup (vehicle 2) is 8x6 px when it enters; its few Harris points sit on "
-           "its silhouette, where the 7x7 SSD window is mostly road, so they stick to the background and are "
-           "dropped; it is re-born under new ids (measured: vehicle 2 got ids {2: 8, 3: 12}, matched 20 of 180 frames)")
-AERIAL_PASSING = ("aerial_passing: the moving camera's vehicles are ~10x5 px; the boxes from the change regions "
-                  "rarely reach IoU 0.5 and the points are lost within a second (measured: vehicle 1 ids {1: 8}, "
-                  "vehicle 4 never matched; HOTA 0.19)")
-AERIAL_TURNING = ("aerial_turning: the sedan stops 1.5 s at the line (no change there) and the moving camera's "
-                  "smoothed SSD loses its points; it is re-born after the stop (measured: ids {1: 12, 5: 7})")
+PASSING = ("passing at 320x240: the far pickup (vehicle 2) is 8x6 px when it enters and the SUV (vehicle 1) "
+           "shrinks to ~20x12 px as it drives away; their few Harris points sit on their silhouettes, where the 7x7 "
+           "SSD window is mostly road, so they stick to the road and are dropped; the merged region of the pass "
+           "(frames ~110-145) then gives the SUV's track to the pickup (measured: vehicle 1 ids {2: 94}, lost from "
+           "frame 110; vehicle 2 ids {2: 34, 3: 29, 1: 28})")
+AERIAL_PASSING = ("aerial_passing: with the camera passing over, the ~10x5 px vehicles' boxes from the change regions "
+                  "rarely reach IoU 0.5 and their points are lost within a second (measured: vehicle 1 never "
+                  "matched, vehicles 2-4 under ids {12: 1}, {13: 14}, {11: 4}; HOTA 0.09)")
+AERIAL_TURNING = ("aerial_turning: the sedan (vehicle 1) stops 1.5 s at the line, where three-frame change detection "
+                  "sees nothing and its box drifts off it under the moving camera; it is re-born after the stop "
+                  "(measured: ids {5: 10, 1: 7}; 17 matched frames of 135)")
 
 
 def matched_ids(runs, scenario, vid, frames=None):
