@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 from synth.camera import Camera
 
@@ -114,11 +115,12 @@ class ChangeMask:
         """Boxes of each component's opened pixels; small components are dropped and the rest relabelled."""
         if n == 0:
             return ChangeRegions(closed, labels, np.zeros((0, 4)))
-        ys, xs = np.nonzero(opened)
-        lab = labels[ys, xs] - 1
+        # each component's box of its opened (raw) pixels: find_objects of the labels on them
+        slices = ndimage.find_objects(np.where(opened > 0, labels, 0), max_label=n)
         x1 = np.full(n, np.inf); y1 = np.full(n, np.inf); x2 = np.full(n, -np.inf); y2 = np.full(n, -np.inf)
-        np.minimum.at(x1, lab, xs); np.minimum.at(y1, lab, ys)
-        np.maximum.at(x2, lab, xs + 1); np.maximum.at(y2, lab, ys + 1)
+        for i, sl in enumerate(slices):  # one per component (a few per frame), not per pixel
+            if sl is not None:
+                y1[i], y2[i], x1[i], x2[i] = sl[0].start, sl[0].stop, sl[1].start, sl[1].stop
         area = np.bincount(labels.ravel(), minlength=n + 1)[1:]
         rows = np.clip(np.nan_to_num(y2, neginf=0).astype(int) - 1, 0, len(self._ppm_row) - 1)
         keep = np.isfinite(x1) & (area >= self.min_area_m2 * self._ppm_row[rows] ** 2)

@@ -399,14 +399,12 @@ class Features(Method):
         if not rows.size:
             return []
         boxes = clip_boxes(tr.box[rows], self.camera.width, self.camera.height)
-        out = []
-        for r, b in zip(rows.tolist(), boxes):
-            if b[2] - b[0] < 1 or b[3] - b[1] < 1:
-                continue
-            g = self.camera.ground_point(foot_of_box(b))[0, :2]
-            out.append(Track(id=tr.life[r].id, bbox=tuple(px_box_from_index(b).tolist()),
-                             ground_xy_m=tuple(g) if np.all(np.isfinite(g)) else None))
-        return out
+        ok = (boxes[:, 2] - boxes[:, 0] >= 1) & (boxes[:, 3] - boxes[:, 1] >= 1)
+        rows, boxes = rows[ok], boxes[ok]
+        ground = self.camera.ground_point(foot_of_box(boxes))[:, :2] if len(boxes) else np.zeros((0, 2))
+        return [Track(id=tr.life[r].id, bbox=tuple(px_box_from_index(b).tolist()),
+                      ground_xy_m=tuple(g) if np.all(np.isfinite(g)) else None)
+                for r, b, g in zip(rows.tolist(), boxes, ground)]
 
 
 register(Features)
