@@ -6,8 +6,9 @@ Per scenario (:func:`paper_comparison`):
 - *vehicles found*: in each frame, the vehicles present (any pixel visible, not totally
   occluded) and those found — holding at least one of the method's feature points inside
   their visible box (the paper, §3.1: "8 out of 9 vehicles in the scene are identified by
-  feature points"); reported as found/present at the frame with the most vehicles present,
-  the mean fraction over frames, and the most present at once;
+  feature points"); reported as found/present at the frame with the most vehicles present
+  (after the first ``WARMUP_FRAMES``), the most found at once, the mean fraction over frames
+  and the share of frames in which every vehicle present is found;
 - *features kept through the turn* (scenarios with a turning vehicle, id 1): the method's
   points inside the turning vehicle's visible box at the start of the turn and at its end,
   and the fewest during it, with feature reselection off (the paper, §3.2: features selected
@@ -46,6 +47,8 @@ NO_RESELECTION: dict[str, dict[str, str]] = {
     "klt": {**SAME_PARAMS["klt"], "reseed_every": "1000000"},
 }
 TURNING_VEHICLE = 1
+#: frames left out of "vehicles found": three-frame change detection has its first mask on frame 2
+WARMUP_FRAMES = 3
 TURN_DEG = 10.0
 
 
@@ -132,11 +135,14 @@ def paper_comparison(run_dir: Path, methods: Sequence[str] = ("features", "klt")
     for m in methods:
         points, fps = run_with_points(run_dir, m, SAME_PARAMS.get(m))
         present, found = vehicles_found(gt, points)
-        k = int(np.argmax(present)) if len(present) else 0
+        # the frame with the most vehicles present, after the first frames (no method has points yet)
+        k = WARMUP_FRAMES + int(np.argmax(present[WARMUP_FRAMES:])) if len(present) > WARMUP_FRAMES else 0
         with_any = present > 0
+        with_any[:WARMUP_FRAMES] = False
         row: dict[str, Any] = {
             "fps": round(fps, 1), "max_present": int(present.max(initial=0)),
             "found_at_max": f"{int(found[k])}/{int(present[k])}" if len(present) else "–",
+            "frame_at_max": k, "max_found": int(found.max(initial=0)),
             "mean_found_fraction": round(float((found[with_any] / present[with_any]).mean()), 3) if with_any.any() else None,
             "frames_all_found": round(float((found[with_any] == present[with_any]).mean()), 3) if with_any.any() else None,
         }
@@ -161,10 +167,11 @@ def comparison_markdown(per_scenario: Mapping[str, Mapping[str, Any]], bench_res
         for m, c in comp["methods"].items():
             s = scores.get((scen, m), {})
             tp = c.get("turn_points")
-            rows.append([scen, m, c["found_at_max"], c["max_present"], c["mean_found_fraction"], c["frames_all_found"],
+            rows.append([scen, m, f"{c['found_at_max']} (frame {c['frame_at_max']})", c["max_found"],
+                         c["mean_found_fraction"], c["frames_all_found"],
                          "–" if tp is None else f"{tp['start']} → {tp['end']} (min {tp['min']})",
                          _f(s.get("HOTA")), _f(s.get("IDF1")), c["fps"]])
-    head = ["scenario", "method", "found/present (most at once)", "most present", "mean found", "frames all found",
+    head = ["scenario", "method", "found/present (most present)", "most found at once", "mean found", "frames all found",
             "points on the turning vehicle (start → end of turn)", "HOTA", "IDF1", "fps"]
     others = sorted({(sc, m) for sc, m in scores if m not in ("features", "klt") and sc in per_scenario})
     extra = [[sc, m, _f(scores[(sc, m)].get("HOTA")), _f(scores[(sc, m)].get("IDF1")), fps.get((sc, m))]
