@@ -190,7 +190,7 @@ class Features(Method):
         H = self.registration.update(grey.astype(np.uint8))  # 1: H_{t ← t−1} (None: no motion)
         self._H_now = H
         seen = self._smooth(grey)
-        if len(self._seen) == 2 and (self.registration.moving is True) != self._seen_smoothed:
+        if self._seen and (self.registration.moving is True) != self._seen_smoothed:
             self._seen = [self._smooth(g) for g in self._grey]  # the camera was just found moving
         self._seen_smoothed = self.registration.moving is True
         if len(self._grey) == 2:
