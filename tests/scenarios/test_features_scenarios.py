@@ -20,7 +20,7 @@ PASSING = ("passing at 320x240: the far pickup (vehicle 2) is 8x6 px when it ent
            "frame 110; vehicle 2 ids {2: 34, 3: 29, 1: 28})")
 AERIAL_PASSING = ("aerial_passing: with the camera passing over, the ~10x5 px vehicles' boxes from the change regions "
                   "rarely reach IoU 0.5 and their points are lost within a second (measured: vehicle 1 never "
-                  "matched, vehicles 2-4 under ids {12: 1}, {13: 14}, {11: 4}; HOTA 0.09)")
+                  "matched, nor vehicle 2; vehicles 3 and 4 under ids {4: 14} and {2: 4})")
 AERIAL_TURNING = ("aerial_turning: the sedan (vehicle 1) stops 1.5 s at the line, where three-frame change detection "
                   "sees nothing and its box drifts off it under the moving camera; it is re-born after the stop "
                   "(measured: ids {5: 10, 1: 7}; 17 matched frames of 135)")
