@@ -67,6 +67,7 @@ KINDS = {
     "tracker-detections": "tracker detect",
     "tracker-metrics": "tracker eval",
     "tracker-bench": "tracker bench",
+    "tracker-plates": "tracker plates",
 }
 _PARTIAL = r"\.partial-(?P<pid>\d+)-[0-9a-f]{8}"
 #: How many offending paths a message names.

@@ -8,6 +8,7 @@
     tracker eval RUN_DIR TRACKS [-o OUT_DIR] [--min-visible-fraction F] [--overwrite]
     tracker bench [--scenarios NAME ...] [--methods NAME ...] [--detectors own,mog2,oracle:low,...] [--runs DIR]
                   -o REPORT_DIR [--overwrite] [-q]
+    tracker plates RUN_DIR -o DIR [--tracks TRACKS_DIR] [--min-plate-px PX] [--gap-frames N] [--overwrite]
     tracker --version
 
 Errors (unusable input, an unknown method or parameter, tracks that do not
@@ -148,6 +149,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_plates(args: argparse.Namespace) -> int:
+    with interrupts.deferred():
+        from .plates.extract import ViewRule
+        from .plates.report import plates_report
+
+    rule = ViewRule(min_plate_px=args.min_plate_px, gap_frames=args.gap_frames)
+    rep = plates_report(args.run_dir, args.output, args.tracks, overwrite=args.overwrite, rule=rule)
+    for row in rep.summary:
+        print(f"{row['mode']:<13} {row['method']:<8} rank-1 {row['rank1']:.0%}  worst margin {row['worst_margin']:+.3f}")
+    print(f"→ {rep.out_dir}")
+    return 0
+
+
 _OVERWRITE_HELP = "replace the tool's own previous files in the output even if it holds others (those are kept)"
 
 
@@ -229,6 +243,18 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("-o", "--output", required=True, help="report directory")
     b.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     b.set_defaults(func=_cmd_bench)
+
+    pl = sub.add_parser("plates", help="Table I: plate self-similarity of every vehicle against itself ~20 frames later",
+                        description="Plate similarity matrices (LSS, raw LSS, NCC), rank-1 and margins, with plates "
+                                    "cut at the ground-truth corners (reads ground_truth.jsonl: an evaluation) and, "
+                                    "with --tracks, localised from a 3-D method's tracks (docs/plates.md).")
+    pl.add_argument("run_dir", metavar="RUN_DIR", help="a run directory (video.mp4, camera.json, ground_truth.jsonl)")
+    pl.add_argument("-o", "--output", required=True, help="output directory (plates.json, plates.md, plates.png)")
+    pl.add_argument("--tracks", metavar="TRACKS_DIR", help="a 3-D method's tracks (pose + shape): the tracker mode")
+    pl.add_argument("--min-plate-px", type=float, default=60.0, help="a plate view's least long edge (px; default 60)")
+    pl.add_argument("--gap-frames", type=int, default=20, help="frames between the two views (default 20)")
+    pl.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
+    pl.set_defaults(func=_cmd_plates)
     return p
 
 
