@@ -6,9 +6,9 @@
    cos θ = n · (c − x) / ‖c − x‖ > 0 (c the camera centre, x the plate centre);
    of the front and rear plates the one facing the camera more.
 2. Refinement in the image (:func:`refine_corners`): each plate edge is moved
-   along its normal, each half-edge on its own, to where the image gradient
-   across it is strongest (the plate's border against the bumper), within a few
-   pixels; the corners are the intersections of the refined edge lines.
+   along its normal to where the image gradient across it, of one polarity for
+   all four edges, is strongest (the plate's border against the bumper), within
+   a few pixels; the corners are the intersections of the moved edge lines.
 3. The homography H that maps the four corners to a fixed rectangle of
    ``PlateCanvas.width_px × height_px`` pixels, with a margin of the surrounding
    face around it (the self-similarity regions of border pixels reach into it);
@@ -28,7 +28,7 @@ import numpy as np
 from synth.camera import Camera
 from synth.vehicle import KERNELS, Pose, VehicleShape, face_normals_vehicle, plate_corners_world
 
-__all__ = ["PlateCanvas", "PlateView", "plate_view", "refine_corners", "warp_plate", "to_grey", "plate_sharpness",
+__all__ = ["PlateCanvas", "PlateView", "plate_view", "refine_corners", "locate_plate", "warp_plate", "to_grey", "plate_sharpness",
            "plate_length_px"]
 
 #: Kernels holding the plates: K1 front (index 0), K7 rear (index 6).
@@ -129,50 +129,77 @@ def to_grey(image: np.ndarray) -> np.ndarray:
 
 
 def _sample(img: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Bilinear samples of ``img`` at (..., 2) pixel coordinates (x, y)."""
-    flat = xy.reshape(-1, 2).astype(np.float32)
-    out = cv2.remap(img.astype(np.float32), flat[:, 0].reshape(-1, 1), flat[:, 1].reshape(-1, 1),
-                    cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return out.reshape(xy.shape[:-1]).astype(np.float64)
+    """Bilinear samples of ``img`` at (..., 2) pixel coordinates (x, y), clamped to the image."""
+    H, W = img.shape
+    x = np.clip(xy[..., 0], 0, W - 1.001)
+    y = np.clip(xy[..., 1], 0, H - 1.001)
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    fx, fy = x - x0, y - y0
+    # I(x, y) = Σ over the 4 neighbours of the bilinear weights × values
+    return ((1 - fy) * ((1 - fx) * img[y0, x0] + fx * img[y0, x0 + 1])
+            + fy * ((1 - fx) * img[y0 + 1, x0] + fx * img[y0 + 1, x0 + 1]))
 
 
 def refine_corners(grey: np.ndarray, corners_px: np.ndarray, search_px: float = 2.5, step_px: float = 0.25,
-                   n_samples: int = 12) -> np.ndarray:
-    """Corners moved onto the plate's edges in the image.
+                   n_samples: int = 16) -> np.ndarray:
+    """Corners moved onto the plate's border in the image.
 
-    Each edge (TL–TR, TR–BR, BR–BL, BL–TL) is cut into two halves; for each half
-    the offset o ∈ [−search, +search] along the edge's normal n maximises
-    E(o) = |mean_s ∂I/∂n (x_s + o n)| over ``n_samples`` points x_s of the half
-    (the plate's border is a step in brightness).  The two halves' best points
-    define the refined line; corner k is the intersection of its two edges'
-    lines.  A refinement that moves a corner by more than ``2 × search_px`` is
-    rejected (the given corner is kept).
+    Each edge k (TL–TR, TR–BR, BR–BL, BL–TL) is shifted along its outward normal
+    n_k by the offset o_k ∈ [−search, +search] that maximises
+    E_k(o) = s · mean_j ∂I/∂n_k (x_kj + o n_k) over ``n_samples`` points x_kj
+    of the edge (kept off the corners), where s = ±1 is one polarity for all
+    four edges (a plate brighter or darker than its surround: the sign with the
+    larger total Σ_k max_o E_k).  One polarity keeps an edge from locking onto
+    the characters' strokes, whose steps run the other way.  Corner k is the
+    intersection of the shifted edges k − 1 and k.
 
-    grey : (H, W) float image; corners_px : (4, 2); returns (4, 2).
+    grey : (H, W) float image; corners_px : (4, 2) TL TR BR BL; returns (4, 2).
     """
     c = np.asarray(corners_px, dtype=np.float64)
     gy, gx = np.gradient(cv2.GaussianBlur(grey.astype(np.float32), (0, 0), 0.8).astype(np.float64))
     offsets = np.arange(-search_px, search_px + 1e-9, step_px)
-    a, b = c, np.roll(c, -1, axis=0)  # edge k runs from corner k to corner k + 1
-    # fractions along the edge of the two halves' samples, kept off the corners: (2, S)
-    halves = np.stack([np.linspace(0.08, 0.45, n_samples), np.linspace(0.55, 0.92, n_samples)])
-    d = b - a
-    n = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.linalg.norm(d, axis=1, keepdims=True)  # (4, 2) edge normals
-    # points x(k, h, s, o) = a_k + t_hs d_k + o n_k : (4, 2, S, O, 2)
-    pts = (a[:, None, None, None] + halves[None, :, :, None, None] * d[:, None, None, None]
-           + offsets[None, None, None, :, None] * n[:, None, None, None])
-    # ∂I/∂n = ∇I · n at every point
-    dn = _sample(gx, pts) * n[:, None, None, None, 0] + _sample(gy, pts) * n[:, None, None, None, 1]
-    energy = np.abs(dn.mean(axis=2))  # (4, 2, O)
-    best = offsets[np.argmax(energy, axis=-1)]  # (4, 2)
-    # the refined line of edge k through its two halves' midpoints moved by their best offsets
-    mid = a[:, None] + halves.mean(axis=1)[None, :, None] * d[:, None]  # (4, 2, 2)
-    p = mid + best[..., None] * n[:, None]
-    refined = np.empty_like(c)
-    for k in range(4):  # corner k: the end of edge k − 1 meets the start of edge k (4 corners, not pixels)
-        refined[k] = _intersect(p[k - 1], p[k])
+    a, d = c, np.roll(c, -1, axis=0) - c  # edge k runs from corner k to corner k + 1
+    # TL TR BR BL run clockwise in the image (y down): the outward normal of d = (dx, dy) is (dy, −dx)
+    n = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.linalg.norm(d, axis=1, keepdims=True)
+    t = np.linspace(0.1, 0.9, n_samples)
+    # points x(k, j, o) = a_k + t_j d_k + o n_k : (4, S, O, 2)
+    pts = a[:, None, None] + t[None, :, None, None] * d[:, None, None] + offsets[None, None, :, None] * n[:, None, None]
+    # ∂I/∂n = ∇I · n, averaged along the edge: (4, O)
+    dn = (_sample(gx, pts) * n[:, None, None, 0] + _sample(gy, pts) * n[:, None, None, 1]).mean(axis=1)
+    sign = 1.0 if dn.max(axis=1).sum() >= (-dn).max(axis=1).sum() else -1.0
+    best = offsets[np.argmax(sign * dn, axis=1)]  # (4,)
+    p0, p1 = a + best[:, None] * n, a + d + best[:, None] * n
+    refined = np.array([_intersect((p0[k - 1], p1[k - 1]), (p0[k], p1[k])) for k in range(4)])  # 4 corners
     moved = np.linalg.norm(refined - c, axis=1)
-    return np.where((np.isfinite(refined).all(axis=1) & (moved <= 2 * search_px))[:, None], refined, c)
+    ok = np.isfinite(refined).all(axis=1) & (moved <= 2 * search_px)
+    return refined if ok.all() else c
+
+
+def locate_plate(grey: np.ndarray, corners_px: np.ndarray, search_px: float, step_px: float = 1.0,
+                 n_samples: int = 16) -> np.ndarray:
+    """The model's plate quad translated (τ ∈ [−search, +search]², every ``step_px``)
+    to where its border's contrast is strongest, then :func:`refine_corners`.
+
+    Coarse step: τ* = argmax_τ |Σ_k mean_j ∂I/∂n_k (x_kj + τ)| (one polarity
+    for the four edges, as in :func:`refine_corners`); for a model pose a few
+    centimetres off, which moves a near plate by several pixels.
+    """
+    c = np.asarray(corners_px, dtype=np.float64)
+    gy, gx = np.gradient(cv2.GaussianBlur(grey.astype(np.float32), (0, 0), 1.0).astype(np.float64))
+    d = np.roll(c, -1, axis=0) - c
+    n = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.linalg.norm(d, axis=1, keepdims=True)
+    t = np.linspace(0.1, 0.9, n_samples)
+    edge = c[:, None] + t[None, :, None] * d[:, None]  # (4, S, 2)
+    o = np.arange(-search_px, search_px + 1e-9, step_px)
+    tau = np.stack(np.meshgrid(o, o, indexing="ij"), axis=-1).reshape(-1, 2)  # (T, 2)
+    pts = edge[None] + tau[:, None, None]  # (T, 4, S, 2)
+    dn = (_sample(gx, pts) * n[None, :, None, 0] + _sample(gy, pts) * n[None, :, None, 1]).mean(axis=2)  # (T, 4)
+    score = np.abs(dn.sum(axis=1))
+    # the border must show on every edge: the weakest edge's contrast of the common sign counts too
+    sign = np.sign(dn.sum(axis=1, keepdims=True))
+    score = score + 4 * np.min(sign * dn, axis=1)
+    best = tau[np.argmax(score)]
+    return refine_corners(grey, c + best, search_px=max(1.5, step_px * 1.5))
 
 
 def _intersect(l1: np.ndarray, l2: np.ndarray) -> np.ndarray:
