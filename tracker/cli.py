@@ -244,6 +244,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     b.set_defaults(func=_cmd_bench)
 
+    _add_plates_parser(sub)
+    return p
+
+
+def _add_plates_parser(sub) -> None:
     pl = sub.add_parser("plates", help="Table I: plate self-similarity of every vehicle against itself ~20 frames later",
                         description="Plate similarity matrices (LSS, raw LSS, NCC), rank-1 and margins, with plates "
                                     "cut at the ground-truth corners (reads ground_truth.jsonl: an evaluation) and, "
@@ -255,7 +260,6 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--gap-frames", type=int, default=20, help="frames between the two views (default 20)")
     pl.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     pl.set_defaults(func=_cmd_plates)
-    return p
 
 
 def main(argv: list[str] | None = None) -> int:
