@@ -243,7 +243,6 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("-o", "--output", required=True, help="report directory")
     b.add_argument("--overwrite", action="store_true", help=_OVERWRITE_HELP)
     b.set_defaults(func=_cmd_bench)
-
     _add_plates_parser(sub)
     return p
 
