@@ -5,10 +5,11 @@
    visible one is the plate whose face normal n points at the camera,
    cos θ = n · (c − x) / ‖c − x‖ > 0 (c the camera centre, x the plate centre);
    of the front and rear plates the one facing the camera more.
-2. Refinement in the image (:func:`refine_corners`): each plate edge is moved
-   along its normal to where the image gradient across it, of one polarity for
-   all four edges, is strongest (the plate's border against the bumper), within
-   a few pixels; the corners are the intersections of the moved edge lines.
+2. Location in the image (:func:`locate_plate`): the projected quad is
+   translated to where its border's contrast is strongest on all four edges,
+   then (:func:`refine_corners`) each edge is moved along its normal to the
+   strongest step across it within a pixel or two; the corners are the
+   intersections of the moved edge lines.
 3. The homography H that maps the four corners to a fixed rectangle of
    ``PlateCanvas.width_px × height_px`` pixels, with a margin of the surrounding
    face around it (the self-similarity regions of border pixels reach into it);
@@ -146,12 +147,11 @@ def refine_corners(grey: np.ndarray, corners_px: np.ndarray, search_px: float = 
 
     Each edge k (TL–TR, TR–BR, BR–BL, BL–TL) is shifted along its outward normal
     n_k by the offset o_k ∈ [−search, +search] that maximises
-    E_k(o) = s · mean_j ∂I/∂n_k (x_kj + o n_k) over ``n_samples`` points x_kj
-    of the edge (kept off the corners), where s = ±1 is one polarity for all
-    four edges (a plate brighter or darker than its surround: the sign with the
-    larger total Σ_k max_o E_k).  One polarity keeps an edge from locking onto
-    the characters' strokes, whose steps run the other way.  Corner k is the
-    intersection of the shifted edges k − 1 and k.
+    E_k(o) = |mean_j ∂I/∂n_k (x_kj + o n_k)| over ``n_samples`` points x_kj of
+    the edge (kept off the corners); each edge's polarity is its own (a plate's
+    coloured band turns its edge's step).  Corner k is the intersection of the
+    shifted edges k − 1 and k; a result that moves a corner by more than
+    2 × search is refused (the given corners come back).
 
     grey : (H, W) float image; corners_px : (4, 2) TL TR BR BL; returns (4, 2).
     """
@@ -166,8 +166,7 @@ def refine_corners(grey: np.ndarray, corners_px: np.ndarray, search_px: float = 
     pts = a[:, None, None] + t[None, :, None, None] * d[:, None, None] + offsets[None, None, :, None] * n[:, None, None]
     # ∂I/∂n = ∇I · n, averaged along the edge: (4, O)
     dn = (_sample(gx, pts) * n[:, None, None, 0] + _sample(gy, pts) * n[:, None, None, 1]).mean(axis=1)
-    sign = 1.0 if dn.max(axis=1).sum() >= (-dn).max(axis=1).sum() else -1.0
-    best = offsets[np.argmax(sign * dn, axis=1)]  # (4,)
+    best = offsets[np.argmax(np.abs(dn), axis=1)]  # (4,)
     p0, p1 = a + best[:, None] * n, a + d + best[:, None] * n
     refined = np.array([_intersect((p0[k - 1], p1[k - 1]), (p0[k], p1[k])) for k in range(4)])  # 4 corners
     moved = np.linalg.norm(refined - c, axis=1)
@@ -180,9 +179,12 @@ def locate_plate(grey: np.ndarray, corners_px: np.ndarray, search_px: float, ste
     """The model's plate quad translated (τ ∈ [−search, +search]², every ``step_px``)
     to where its border's contrast is strongest, then :func:`refine_corners`.
 
-    Coarse step: τ* = argmax_τ |Σ_k mean_j ∂I/∂n_k (x_kj + τ)| (one polarity
-    for the four edges, as in :func:`refine_corners`); for a model pose a few
-    centimetres off, which moves a near plate by several pixels.
+    Coarse step: τ* = argmax_τ Σ_k |g_k(τ)| + 4 min_k |g_k(τ)|, g_k(τ) the mean
+    gradient across edge k of the translated quad: a border shows on all four
+    edges, a character's stroke on one or two.  Each edge's own polarity is free
+    (a plate's coloured band, e.g. the EU's blue one, turns its edge's step).
+    For a model pose a few centimetres off, which moves a near plate by
+    several pixels.
     """
     c = np.asarray(corners_px, dtype=np.float64)
     gy, gx = np.gradient(cv2.GaussianBlur(grey.astype(np.float32), (0, 0), 1.0).astype(np.float64))
@@ -194,10 +196,9 @@ def locate_plate(grey: np.ndarray, corners_px: np.ndarray, search_px: float, ste
     tau = np.stack(np.meshgrid(o, o, indexing="ij"), axis=-1).reshape(-1, 2)  # (T, 2)
     pts = edge[None] + tau[:, None, None]  # (T, 4, S, 2)
     dn = (_sample(gx, pts) * n[None, :, None, 0] + _sample(gy, pts) * n[None, :, None, 1]).mean(axis=2)  # (T, 4)
-    score = np.abs(dn.sum(axis=1))
-    # the border must show on every edge: the weakest edge's contrast of the common sign counts too
-    sign = np.sign(dn.sum(axis=1, keepdims=True))
-    score = score + 4 * np.min(sign * dn, axis=1)
+    # E(τ) = Σ_k |∂I/∂n_k| + 4 min_k |∂I/∂n_k|: strong, and on all four edges (a border, not a stroke)
+    mag = np.abs(dn)
+    score = mag.sum(axis=1) + 4 * mag.min(axis=1)
     best = tau[np.argmax(score)]
     return refine_corners(grey, c + best, search_px=max(1.5, step_px * 1.5))
 

@@ -8,7 +8,9 @@ Evidence for a stored signature S and a candidate C, Δt = t_C − t_S:
 
 * s_shape (similarity.s_shape) of the 12 parameters — a gate: s_shape ≥ τ_shape;
 * s_ssd of the plates (similarity.s_ssd: ECC alignment, layout μ = the mean
-  field of every plate the matcher has seen once it has ``min_layout_plates``);
+  field of the plates of every *other* vehicle the matcher has seen, once there
+  are ``min_layout_plates`` of them; with fewer, raw LSS: a mean of two or three
+  plates that include the compared ones distorts more than it removes);
 * s_colour = exp(−½ (‖rgb_C − rgb_S‖ / σ_colour)²), mean body colours in [0, 1];
 * s_motion = exp(−½ (‖x_C − (x_S + v_S Δt)‖ / σ_m)²), σ_m = σ₀ + σ_v Δt
   (the constant-velocity prediction, its uncertainty growing with the time lost).
@@ -20,10 +22,12 @@ plate; L₁ = 90 px), w_sharp = clip(sharpness / sharp_ref, 0, 1) of the blurrie
 Decision per stored signature, in order:
 1. Δt > timeout, or s_shape < τ_shape → not this one;
 2. w = 1 (both plates large and sharp): the plate decides: accept iff s_ssd ≥ τ_ssd;
-3. w < w_decide, the stored plate was readable, and the candidate has been
-   waiting less than ``max_defer_s``: ``defer`` (call again: it is coming closer);
-4. else fuse: F = w · [s_ssd ≥ τ_ssd] + (1 − w) · (s_shape s_colour s_motion)^(1/3);
-   accept iff F ≥ τ_fused.
+3. w < w_decide while the stored plate alone would weigh ≥ w_decide, and the
+   candidate has been waiting less than ``max_defer_s``: ``defer`` (call again
+   with a later view: its plate may come into view or grow);
+4. else fuse: F = w · [s_ssd ≥ τ_ssd] + (1 − w) · (s_shape s_colour s_motion)^(1/3)
+   (the geometric mean of the known terms: s_colour is left out where a
+   colour is unknown); accept iff F ≥ τ_fused.
 Among accepted signatures the largest F wins (F = 1 for a plate decision);
 an accepted signature leaves the store.
 """
@@ -49,14 +53,14 @@ class ReidParams:
     tau_fused: float = 0.6
     w_decide: float = 0.5
     timeout_s: float = 10.0
-    max_defer_s: float = 2.0
+    max_defer_s: float = 3.0
     min_plate_px: float = 40.0
     full_plate_px: float = 90.0
     sharp_ref: float = 1.5
-    sigma_colour: float = 0.12
+    sigma_colour: float = 0.15
     sigma_motion0_m: float = 1.5
     sigma_motion_v_mps: float = 1.0
-    min_layout_plates: int = 3
+    min_layout_plates: int = 5
     shape_tolerance: ShapeTolerance = field(default_factory=ShapeTolerance)
     plate: PlateMatchParams = field(default_factory=PlateMatchParams)
 
@@ -84,7 +88,7 @@ class Signature:
     shape : (12,) metres, the order of synth.vehicle.SHAPE_PARAMETERS
     plate : view-normalised plate canvas (rows, cols float grey), or None
     plate_length_px : its long edge in the frame; plate_sharpness : localise.plate_sharpness
-    colour_rgb : (3,) mean body colour in [0, 1]
+    colour_rgb : (3,) body colour in [0, 1], or None where no unoccluded view gave one
     position_xy_m, velocity_mps : (2,) world ground plane
     """
 
@@ -94,7 +98,7 @@ class Signature:
     shape: np.ndarray
     position_xy_m: np.ndarray
     velocity_mps: np.ndarray
-    colour_rgb: np.ndarray
+    colour_rgb: np.ndarray | None
     plate: np.ndarray | None = None
     plate_length_px: float = 0.0
     plate_sharpness: float = 0.0
@@ -102,8 +106,9 @@ class Signature:
 
 @dataclass(frozen=True)
 class ReidDecision:
-    """``outcome`` "accept" (``track_id`` comes back for ``candidate_id``) or "defer"
-    (ask again with a later view); ``evidence`` per compared stored id."""
+    """``outcome`` "accept" (``track_id`` comes back for ``candidate_id``), "defer"
+    (ask again with a later view) or "reject" (a new vehicle); ``evidence`` per
+    compared stored id."""
 
     outcome: str
     candidate_id: int
@@ -163,18 +168,21 @@ class ReidMatcher:
             self._fields.pop(k, None)
         return old
 
-    def _layout(self) -> LayoutModel | None:
-        if len(self._layout_fields) < self.params.min_layout_plates:
+    def _layout(self, *leave_out: int) -> LayoutModel | None:
+        """μ of the plates of every other vehicle seen (the compared two left out), or None if too few."""
+        fields = [f for k, f in self._layout_fields.items() if k not in leave_out]
+        if len(fields) < self.params.min_layout_plates:
             return None
-        return LayoutModel.from_fields(list(self._layout_fields.values()))
+        return LayoutModel.from_fields(fields)
 
     def _evidence(self, s: Signature, c: Signature, layout: LayoutModel | None) -> dict[str, Any]:
         p = self.params
         dt = c.time_s - s.time_s
         ev: dict[str, Any] = {"lost_frame": s.frame, "dt_s": round(dt, 3)}
         ev["s_shape"] = s_shape(s.shape, c.shape, p.shape_tolerance)
-        # s_colour = exp(−½ (‖Δrgb‖ / σ_colour)²)
-        ev["s_colour"] = float(np.exp(-0.5 * (np.linalg.norm(c.colour_rgb - s.colour_rgb) / p.sigma_colour) ** 2))
+        # s_colour = exp(−½ (‖Δrgb‖ / σ_colour)²); None where either colour is unknown
+        ev["s_colour"] = None if s.colour_rgb is None or c.colour_rgb is None else float(
+            np.exp(-0.5 * (np.linalg.norm(c.colour_rgb - s.colour_rgb) / p.sigma_colour) ** 2))
         # x̂ = x_S + v_S Δt;  σ_m = σ₀ + σ_v Δt;  s_motion = exp(−½ (‖x_C − x̂‖ / σ_m)²)
         err = float(np.linalg.norm(c.position_xy_m - (s.position_xy_m + s.velocity_mps * dt)))
         sigma = p.sigma_motion0_m + p.sigma_motion_v_mps * max(dt, 0.0)
@@ -198,11 +206,11 @@ class ReidMatcher:
         if w >= 1.0:
             return ("accept", 1.0) if plate_ok else ("reject", 0.0)
         waited = c.time_s - self._first_seen.get(c.track_id, c.time_s)
-        stored_readable = s.plate is not None and s.plate_length_px >= p.full_plate_px * 0.8
-        if w < p.w_decide and stored_readable and waited < p.max_defer_s:
+        if w < p.w_decide and plate_weight(s, s, p) >= p.w_decide and waited < p.max_defer_s:
             return "defer", 0.0
-        # F = w · [s_ssd ≥ τ_ssd] + (1 − w) · (s_shape · s_colour · s_motion)^(1/3)
-        other = (ev["s_shape"] * ev["s_colour"] * ev["s_motion"]) ** (1.0 / 3.0)
+        # F = w · [s_ssd ≥ τ_ssd] + (1 − w) · (s_shape · s_colour · s_motion)^(1/3) (known terms only)
+        terms = [v for v in (ev["s_shape"], ev["s_colour"], ev["s_motion"]) if v is not None]
+        other = float(np.prod(terms)) ** (1.0 / len(terms))
         F = w * float(plate_ok) + (1.0 - w) * other
         return ("accept" if F >= p.tau_fused else "reject"), float(F)
 
@@ -211,16 +219,17 @@ class ReidMatcher:
 
         Returns an "accept" decision (its ``track_id`` is the id to restore; that
         signature leaves the store), a "defer" decision (no verdict yet: call again
-        with a later view of the candidate), or None (no stored vehicle is it).
+        with a later view of the candidate), a "reject" decision (no stored
+        vehicle is it: a new id; the evidence says why), or None when nothing is
+        stored.
         """
         self._first_seen.setdefault(cand.track_id, cand.time_s)
         self.expire(cand.time_s)
         if not self._stored:
             return None
-        layout = self._layout()
         evidence, best, deferred = {}, None, False
         for tid, s in self._stored.items():
-            ev = self._evidence(s, cand, layout)
+            ev = self._evidence(s, cand, self._layout(tid, cand.track_id))
             outcome, F = self._decide(s, cand, ev)
             ev.update(outcome=outcome, fused=round(F, 4))
             evidence[tid] = ev
@@ -235,4 +244,4 @@ class ReidMatcher:
         if deferred:
             return ReidDecision("defer", cand.track_id, cand.frame, None, None, evidence)
         self._remember_plate(cand)
-        return None
+        return ReidDecision("reject", cand.track_id, cand.frame, None, None, evidence)

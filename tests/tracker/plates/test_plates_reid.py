@@ -54,7 +54,7 @@ def test_decision_rule(case, px_s, text, px_c, x_c, colour, outcome):
     m = _with_layout(ReidParams())
     m.lost(_sig(1, 0.0, 0.0, _canvas("AB-1234"), px_s))
     d = m.match(_sig(7, 2.0, x_c, _canvas(text, noise=0.02, seed=1), px_c, colour=colour))
-    assert (d.outcome if d is not None else None) == outcome, d.evidence[1] if d else None
+    assert d.outcome == (outcome or "reject"), d.evidence[1]
     if outcome == "accept":
         assert d.track_id == 1 and d.candidate_id == 7 and 1 not in m.stored_ids
         rec = d.to_json_dict()
@@ -72,7 +72,8 @@ def test_a_deferred_candidate_is_decided_once_it_has_waited_long_enough():
 def test_another_shape_is_gated_and_old_signatures_time_out():
     m = ReidMatcher(ReidParams(timeout_s=5.0))
     m.lost(_sig(1, 0.0, 0.0))
-    assert m.match(_sig(7, 1.0, 10.0, shape=preset("bus").as_array())) is None
+    d = m.match(_sig(7, 1.0, 10.0, shape=preset("bus").as_array()))
+    assert d.outcome == "reject" and d.evidence[1]["outcome"] == "gated"
     assert m.match(_sig(8, 6.0, 60.0)) is None and m.stored_ids == ()
 
 
