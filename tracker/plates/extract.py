@@ -26,7 +26,7 @@ import numpy as np
 
 from synth.camera import Camera
 from ..io import Sequence, TrackFrame
-from .localise import PlateCanvas, plate_length_px, plate_sharpness, plate_view, locate_plate, to_grey, warp_plate
+from .localise import SEARCH_FRACTION, PlateCanvas, plate_length_px, plate_sharpness, plate_view, locate_plate, to_grey, warp_plate
 
 __all__ = ["ViewRule", "PlateSighting", "Plate", "gt_sightings", "track_sightings", "choose_views", "cut_plates"]
 
@@ -139,8 +139,8 @@ def cut_plates(run_dir: str | Path, wanted: Iterable[PlateSighting],
             grey = to_grey(frame)
             for s in by_frame[k]:
                 c = s.corners_px
-                if s.refine:  # search ±15 % of the plate's length (at least 3 px) around the model's plate
-                    c = locate_plate(grey, c, search_px=float(max(3.0, 0.15 * s.length_px)))
+                if s.refine:  # search ±25 % of the plate's length (at least 3 px) around the model's plate
+                    c = locate_plate(grey, c, search_px=float(max(3.0, SEARCH_FRACTION * s.length_px)))
                 plate = warp_plate(grey, c, canvas)
                 out[(s.key, s.frame)] = Plate(s, c, plate, plate_sharpness(plate, canvas))
         if k >= last:

@@ -29,8 +29,12 @@ import numpy as np
 from synth.camera import Camera
 from synth.vehicle import KERNELS, Pose, VehicleShape, face_normals_vehicle, plate_corners_world
 
-__all__ = ["PlateCanvas", "PlateView", "plate_view", "refine_corners", "locate_plate", "warp_plate", "to_grey", "plate_sharpness",
+__all__ = ["PlateCanvas", "PlateView", "plate_view", "refine_corners", "locate_plate", "warp_plate", "SEARCH_FRACTION", "to_grey", "plate_sharpness",
            "plate_length_px"]
+
+#: How far the image search for a model's plate reaches, as a fraction of the plate's length
+#: (±0.13 m on the plate for a 0.52 m plate): farther model errors are not recovered.
+SEARCH_FRACTION = 0.25
 
 #: Kernels holding the plates: K1 front (index 0), K7 rear (index 6).
 _FACE = {"front": 0, "rear": 6}

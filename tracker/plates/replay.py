@@ -30,7 +30,7 @@ from synth.vehicle import vertices_world
 
 from ..io import Sequence, read_tracks
 from ..track import Track
-from .localise import PlateCanvas, locate_plate, plate_sharpness, plate_view, to_grey, warp_plate
+from .localise import SEARCH_FRACTION, PlateCanvas, locate_plate, plate_sharpness, plate_view, to_grey, warp_plate
 from .reid import ReidMatcher, ReidParams, Signature
 
 __all__ = ["ReplayResult", "replay_reid", "signature_of"]
@@ -71,7 +71,7 @@ def signature_of(track: Track, frame_bgr, grey, camera: Camera, frame: int, time
     plate, length, sharp = None, 0.0, 0.0
     view = plate_view(camera, track.shape, track.pose)
     if view is not None and view.in_image and view.length_px >= min_plate_px and track.occlusion in (None, "normal"):
-        corners = locate_plate(grey, view.corners_px, search_px=max(3.0, 0.15 * view.length_px))
+        corners = locate_plate(grey, view.corners_px, search_px=max(3.0, SEARCH_FRACTION * view.length_px))
         plate, length = warp_plate(grey, corners, canvas), view.length_px
         sharp = plate_sharpness(plate, canvas)
     return Signature(track.id, frame, time_s, track.shape.as_array(), np.array([track.pose.x, track.pose.y]),

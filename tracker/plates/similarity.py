@@ -5,7 +5,8 @@ Plate similarity s_ssd of two view-normalised plates P_a, P_b (canvases of
 
 1. Alignment refinement: P_b is warped onto P_a by the affine map W that
    maximises the enhanced correlation coefficient (ECC, Evangelidis & Psarakis
-   2008; ``cv2.findTransformECC``) of the two canvases, both low-passed (σ 1 px).
+   2008; ``cv2.findTransformECC``) of the two canvases, both low-passed (σ 1 px),
+   started from the translation that phase correlation finds.
    A ±1 px corner error shifts a 128 × 27 plate by about as much as a stroke is
    wide, which ruins raw self-similarity (design notes, algorithms.md §4); a map
    that moves a plate corner by more than ``max_align_px`` is refused (W = I).
@@ -59,7 +60,7 @@ class PlateMatchParams:
     selfsim: SelfSimParams = field(default_factory=SelfSimParams)
     step_px: int = 2
     align: bool = True
-    max_align_px: float = 6.0
+    max_align_px: float = 16.0
 
     def __post_init__(self) -> None:
         if self.canvas.margin_px < self.selfsim.margin_px:
@@ -87,6 +88,12 @@ def align_plate(ref: np.ndarray, mov: np.ndarray, params: PlateMatchParams = Pla
     a = cv2.GaussianBlur(ref.astype(np.float32), (0, 0), 1.0)
     b = cv2.GaussianBlur(mov.astype(np.float32), (0, 0), 1.0)
     warp = np.eye(2, 3, dtype=np.float32)
+    # coarse shift first (phase correlation, Hann-windowed): a localisation a few pixels off
+    # moves a plate farther than ECC's basin reaches
+    win = cv2.createHanningWindow((a.shape[1], a.shape[0]), cv2.CV_32F)
+    (dx, dy), _ = cv2.phaseCorrelate(a, b, win)
+    if np.hypot(dx, dy) <= params.max_align_px:
+        warp[:, 2] = (dx, dy)
     criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 60, 1e-5)
     try:
         # W* = argmax_W ECC(ref, mov ∘ W)
