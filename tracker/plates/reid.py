@@ -39,7 +39,8 @@ from typing import Any
 import numpy as np
 
 from .selfsim import SelfSimField
-from .similarity import LayoutModel, PlateMatchParams, align_plate, plate_field, s_shape, s_ssd, ShapeTolerance
+from .similarity import (LayoutModel, PlateMatchParams, ShapeTolerance, align_plate, match_resolution, plate_field,
+                         s_shape, s_ssd)
 
 __all__ = ["ReidParams", "Signature", "ReidDecision", "ReidMatcher", "plate_weight"]
 
@@ -192,8 +193,9 @@ class ReidMatcher:
         ev["plate_px"] = [round(s.plate_length_px, 1), round(c.plate_length_px, 1)]
         ev["s_ssd"] = None
         if w > 0 and s.track_id in self._fields:
-            fb = plate_field(align_plate(s.plate, c.plate, p.plate), p.plate)
-            ev["s_ssd"] = s_ssd(self._fields[s.track_id], fb, layout)
+            a, b = match_resolution(s.plate, s.plate_length_px, c.plate, c.plate_length_px, p.plate)
+            fa = self._fields[s.track_id] if a is s.plate else plate_field(a, p.plate)
+            ev["s_ssd"] = s_ssd(fa, plate_field(align_plate(a, b, p.plate), p.plate), layout)
         return ev
 
     def _decide(self, s: Signature, c: Signature, ev: dict[str, Any]) -> tuple[str, float]:

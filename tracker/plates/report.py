@@ -103,8 +103,9 @@ def plates_report(run_dir: str | os.PathLike[str], out_dir: str | os.PathLike[st
         entry = {"views": {f"{vid:02d}": [{"frame": s.frame, "key": s.key, "length_px": round(s.length_px, 1),
                                             "sharpness": round(plates[(s.key, s.frame)].sharpness, 3)} for s in pair]
                            for vid, pair in views.items()}, "methods": {}}
+        lengths = {f"{vid:02d}": (a.length_px, b.length_px) for vid, (a, b) in views.items()}
         for method in METHODS:
-            t = similarity_table(pairs, method, params)
+            t = similarity_table(pairs, method, params, lengths)
             entry["methods"][method] = t.to_json_dict()
             md.append(f"| {mode} | {method} | {t.rank1:.0%} | {t.margins.min():+.3f} |")
             sections.append(table_markdown(t, f"{mode} · {method}"))

@@ -3,6 +3,9 @@
 Plate similarity s_ssd of two view-normalised plates P_a, P_b (canvases of
 :class:`~tracker.plates.localise.PlateCanvas`):
 
+0. Resolution matching (:func:`match_resolution`): the canvas cut from the
+   larger plate is low-passed to the smaller one's resolution, so that both
+   show the same detail (a 60 px plate's canvas is up-sampled 2×).
 1. Alignment refinement: P_b is warped onto P_a by the affine map W that
    maximises the enhanced correlation coefficient (ECC, Evangelidis & Psarakis
    2008; ``cv2.findTransformECC``) of the two canvases, both low-passed (σ 1 px),
@@ -41,7 +44,7 @@ from synth.vehicle import SHAPE_PARAMETERS
 from .localise import PlateCanvas
 from .selfsim import SelfSimField, SelfSimParams, self_similarity
 
-__all__ = ["PlateMatchParams", "LayoutModel", "align_plate", "plate_field", "s_ssd", "s_ncc",
+__all__ = ["PlateMatchParams", "LayoutModel", "align_plate", "match_resolution", "plate_field", "s_ssd", "s_ncc",
            "ShapeTolerance", "s_shape", "pearson"]
 
 
@@ -54,6 +57,7 @@ class PlateMatchParams:
     step_px : descriptor grid spacing
     align : refine the alignment by ECC before comparing
     max_align_px : the most an alignment may move a plate corner (canvas px)
+    resolution_kappa : κ of :func:`match_resolution` (0: compare as cut)
     """
 
     canvas: PlateCanvas = field(default_factory=PlateCanvas)
@@ -61,6 +65,7 @@ class PlateMatchParams:
     step_px: int = 2
     align: bool = True
     max_align_px: float = 16.0
+    resolution_kappa: float = 0.6
 
     def __post_init__(self) -> None:
         if self.canvas.margin_px < self.selfsim.margin_px:
@@ -107,6 +112,27 @@ def align_plate(ref: np.ndarray, mov: np.ndarray, params: PlateMatchParams = Pla
     rows, cols = ref.shape
     return cv2.warpAffine(mov.astype(np.float32), warp, (cols, rows), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                           borderMode=cv2.BORDER_REPLICATE).astype(np.float64)
+
+
+def match_resolution(plate_a: np.ndarray, length_a_px: float, plate_b: np.ndarray, length_b_px: float,
+                     params: PlateMatchParams = PlateMatchParams()) -> tuple[np.ndarray, np.ndarray]:
+    """The two canvases at a common resolution: the one cut from the larger plate is low-passed.
+
+    A plate of L image pixels fills W canvas pixels, so one image pixel spans
+    W / L of them; the sharper canvas b is blurred by
+    σ = κ √((W / L_a)² − (W / L_b)²) (L_a < L_b), κ = ``params.resolution_kappa``.
+    """
+    W = params.canvas.width_px
+    if params.resolution_kappa <= 0 or min(length_a_px, length_b_px) <= 0:
+        return plate_a, plate_b
+    swap = length_a_px > length_b_px
+    lo, hi = (length_b_px, length_a_px) if swap else (length_a_px, length_b_px)
+    # σ = κ √((W / L_lo)² − (W / L_hi)²)
+    sigma = params.resolution_kappa * np.sqrt(max((W / lo) ** 2 - (W / hi) ** 2, 0.0))
+    if sigma < 0.05:
+        return plate_a, plate_b
+    blur = lambda p: cv2.GaussianBlur(p.astype(np.float32), (0, 0), float(sigma)).astype(np.float64)  # noqa: E731
+    return (blur(plate_a), plate_b) if swap else (plate_a, blur(plate_b))
 
 
 def plate_field(plate: np.ndarray, params: PlateMatchParams = PlateMatchParams()) -> SelfSimField:

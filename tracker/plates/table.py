@@ -11,10 +11,12 @@ first view of j, to that first view.  Scored by
 
 Methods (columns of the report):
 
-* ``lss`` — s_ssd after ECC alignment and layout removal, μ the mean field of
-  the N first views (no identities used): the descriptor of record;
+* ``lss`` — s_ssd after resolution matching, ECC alignment and layout
+  removal, μ the mean field of the N first views (no identities used): the
+  descriptor of record;
 * ``lss_raw`` — s_ssd without alignment or layout removal (the paper's form);
-* ``ncc`` — plain normalised cross-correlation of the aligned plates (baseline).
+* ``ncc`` — plain normalised cross-correlation of the plates after the same
+  resolution matching and alignment (the baseline).
 """
 from __future__ import annotations
 
@@ -23,7 +25,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .similarity import LayoutModel, PlateMatchParams, align_plate, plate_field, s_ncc, s_ssd
+from .similarity import LayoutModel, PlateMatchParams, align_plate, match_resolution, plate_field, s_ncc, s_ssd
 
 __all__ = ["METHODS", "SimilarityTable", "similarity_table", "table_markdown"]
 
@@ -60,8 +62,11 @@ class SimilarityTable:
 
 
 def similarity_table(pairs: Mapping[str, tuple[np.ndarray, np.ndarray]], method: str,
-                     params: PlateMatchParams = PlateMatchParams()) -> SimilarityTable:
-    """Table I of ``pairs`` = {label: (first-view canvas, second-view canvas)} under ``method``."""
+                     params: PlateMatchParams = PlateMatchParams(),
+                     lengths: Mapping[str, tuple[float, float]] | None = None) -> SimilarityTable:
+    """Table I of ``pairs`` = {label: (first-view canvas, second-view canvas)} under ``method``;
+    ``lengths`` {label: (first, second) plate length px} enables resolution matching
+    (not for ``lss_raw``, the paper's form)."""
     if method not in METHODS:
         raise ValueError(f"method: expected one of {', '.join(METHODS)}, found {method!r}")
     if len(pairs) < 2:
@@ -71,18 +76,20 @@ def similarity_table(pairs: Mapping[str, tuple[np.ndarray, np.ndarray]], method:
     second = [pairs[k][1] for k in labels]
     n = len(labels)
     M = np.empty((n, n))
-    if method == "ncc":
-        for i in range(n):  # N² plate comparisons (not pixels)
-            for j in range(n):
-                M[i, j] = s_ncc(first[j], align_plate(first[j], second[i], params), params.canvas)
-        return SimilarityTable(method, labels, M)
-    p = params if method == "lss" else PlateMatchParams(params.canvas, params.selfsim, params.step_px, align=False)
+    L = [lengths[k] if lengths is not None else (0.0, 0.0) for k in labels]
+    p = params if method != "lss_raw" else PlateMatchParams(params.canvas, params.selfsim, params.step_px,
+                                                            align=False, resolution_kappa=0.0)
     fields_first = [plate_field(f, p) for f in first]
     layout = LayoutModel.from_fields(fields_first) if method == "lss" else None
-    for i in range(n):
+    for i in range(n):  # N² plate comparisons (not pixels)
         for j in range(n):
-            fb = plate_field(align_plate(first[j], second[i], p), p)
-            M[i, j] = s_ssd(fields_first[j], fb, layout)
+            a, b = match_resolution(first[j], L[j][0], second[i], L[i][1], p)
+            b = align_plate(a, b, p)
+            if method == "ncc":
+                M[i, j] = s_ncc(a, b, p.canvas)
+            else:  # the first view's field is recomputed only where resolution matching blurred it
+                fa = fields_first[j] if a is first[j] else plate_field(a, p)
+                M[i, j] = s_ssd(fa, plate_field(b, p), layout)
     return SimilarityTable(method, labels, M)
 
 
