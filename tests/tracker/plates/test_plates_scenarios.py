@@ -6,6 +6,7 @@ import pytest
 
 from tracker.io import TrackFrame, read_tracks
 from tracker.plates.gtnoise import noisy_tracks
+from tracker.plates.reid import ReidParams
 from tracker.plates.replay import replay_reid
 from tracker.io import write_tracks
 
@@ -36,7 +37,7 @@ def test_the_lookalike_is_told_apart_by_its_plate(plate_runs, tmp_path):
     res = replay_reid(run, _tracks(run, tmp_path))
     rec = next(r for r in res.records if r["outcome"] == "accept")
     ev = next(iter(rec["evidence"].values()))
-    assert ev["s_ssd"] is not None and ev["s_ssd"] >= 0.71  # the plate carried the decision
+    assert ev["s_ssd"] is not None and ev["s_ssd"] >= ReidParams().tau_ssd  # the plate carried the decision
     car2 = [a for a in res.appearances if a["track"] == 2]
     assert car2 and all(a["restored"] is None for a in car2)
 

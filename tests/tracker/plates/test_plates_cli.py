@@ -1,0 +1,30 @@
+"""`tracker plates`: errors are one line and exit 2; on plates_10 (640×480) both modes identify every plate."""
+import json
+
+import pytest
+
+from tracker.cli import main
+from tracker.plates.gtnoise import main as gtnoise_main
+
+
+def test_a_missing_run_directory_is_one_error_line(tmp_path, capsys):
+    assert main(["plates", str(tmp_path / "nope"), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "tracker plates: error:" in err and "nope" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_table1_on_plates_10_identifies_every_plate_in_both_modes(plate_runs, tmp_path, capsys):
+    run = plate_runs("plates_10")
+    tracks = tmp_path / "gtnoise"
+    assert gtnoise_main([str(run), "-o", str(tracks)]) == 0
+    assert main(["plates", str(run), "-o", str(tmp_path / "t1"), "--tracks", str(tracks)]) == 0
+    doc = json.loads((tmp_path / "t1" / "plates.json").read_text())
+    for mode in ("ground-truth", "tracker"):
+        lss = doc["modes"][mode]["methods"]["lss"]
+        assert len(lss["labels"]) == 10
+        assert lss["rank1"] == 1.0, (mode, lss["margins"])
+        assert lss["worst_margin"] > 0.15, (mode, lss["margins"])  # measured 0.187 / 0.176 (docs/plates.md)
+    assert (tmp_path / "t1" / "plates.md").read_text().startswith("# Table I")
