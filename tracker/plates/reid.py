@@ -50,7 +50,7 @@ class ReidParams:
     """Thresholds of the re-identification (docs/plates.md says how each was chosen)."""
 
     tau_shape: float = 0.05
-    tau_ssd: float = 0.78
+    tau_ssd: float = 0.75
     tau_fused: float = 0.6
     w_decide: float = 0.5
     timeout_s: float = 10.0

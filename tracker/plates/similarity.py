@@ -17,7 +17,9 @@ Plate similarity s_ssd of two view-normalised plates P_a, P_b (canvases of
    W(P_b) on the same grid over the plate.
 3. Layout removal: plates that share a font and layout all look alike to LSS;
    the mean field μ of other plates (a :class:`LayoutModel`, learnt without
-   identities) is subtracted: a = A − μ, b = B − μ.
+   identities) is subtracted and every bin scaled by how much it varies among
+   plates: a = (A − μ) / (σ + 0.2), b likewise (σ the bins' spread over the
+   plates; the floor keeps bins that never vary from being blown up).
 4. s_ssd = Σ_i (a_i − ā)(b_i − b̄) / √(Σ_i (a_i − ā)² Σ_i (b_i − b̄)²), the
    Pearson correlation over every bin i of every grid point where both
    descriptors are informative: 1 for the same layout of self-similarities,
@@ -143,33 +145,40 @@ def plate_field(plate: np.ndarray, params: PlateMatchParams = PlateMatchParams()
 
 @dataclass(frozen=True, eq=False)
 class LayoutModel:
-    """The mean self-similarity field μ of a set of plates (no identities used):
-    the layout they share.  ``mean`` (Ny, Nx, B); ``n_plates`` how many made it."""
+    """What a set of plates shares (no identities used): the mean field μ, (Ny, Nx, B), and
+    the spread σ of every bin over the plates; ``floor`` keeps bins that never vary
+    from being blown up; ``n_plates`` how many made it."""
 
     mean: np.ndarray
+    spread: np.ndarray
     n_plates: int
+    floor: float = 0.2
 
     @classmethod
-    def from_fields(cls, fields: Sequence[SelfSimField]) -> "LayoutModel":
+    def from_fields(cls, fields: Sequence[SelfSimField], floor: float = 0.2) -> "LayoutModel":
         if not fields:
             raise ValueError("fields: expected at least one self-similarity field")
-        # μ = (1/N) Σ_n A_n
-        return cls(np.mean([f.descriptors for f in fields], axis=0), len(fields))
+        D = np.array([f.descriptors for f in fields])
+        # μ = (1/N) Σ_n A_n;  σ² = (1/N) Σ_n (A_n − μ)²
+        return cls(D.mean(axis=0), D.std(axis=0), len(fields), floor)
+
+    def residual(self, A: np.ndarray) -> np.ndarray:
+        """(A − μ) / (σ + floor): what is left of a field once the shared layout is removed."""
+        return (A - self.mean) / (self.spread + self.floor)
 
 
 def s_ssd(field_a: SelfSimField, field_b: SelfSimField, layout: LayoutModel | None = None) -> float:
-    """s_ssd = Pearson correlation of (A − μ) and (B − μ) over the bins of the grid
-    points informative in both (module docstring); μ = 0 without ``layout``."""
+    """s_ssd = Pearson correlation of the layout residuals a, b over the bins of the grid
+    points informative in both (module docstring); of A and B themselves without ``layout``."""
     A, B = field_a.descriptors, field_b.descriptors
     if A.shape != B.shape:
         raise ValueError(f"fields: expected the same grid, found {A.shape} and {B.shape}")
     both = field_a.informative & field_b.informative
     if not both.any():
         return 0.0
-    mu = layout.mean if layout is not None else 0.0
-    # a = A − μ, b = B − μ at the informative points
-    a, b = (A - mu)[both], (B - mu)[both]
-    return pearson(a, b)
+    if layout is not None:  # a = (A − μ) / (σ + floor), b likewise, at the informative points
+        A, B = layout.residual(A), layout.residual(B)
+    return pearson(A[both], B[both])
 
 
 def s_ncc(plate_a: np.ndarray, plate_b_aligned: np.ndarray, canvas: PlateCanvas = PlateCanvas()) -> float:
