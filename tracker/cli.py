@@ -154,7 +154,10 @@ def _cmd_plates(args: argparse.Namespace) -> int:
         from .plates.extract import ViewRule
         from .plates.report import plates_report
 
-    rule = ViewRule(min_plate_px=args.min_plate_px, gap_frames=args.gap_frames)
+    try:
+        rule = ViewRule(min_plate_px=args.min_plate_px, gap_frames=args.gap_frames)
+    except ValueError as exc:
+        raise ParamError(f"--{str(exc).split(':')[0].replace('_', '-')}: {str(exc).split(': ', 1)[1]}") from None
     rep = plates_report(args.run_dir, args.output, args.tracks, overwrite=args.overwrite, rule=rule)
     for row in rep.summary:
         print(f"{row['mode']:<13} {row['method']:<8} rank-1 {row['rank1']:.0%}  worst margin {row['worst_margin']:+.3f}")

@@ -28,3 +28,9 @@ def test_table1_on_plates_10_identifies_every_plate_in_both_modes(plate_runs, tm
         assert lss["rank1"] == 1.0, (mode, lss["margins"])
         assert lss["worst_margin"] > 0.15, (mode, lss["margins"])  # measured 0.187 / 0.176 (docs/plates.md)
     assert (tmp_path / "t1" / "plates.md").read_text().startswith("# Table I")
+
+
+@pytest.mark.parametrize("flag,value", [("--min-plate-px", "-3"), ("--gap-frames", "0")])
+def test_a_bad_view_rule_names_the_flag(tmp_path, capsys, flag, value):
+    assert main(["plates", str(tmp_path), "-o", str(tmp_path / "out"), flag, value]) == 2
+    assert flag in capsys.readouterr().err
