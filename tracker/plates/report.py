@@ -44,14 +44,13 @@ class PlatesReport:
     summary: list[dict] = field(default_factory=list)
 
 
-def _views(run_dir: Path, mode: str, tracks_dir: Path | None, rule: ViewRule, seq: Sequence) -> dict:
+def _views(run_dir: Path, mode: str, tracks_dir: Path | None, frames, rule: ViewRule, seq: Sequence) -> dict:
     """{GT vehicle id: (first sighting, second sighting)} for the mode."""
     gt_path = run_dir / GROUND_TRUTH_JSONL
     if mode == "ground-truth":
         objs = (o for _, _, o in iter_frame_objects(gt_path, "vehicles", EvalError))
         return choose_views(gt_sightings(objs, seq.camera, rule), rule)
     gt = read_ground_truth(run_dir)
-    frames = read_tracks(tracks_dir)
     if len(frames) != len(gt.frames):
         raise InputError(f"{tracks_dir}: {len(frames)} frames of tracks, the run has {len(gt.frames)}")
     owner: dict[int, Counter] = {}
@@ -83,6 +82,7 @@ def plates_report(run_dir: str | os.PathLike[str], out_dir: str | os.PathLike[st
     seq = Sequence(run_dir)
     output = OutputDir(out_dir, "tracker-plates", overwrite=overwrite, planned=PLANNED)
     modes = ["ground-truth"] + (["tracker"] if tracks_dir is not None else [])
+    frames = read_tracks(tracks_dir) if tracks_dir is not None else None  # bad tracks fail before any work
     doc = {"run": str(run_dir), "tracks": str(tracks_dir) if tracks_dir else None,
            "view_rule": {"min_plate_px": rule.min_plate_px, "gap_frames": rule.gap_frames,
                          "border_px": rule.border_px},
@@ -92,7 +92,7 @@ def plates_report(run_dir: str | os.PathLike[str], out_dir: str | os.PathLike[st
           "", "| mode | method | rank-1 | worst margin |", "|---|---|---|---|"]
     sections, montage, report = [], {}, PlatesReport(Path(out_dir))
     for mode in modes:
-        views = _views(run_dir, mode, Path(tracks_dir) if tracks_dir else None, rule, seq)
+        views = _views(run_dir, mode, Path(tracks_dir) if tracks_dir else None, frames, rule, seq)
         if len(views) < 2:
             raise InputError(f"{run_dir}: {mode} mode found {len(views)} vehicle(s) with two well-visible plate "
                              f"views (plate ≥ {rule.min_plate_px:g} px, wholly visible); Table I needs 2")
