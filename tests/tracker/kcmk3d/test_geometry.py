@@ -1,0 +1,89 @@
+"""Batched projection, hidden-line test and kernel visibility of the vehicle model."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from synth.camera import Camera
+from synth.vehicle import EDGES, KERNEL_NAMES, Pose, VEHICLE_TYPES, preset, vertices_world
+from tracker.methods.kcmk3d.geometry import face_visibility, front_facing, model_visibility, project_models, \
+    visible_edges
+
+SEDAN = preset("sedan").as_array()
+
+
+def _cam(position, target=(0.0, 0.0, 0.8)) -> Camera:
+    return Camera.look_at(position, target, 640, 480, hfov_deg=60.0)
+
+
+def _names(mask) -> set[str]:
+    return {KERNEL_NAMES[i] for i in np.flatnonzero(mask)}
+
+
+def test_projection_matches_the_camera_vertex_by_vertex():
+    cam = _cam((3.0, -25.0, 12.0))
+    rng = np.random.default_rng(1)
+    poses = np.column_stack([rng.uniform(-5, 5, 7), rng.uniform(-3, 8, 7), rng.uniform(-math.pi, math.pi, 7)])
+    uv, depth = project_models(cam, SEDAN, poses)
+    assert uv.shape == (7, 16, 2) and depth.shape == (7, 16)
+    for k, (x, y, yaw) in enumerate(poses):
+        ref_uv, ref_z = cam.project(vertices_world(preset("sedan"), Pose(x, y, yaw)))
+        np.testing.assert_allclose(uv[k], ref_uv, atol=1e-9)
+        np.testing.assert_allclose(depth[k], ref_z, atol=1e-9)
+
+
+def test_side_view_from_above_right():
+    # camera on the vehicle's right (−y), high: right side, roof, windscreen, rear window,
+    # bonnet and boot seen whole; the left faces, front and rear are turned away
+    cam = _cam((0.0, -25.0, 12.0))
+    edges, faces = model_visibility(cam, SEDAN, [0.0, 0.0, 0.0])
+    assert _names(faces[0]) == {"bonnet", "windscreen", "roof", "rear_window", "boot", "right_side", "right_window"}
+    hidden = {EDGES[i] for i in np.flatnonzero(~edges[0])}
+    # the left-bottom, front-bottom and left verticals/belt lie on faces turned away
+    assert hidden == {(0, 1), (0, 3), (0, 4), (1, 2), (1, 5), (8, 9)}
+
+
+def test_the_roof_hides_the_bonnet_seen_from_high_behind():
+    # from behind and above, the bonnet faces the camera but the roof and the
+    # windscreen stand between: front-facing, not completely visible
+    cam = _cam((-15.0, 0.0, 6.0))
+    facing = front_facing(cam, SEDAN, [0.0, 0.0, 0.0])[0]
+    faces = face_visibility(cam, SEDAN, [0.0, 0.0, 0.0])[0]
+    assert facing[KERNEL_NAMES.index("bonnet")]
+    assert not faces[KERNEL_NAMES.index("bonnet")]
+    assert {"roof", "rear_window", "boot", "rear"} <= _names(faces)
+    # the bonnet's front edge 4-7 is hidden behind the roof too
+    assert not visible_edges(cam, SEDAN, [0.0, 0.0, 0.0])[0][EDGES.index((4, 7))]
+
+
+@pytest.mark.parametrize("vehicle_type", VEHICLE_TYPES)
+def test_visibility_turns_with_the_vehicle(vehicle_type):
+    # the same relative view (camera and vehicle turned together about the vehicle) sees the same
+    p = preset(vehicle_type).as_array()
+    base = model_visibility(_cam((-12.0, -18.0, 9.0)), p, [0.0, 0.0, 0.0])
+    a = 1.1
+    c, s = math.cos(a), math.sin(a)
+    turned_cam = _cam((c * -12.0 - s * -18.0, s * -12.0 + c * -18.0, 9.0))
+    turned = model_visibility(turned_cam, p, [0.0, 0.0, a])
+    np.testing.assert_array_equal(base[0], turned[0])
+    np.testing.assert_array_equal(base[1], turned[1])
+
+
+def test_a_model_behind_the_camera_shows_nothing():
+    cam = _cam((0.0, -25.0, 12.0), target=(0.0, 5.0, 0.0))
+    edges, faces = model_visibility(cam, SEDAN, np.array([[0.0, 0.0, 0.0], [0.0, -40.0, 0.0]]))
+    assert edges[0].any() and faces[0].any()
+    assert not edges[1].any() and not faces[1].any()
+
+
+def test_population_shapes_and_bad_input():
+    cam = _cam((0.0, -25.0, 12.0))
+    P = np.repeat(SEDAN[None], 5, axis=0)
+    edges, faces = model_visibility(cam, P, np.zeros((5, 3)))
+    assert edges.shape == (5, 26) and faces.shape == (5, 11)
+    with pytest.raises(ValueError, match="shape_params"):
+        project_models(cam, np.zeros((5, 11)), np.zeros((5, 3)))
+    with pytest.raises(ValueError, match="same N"):
+        project_models(cam, np.zeros((4, 12)), np.zeros((5, 3)))
