@@ -87,3 +87,18 @@ def test_population_shapes_and_bad_input():
         project_models(cam, np.zeros((5, 11)), np.zeros((5, 3)))
     with pytest.raises(ValueError, match="same N"):
         project_models(cam, np.zeros((4, 12)), np.zeros((5, 3)))
+
+
+def test_numba_and_numpy_agree_on_a_random_population():
+    pytest.importorskip("numba")
+    cam = _cam((-8.0, -22.0, 10.0))
+    rng = np.random.default_rng(3)
+    N = 300
+    P = np.repeat(np.stack([preset(t).as_array() for t in VEHICLE_TYPES]), N // len(VEHICLE_TYPES) + 1, axis=0)[:N]
+    poses = np.column_stack([rng.uniform(-10, 10, N), rng.uniform(-5, 15, N), rng.uniform(-math.pi, math.pi, N)])
+    a = model_visibility(cam, P, poses, backend="numpy")
+    b = model_visibility(cam, P, poses, backend="numba")
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    # the self-occlusion test matters in this population: some facing kernel is not whole
+    assert np.any(front_facing(cam, P, poses) & ~a[1])

@@ -24,6 +24,8 @@ import numpy as np
 from synth.camera import Camera
 from synth.vehicle import BOTTOM_FACE, EDGES, KERNELS, N_KERNELS, N_VERTICES, vertices_world_batch
 
+from . import compiled
+
 __all__ = [
     "EDGE_INDEX",
     "FACE_INDEX",
@@ -34,6 +36,7 @@ __all__ = [
     "visible_edges",
     "face_visibility",
     "model_visibility",
+    "resolve_backend",
 ]
 
 #: (26, 2) vertex indices of the edges.
@@ -111,20 +114,35 @@ def _normalised(camera: Camera, xyz_world: np.ndarray) -> tuple[np.ndarray, np.n
     return xy, z
 
 
-def _hidden(camera: Camera, V: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
-            points: np.ndarray) -> np.ndarray:
+def resolve_backend(backend: str) -> str:
+    """"auto" → "numba" where numba is installed, else "numpy"; a bad name is an error."""
+    if backend not in ("auto", "numpy", "numba"):
+        raise ValueError(f"backend: expected 'auto', 'numpy' or 'numba', found {backend!r}")
+    if backend == "numba" and not compiled.AVAILABLE:
+        raise ValueError("backend 'numba': numba is not installed (pip install numba, requirements.txt)")
+    if backend == "auto":
+        return "numba" if compiled.AVAILABLE else "numpy"
+    return backend
+
+
+def _hidden(camera: Camera, V: np.ndarray, normals: np.ndarray, offsets: np.ndarray, facing: np.ndarray,
+            points: np.ndarray, need: np.ndarray, backend: str = "auto") -> np.ndarray:
     """(N, M) bool: model point ``points[:, m]`` (world, (N, M, 3)) is hidden by one of the
-    model's faces (see the module docstring)."""
+    model's faces (see the module docstring).  Only faces turned to the camera can hide:
+    the first face a ray from outside a closed surface meets is one.  Points where
+    ``need`` (N, M) is False are not tested (reported not hidden)."""
     C = camera.center_world
     xy_v, _ = _normalised(camera, V)  # (N, 16, 2)
     xy_p, _ = _normalised(camera, points)  # (N, M, 2)
+    if resolve_backend(backend) == "numba":
+        return compiled.hidden_points(C, xy_v, normals, offsets, facing, FACE_INDEX, points, xy_p, need, _EPS_S)
     poly = xy_v[:, FACE_INDEX]  # (N, F, 6, 2)
     # s* = (d − n·C) / (n·(P − C))
     num = offsets - normals @ C  # (N, F)
     den = np.einsum("nfk,nmk->nmf", normals, points - C)  # (N, M, F)
     with np.errstate(divide="ignore", invalid="ignore"):
         s = num[:, None, :] / den
-    between = (s > 0) & (s < 1 - _EPS_S)
+    between = (s > 0) & (s < 1 - _EPS_S) & facing[:, None, :]
     # crossing number of the ray from p along +x against the polygon's edges a→b
     a = poly[:, None]  # (N, 1, F, 6, 2)
     b = np.roll(poly, -1, axis=2)[:, None]
@@ -135,7 +153,7 @@ def _hidden(camera: Camera, V: np.ndarray, normals: np.ndarray, offsets: np.ndar
         # x of the polygon edge at height py: x_a + (py − y_a)(x_b − x_a)/(y_b − y_a)
         x_cross = a[..., 0] + (py - a[..., 1]) * (b[..., 0] - a[..., 0]) / (b[..., 1] - a[..., 1])
     inside = (np.count_nonzero(straddle & (x_cross > px), axis=-1) % 2) == 1  # (N, M, F)
-    return np.any(between & inside, axis=-1)
+    return np.any(between & inside, axis=-1) & need
 
 
 def front_facing(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> np.ndarray:
@@ -146,7 +164,8 @@ def front_facing(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) ->
     return (n @ camera.center_world - d)[:, :N_KERNELS] > 0
 
 
-def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray,
+                     backend: str = "auto") -> tuple[np.ndarray, np.ndarray]:
     """Edge and face visibility of a population in one pass.
 
     Returns
@@ -157,10 +176,10 @@ def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray
         none of its test points (its vertices pulled 5 % towards its centroid, its
         centroid) hidden by another face of the model
 
-    A convex hypothesis (every vertex inside every face plane) hides nothing of its
-    front-facing faces, so only the non-convex ones run the ray test.  A hypothesis
-    with a vertex behind the camera has nothing visible.  Neither test
-    looks at the image borders (the caller clips to the image where it matters).
+    ``backend``: "numba" (:mod:`.compiled`), "numpy", or "auto" (numba where
+    installed).  A hypothesis with a vertex behind the camera has nothing visible.
+    Neither test looks at the image borders (the caller clips to the image where it
+    matters).
     """
     P, X = as_population(shape_params, poses)
     V = vertices_world_batch(P, X)  # (N, 16, 3)
@@ -180,32 +199,26 @@ def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray
     N = len(V)
     S = len(EDGE_SAMPLES)
     bounds_facing = (facing[:, None, :] & EDGE_FACES[None]).any(axis=-1)  # (N, 26)
-    # a convex model hides nothing of its front-facing faces: every vertex on the inner
-    # side of every face plane, n_j·v − d_j ≤ ε ‖n_j‖; only the others need the ray test
-    slack = np.einsum("nfk,nvk->nfv", n, V) - d[..., None]
-    convex = np.all(slack <= 1e-6 * np.linalg.norm(n, axis=-1)[..., None], axis=(1, 2))
-    hidden_e = np.zeros((N, len(EDGES), S), dtype=bool)
-    hidden_f = np.zeros((N, N_KERNELS, 7), dtype=bool)
-    rest = np.flatnonzero(~convex)
-    if len(rest):
-        pts = np.concatenate([Pe[rest].reshape(len(rest), -1, 3), Pf[rest].reshape(len(rest), -1, 3)], axis=1)
-        hidden = _hidden(camera, V[rest], n[rest], d[rest], pts)
-        hidden_e[rest] = hidden[:, : len(EDGES) * S].reshape(len(rest), len(EDGES), S)
-        hidden_f[rest] = hidden[:, len(EDGES) * S:].reshape(len(rest), N_KERNELS, 7)
+    pts = np.concatenate([Pe.reshape(N, -1, 3), Pf.reshape(N, -1, 3)], axis=1)
+    # only the points of edges and faces turned to the camera are tested
+    need = np.concatenate([np.repeat(bounds_facing, S, axis=1), np.repeat(facing[:, :N_KERNELS], 7, axis=1)], axis=1)
+    hidden = _hidden(camera, V, n, d, facing, pts, need, backend)
+    hidden_e = hidden[:, : len(EDGES) * S].reshape(N, len(EDGES), S)
+    hidden_f = hidden[:, len(EDGES) * S:].reshape(N, N_KERNELS, 7)
     edges = bounds_facing & (np.count_nonzero(~hidden_e, axis=-1) * 2 > S) & in_front[:, None]
     faces = facing[:, :N_KERNELS] & ~hidden_f.any(axis=-1) & in_front[:, None]
     return edges, faces
 
 
-def visible_edges(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> np.ndarray:
+def visible_edges(camera: Camera, shape_params: np.ndarray, poses: np.ndarray, backend: str = "auto") -> np.ndarray:
     """(N, 26) bool: the visible edges of each hypothesis (:func:`model_visibility`)."""
-    return model_visibility(camera, shape_params, poses)[0]
+    return model_visibility(camera, shape_params, poses, backend)[0]
 
 
-def face_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> np.ndarray:
+def face_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray, backend: str = "auto") -> np.ndarray:
     """(N, 11) bool: kernel K_i completely visible — front-facing and not hidden by the
     model's own faces (:func:`model_visibility`)."""
-    return model_visibility(camera, shape_params, poses)[1]
+    return model_visibility(camera, shape_params, poses, backend)[1]
 
 
 assert N_VERTICES == 16 and FACE_INDEX.shape == (12, 6)
