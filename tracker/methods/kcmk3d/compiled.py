@@ -20,7 +20,7 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     numba = None
     AVAILABLE = False
 
-__all__ = ["AVAILABLE", "hidden_points", "edge_samples_score"]
+__all__ = ["AVAILABLE", "hidden_points", "fes_edges"]
 
 
 def _jit(fn):
@@ -70,36 +70,63 @@ def _hidden_points(C, xy_v, normals, offsets, facing, face_index, points, xy_p, 
     return out
 
 
-def _edge_samples_score(channels, u, v, k, valid, floor, ref):  # pragma: no cover - compiled
-    """Σ over samples of log((g + floor) / ref), g the bilinear lookup of channel k at (u, v);
-    samples outside the image or not valid add nothing.  Returns (N,) scores and counts."""
-    H, W, _ = channels.shape
-    N, S = u.shape[0], u.shape[1]
+def _to_pixel(x, y, K, dist, distort):  # pragma: no cover - compiled
+    if distort:
+        k1, k2, p1, p2, k3 = dist[0], dist[1], dist[2], dist[3], dist[4]
+        r2 = x * x + y * y
+        radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x)
+        yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y
+        x, y = xd, yd
+    return K[0, 0] * x + K[0, 1] * y + K[0, 2], K[1, 1] * y + K[1, 2]
+
+
+def _bilinear(channels, x, y, c):  # pragma: no cover - compiled
+    H, W = channels.shape[0], channels.shape[1]
+    x0 = min(int(x), W - 2)
+    y0 = min(int(y), H - 2)
+    fx, fy = x - x0, y - y0
+    return ((1 - fx) * (1 - fy) * channels[y0, x0, c] + fx * (1 - fy) * channels[y0, x0 + 1, c]
+            + (1 - fx) * fy * channels[y0 + 1, x0, c] + fx * fy * channels[y0 + 1, x0 + 1, c])
+
+
+def _fes_edges(channels, xy, edge_index, visible, K, dist, distort, rect_len, max_rects, floor, ref):  # pragma: no cover
+    """The whole FES of :func:`tracker.methods.kcmk3d.fes.fes_scores` past the hidden-line
+    test: rectangles along each visible edge, channel lookups, Σ log.  ``xy`` (N, 16, 2)
+    undistorted normalised vertex coordinates."""
+    H, W, n_or = channels.shape
+    N, E = visible.shape
     score = np.zeros(N)
-    count = np.zeros(N)
     for n in range(N):
         acc = 0.0
-        cnt = 0.0
-        for s in range(S):
-            w = valid[n, s]
-            if w == 0.0:
+        for e in range(E):
+            if not visible[n, e]:
                 continue
-            x, y = u[n, s], v[n, s]
-            if not (x >= 0.0 and y >= 0.0 and x <= W - 1.0 and y <= H - 1.0):
+            ax, ay = xy[n, edge_index[e, 0], 0], xy[n, edge_index[e, 0], 1]
+            bx, by = xy[n, edge_index[e, 1], 0], xy[n, edge_index[e, 1], 1]
+            ua, va = _to_pixel(ax, ay, K, dist, distort)
+            ub, vb = _to_pixel(bx, by, K, dist, distort)
+            du, dv = ub - ua, vb - va
+            length = np.sqrt(du * du + dv * dv)
+            if not np.isfinite(length):
                 continue
-            x0 = min(int(x), W - 2)
-            y0 = min(int(y), H - 2)
-            fx, fy = x - x0, y - y0
-            c = k[n, s]
-            # bilinear: g = Σ (1−fx|fx)(1−fy|fy) I
-            g = ((1 - fx) * (1 - fy) * channels[y0, x0, c] + fx * (1 - fy) * channels[y0, x0 + 1, c]
-                 + (1 - fx) * fy * channels[y0 + 1, x0, c] + fx * fy * channels[y0 + 1, x0 + 1, c])
-            acc += w * np.log((g + floor) / ref)
-            cnt += w
+            n_rect = max(1.0, np.floor(length / rect_len))
+            m = min(n_rect, max_rects)
+            w = n_rect / m
+            # channel nearest the normal angle φ = atan2(dv, du) + π/2
+            c = int(np.rint((np.arctan2(dv, du) + np.pi / 2) * n_or / np.pi)) % n_or
+            for j in range(int(m)):
+                t = (j + 0.5) / m
+                u, v = _to_pixel(ax + t * (bx - ax), ay + t * (by - ay), K, dist, distort)
+                if not (u >= 0.0 and v >= 0.0 and u <= W - 1.0 and v <= H - 1.0):
+                    continue
+                acc += w * np.log((_bilinear(channels, u, v, c) + floor) / ref)
         score[n] = acc
-        count[n] = cnt
-    return score, count
+    return score
 
 
 hidden_points = _jit(_hidden_points)
-edge_samples_score = _jit(_edge_samples_score)
+if AVAILABLE:
+    _to_pixel = _jit(_to_pixel)
+    _bilinear = _jit(_bilinear)
+fes_edges = _jit(_fes_edges)

@@ -1,0 +1,84 @@
+"""The FES: maximal at the true pose and shape on a rendered frame, falling off with error."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from synth.vehicle import Pose, preset, sample_shape
+from tracker.methods.kcmk3d.fes import FESParams, fes_scores, frame_features
+
+from _frames import frame  # tests/tracker/kcmk3d/_frames.py (pytest puts this folder on sys.path)
+
+TRUE_POSE = np.array([-1.0, -1.8, 0.15])
+
+
+@pytest.fixture(scope="module")
+def scene():
+    shape = sample_shape("suv", np.random.default_rng(4))
+    cam, img = frame(shape, Pose(*TRUE_POSE))
+    return cam, img, shape.as_array()
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_fes_is_highest_at_the_truth_and_falls_off_with_pose_error(scene, backend):
+    if backend == "numba":
+        pytest.importorskip("numba")
+    cam, img, P = scene
+    F = frame_features(img, FESParams(backend=backend))
+    truth = fes_scores(F, cam, P, TRUE_POSE)[0]
+    margin = 0.3 * abs(truth)
+    for axis, near, far in ((0, (0.04, 0.08, 0.16), (0.4, 0.8, 1.6)), (1, (0.04, 0.08, 0.16), (0.4, 0.8, 1.6)),
+                            (2, (0.01, 0.02, 0.04), (0.1, 0.2, 0.4))):
+        for sign in (-1, 1):
+            steps = np.array(near + far)
+            poses = np.repeat(TRUE_POSE[None], len(steps), axis=0)
+            poses[:, axis] += sign * steps
+            s = fes_scores(F, cam, P, poses)
+            # near the truth the score falls with the error (the basin is a few σ wide) ...
+            assert s[0] < truth and np.all(np.diff(s[:3]) < 0), (axis, sign, truth, s)
+            # ... and every larger error scores well below the truth
+            assert np.all(s[3:] < truth - margin), (axis, sign, truth, s)
+
+
+def test_fes_is_highest_at_the_true_shape(scene):
+    cam, img, P = scene
+    F = frame_features(img)
+    truth = fes_scores(F, cam, P, TRUE_POSE)[0]
+    rng = np.random.default_rng(0)
+    # scaled, and each parameter perturbed alone by 10 %
+    scaled = np.stack([P * s for s in (0.85, 0.93, 1.07, 1.15)])
+    assert np.all(fes_scores(F, cam, scaled, TRUE_POSE) < truth)
+    one_off = np.repeat(P[None], 12, axis=0) * (1 + 0.1 * np.eye(12) * rng.choice([-1, 1], 12))
+    s = fes_scores(F, cam, one_off, TRUE_POSE)
+    assert np.count_nonzero(s < truth) >= 10, s
+    # another type's preset fits worse
+    others = np.stack([preset(t).as_array() for t in ("sedan", "van", "bus")])
+    assert np.all(fes_scores(F, cam, others, TRUE_POSE) < truth)
+
+
+def test_numba_and_numpy_scores_agree(scene):
+    pytest.importorskip("numba")
+    cam, img, P = scene
+    rng = np.random.default_rng(1)
+    poses = TRUE_POSE + rng.normal(0, [0.8, 0.8, 0.3], (200, 3))
+    shapes = P * rng.normal(1, 0.05, (200, 12))
+    a = fes_scores(frame_features(img, FESParams(backend="numpy")), cam, shapes, poses)
+    b = fes_scores(frame_features(img, FESParams(backend="numba")), cam, shapes, poses)
+    np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-3)
+
+
+def test_a_blank_frame_scores_every_rectangle_as_a_loss(scene):
+    cam, img, P = scene
+    F = frame_features(np.full_like(img, 100))
+    s = fes_scores(F, cam, P, TRUE_POSE)[0]
+    # every rectangle adds log(g_floor / g_ref) < 0
+    assert s < 0
+
+
+def test_bad_parameters_and_frames_are_named():
+    with pytest.raises(ValueError, match="sigma_px"):
+        FESParams(sigma_px=0)
+    with pytest.raises(ValueError, match="backend"):
+        FESParams(backend="gpu")
+    with pytest.raises(ValueError, match="frame"):
+        frame_features(np.zeros((4, 4, 2), np.uint8))

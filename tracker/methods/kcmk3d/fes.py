@@ -1,0 +1,220 @@
+"""The fitness evaluation score (FES) of model hypotheses against a frame.
+
+Lee 2013 §2.2 after Zhang et al. 2012 (../shared/design/algorithms.md §1): project
+the 16-vertex model, keep its visible edges (hidden-line test,
+:mod:`.geometry`), cut each visible projected edge into rectangles
+``rect_length_px`` long, score in each the image gradient's component normal to the
+edge, |∂I/∂n| = |∇I · n|, over pixels with |∇I| above a threshold and weighted by a
+Gaussian of the distance from the edge, and sum the logs over the rectangles:
+
+    FES(θ) = Σ_e Σ_r log((g_r + g_floor) / g_ref)
+
+The per-frame work is done once (:func:`frame_features`): ``n_orientations``
+channels c_k = G_σ ∗ (|∇I · n_k| · [|∇I| > τ]) for the normals n_k at angles kπ/K.
+The Gaussian blur G_σ is the weighting across the edge (σ = ``sigma_px``, the
+rectangle's width); a rectangle's score g_r is then one bilinear lookup of the
+channel nearest the edge's normal at the rectangle's centre.  ``g_ref`` splits
+the terms: a rectangle on a real edge adds (g_r > g_ref), one over blank road
+costs (log(g_floor / g_ref) < 0), so a model that grows over empty image loses.
+
+Vectorised over the population: one projection of all N hypotheses, one padded
+(N, 26, S) grid of rectangle centres, one lookup each — in numpy, or in the
+numba kernel of :mod:`.compiled` (``backend``; measured in docs/kcmk3d.md).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from synth.camera import Camera
+from synth.vehicle import vertices_world_batch
+
+from . import compiled
+from .geometry import EDGE_INDEX, as_population, model_visibility, resolve_backend
+
+__all__ = ["FESParams", "FrameFeatures", "frame_features", "fes_scores", "rectangle_samples"]
+
+
+@dataclass(frozen=True)
+class FESParams:
+    """Parameters of the FES.
+
+    Attributes
+    ----------
+    grad_threshold : τ, pixels with |∇I| ≤ τ (grey levels per pixel, Sobel/8) add nothing
+        (the paper's 4)
+    n_orientations : K orientation channels of |∇I · n_k|
+    sigma_px : σ of the Gaussian weighting across the edge (the rectangle's width)
+    rect_length_px : length of a rectangle along the edge (lab code: 3 px)
+    max_rects_per_edge : an edge longer than this many rectangles is sampled at this
+        many, each weighted by (its rectangles / samples), so the sum is unchanged in
+        expectation
+    g_floor, g_ref : a rectangle adds log((g_r + g_floor) / g_ref)
+    backend : "auto" (numba where installed), "numba" or "numpy"
+    """
+
+    grad_threshold: float = 4.0
+    n_orientations: int = 8
+    sigma_px: float = 1.5
+    rect_length_px: float = 3.0
+    max_rects_per_edge: int = 32
+    g_floor: float = 1.0
+    g_ref: float = 4.0
+    backend: str = "auto"
+
+    def __post_init__(self) -> None:
+        for name in ("sigma_px", "rect_length_px", "g_floor", "g_ref"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"FESParams.{name}: expected > 0, found {getattr(self, name)!r}")
+        if not self.grad_threshold >= 0:
+            raise ValueError(f"FESParams.grad_threshold: expected ≥ 0, found {self.grad_threshold!r}")
+        for name in ("n_orientations", "max_rects_per_edge"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"FESParams.{name}: expected an int ≥ 1, found {v!r}")
+        resolve_backend(self.backend)
+
+
+@dataclass(frozen=True, eq=False)
+class FrameFeatures:
+    """The per-frame channels the FES reads.
+
+    Attributes
+    ----------
+    channels : (H, W, K) float32 — c_k = G_σ ∗ (|∇I · n_k| · [|∇I| > τ]), grey levels per pixel
+    params : the :class:`FESParams` they were made with
+    """
+
+    channels: np.ndarray
+    params: FESParams
+
+    @property
+    def height(self) -> int:
+        return int(self.channels.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.channels.shape[1])
+
+
+def frame_features(frame_bgr: np.ndarray, params: FESParams = FESParams()) -> FrameFeatures:
+    """The orientation channels of one frame (``(H, W, 3)`` uint8 BGR or ``(H, W)`` grey)."""
+    img = np.asarray(frame_bgr)
+    if img.ndim == 3 and img.shape[2] == 3:
+        grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
+    elif img.ndim == 2:
+        grey = img
+    else:
+        raise ValueError(f"frame: expected (H, W, 3) BGR or (H, W) grey, found shape {img.shape}")
+    grey = grey.astype(np.float32)
+    # ∇I by Sobel, scaled to grey levels per pixel (Sobel / 8)
+    gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3) / 8.0
+    gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3) / 8.0
+    strong = np.hypot(gx, gy) > params.grad_threshold
+    K = params.n_orientations
+    theta = np.arange(K) * np.pi / K
+    channels = np.empty(grey.shape + (K,), dtype=np.float32)
+    for k in range(K):  # K channels (8), not pixels
+        # c_k = G_σ ∗ (|∇I · n_k| [|∇I| > τ]),  n_k = (cos θ_k, sin θ_k)
+        c = np.abs(gx * np.cos(theta[k]) + gy * np.sin(theta[k])) * strong
+        channels[..., k] = cv2.GaussianBlur(c, (0, 0), params.sigma_px)
+    return FrameFeatures(channels, params)
+
+
+def _pixels(camera: Camera, xy_n: np.ndarray) -> np.ndarray:
+    """Normalised undistorted coordinates (..., 2) → pixels with the lens distortion."""
+    if camera.has_distortion:
+        xy_n = camera.distort_normalized(xy_n)
+    K = camera.K
+    # u = fx x + s y + cx;  v = fy y + cy
+    return np.stack([K[0, 0] * xy_n[..., 0] + K[0, 1] * xy_n[..., 1] + K[0, 2],
+                     K[1, 1] * xy_n[..., 1] + K[1, 2]], axis=-1)
+
+
+def rectangle_samples(camera: Camera, shape_params: np.ndarray, poses: np.ndarray, params: FESParams = FESParams(),
+                      visible: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres of the rectangles along the visible edges of a population.
+
+    Returns
+    -------
+    uv_px : (N, 26, S) × 2 as an (N, 26, S, 2) float64 array of rectangle centres (pixels)
+    channel : (N, 26, S) int — the orientation channel nearest each edge's normal
+    weight : (N, 26, S) float64 — rectangles each sample stands for (0: padding,
+        hidden edge or behind the camera)
+    """
+    P, X = as_population(shape_params, poses)
+    if visible is None:
+        visible = model_visibility(camera, P, X, params.backend)[0]
+    V = vertices_world_batch(P, X)
+    Xc = camera.world_to_camera(V)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = Xc[..., :2] / Xc[..., 2:3]  # (N, 16, 2) undistorted, normalised
+    a, b = xy[:, EDGE_INDEX[:, 0]], xy[:, EDGE_INDEX[:, 1]]  # (N, 26, 2)
+    ua, ub = _pixels(camera, a), _pixels(camera, b)
+    d = ub - ua
+    length = np.hypot(d[..., 0], d[..., 1])  # (N, 26) pixels
+    S = params.max_rects_per_edge
+    # n_e = max(1, ⌊len_e / rect⌋) rectangles, sampled at min(n_e, S) centres t_j = (j + ½) / m_e
+    n_rect = np.maximum(1.0, np.floor(np.nan_to_num(length) / params.rect_length_px))
+    m = np.minimum(n_rect, S)
+    j = np.arange(S)
+    t = (j[None, None, :] + 0.5) / m[..., None]  # (N, 26, S)
+    live = (j[None, None, :] < m[..., None]) & visible[..., None] & np.isfinite(length)[..., None]
+    # straight lines stay straight before the distortion: interpolate there, then distort
+    xy_s = a[:, :, None] + np.minimum(t, 1.0)[..., None] * (b - a)[:, :, None]
+    uv = _pixels(camera, xy_s)
+    # the edge's normal angle φ = atan2(dv, du) + π/2; channel k = round(φ K / π) mod K
+    K = params.n_orientations
+    phi = np.arctan2(d[..., 1], d[..., 0]) + np.pi / 2
+    k = np.mod(np.rint(np.nan_to_num(phi) * K / np.pi).astype(np.int64), K)
+    channel = np.broadcast_to(k[..., None], t.shape)
+    weight = np.where(live, (n_rect / m)[..., None], 0.0)
+    return uv, channel, weight
+
+
+def _lookup_numpy(channels: np.ndarray, uv: np.ndarray, k: np.ndarray, w: np.ndarray, params: FESParams) -> np.ndarray:
+    """Σ_r w_r log((g_r + g_floor) / g_ref) per hypothesis, in numpy."""
+    H, W, K = channels.shape
+    u, v = uv[..., 0], uv[..., 1]
+    inside = (w > 0) & (u >= 0) & (v >= 0) & (u <= W - 1) & (v <= H - 1)
+    u = np.where(inside, u, 0.0)
+    v = np.where(inside, v, 0.0)
+    x0 = np.minimum(u.astype(np.int64), W - 2)
+    y0 = np.minimum(v.astype(np.int64), H - 2)
+    fx, fy = u - x0, v - y0
+    flat = channels.reshape(-1)
+    base = (y0 * W + x0) * K + k
+    # bilinear: g = Σ (1−fx|fx)(1−fy|fy) c_k
+    g = ((1 - fx) * (1 - fy) * flat[base] + fx * (1 - fy) * flat[base + K]
+         + (1 - fx) * fy * flat[base + W * K] + fx * fy * flat[base + W * K + K])
+    term = np.log((g + params.g_floor) / params.g_ref)
+    return np.where(inside, w * term, 0.0).reshape(len(uv), -1).sum(axis=1)
+
+
+def fes_scores(features: FrameFeatures, camera: Camera, shape_params: np.ndarray, poses: np.ndarray,
+               visible: np.ndarray | None = None) -> np.ndarray:
+    """FES of every hypothesis, (N,) float64 (higher fits better).
+
+    ``shape_params`` (N, 12) or (12,), ``poses`` (N, 3) ``x_m, y_m, yaw_rad``;
+    ``visible`` (N, 26) the visible edges if already known (else the hidden-line test
+    runs here).  The camera must match the frame the features came from.
+    """
+    params = features.params
+    if (camera.height, camera.width) != (features.height, features.width):
+        raise ValueError(f"fes: camera is {camera.width}x{camera.height}, features are "
+                         f"{features.width}x{features.height}")
+    if resolve_backend(params.backend) == "numba":
+        P, X = as_population(shape_params, poses)
+        if visible is None:
+            visible = model_visibility(camera, P, X, "numba")[0]
+        Xc = camera.world_to_camera(vertices_world_batch(P, X))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xy = Xc[..., :2] / Xc[..., 2:3]  # (N, 16, 2) undistorted, normalised
+        return compiled.fes_edges(features.channels, np.ascontiguousarray(xy), EDGE_INDEX,
+                                  np.ascontiguousarray(visible), camera.K, camera.dist, camera.has_distortion,
+                                  float(params.rect_length_px), float(params.max_rects_per_edge),
+                                  float(params.g_floor), float(params.g_ref))
+    uv, k, w = rectangle_samples(camera, shape_params, poses, params, visible)
+    return _lookup_numpy(features.channels, uv, k, w, params)
