@@ -50,3 +50,12 @@ def draw(img: np.ndarray, cam: Camera, shape: VehicleShape, pose: Pose, colour=(
 def frame(shape: VehicleShape, pose: Pose, cam: Camera | None = None, seed: int = 0) -> tuple[Camera, np.ndarray]:
     cam = cam or camera()
     return cam, draw(background(cam, seed), cam, shape, pose)
+
+
+def sequence(shape: VehicleShape, n: int = 6, cam: Camera | None = None) -> tuple[Camera, list[np.ndarray], np.ndarray]:
+    """``n`` frames of one vehicle driving past and turning (2.5 m and 0.12 rad a frame):
+    the views differ, as along a track.  Returns the camera, the frames and the (n, 3)
+    true poses."""
+    cam = cam or camera()
+    poses = np.array([[-6.0 + 2.5 * k, -1.8 + 0.3 * k, 0.05 + 0.12 * k] for k in range(n)])
+    return cam, [frame(shape, Pose(*X), cam, seed=k)[1] for k, X in enumerate(poses)], poses

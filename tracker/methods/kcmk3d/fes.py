@@ -57,11 +57,11 @@ class FESParams:
 
     grad_threshold: float = 4.0
     n_orientations: int = 8
-    sigma_px: float = 1.5
+    sigma_px: float = 1.0
     rect_length_px: float = 3.0
     max_rects_per_edge: int = 32
     g_floor: float = 1.0
-    g_ref: float = 4.0
+    g_ref: float = 8.0
     backend: str = "auto"
 
     def __post_init__(self) -> None:
@@ -83,7 +83,8 @@ class FrameFeatures:
 
     Attributes
     ----------
-    channels : (H, W, K) float32 — c_k = G_σ ∗ (|∇I · n_k| · [|∇I| > τ]), grey levels per pixel
+    channels : (H, W, K) float32 — c_k = G_σ ∗ (|∇I · n_k| · [|∇I| > τ]), levels per pixel
+        (∇I of the colour channel with the largest |∇I| at each pixel)
     params : the :class:`FESParams` they were made with
     """
 
@@ -102,20 +103,22 @@ class FrameFeatures:
 def frame_features(frame_bgr: np.ndarray, params: FESParams = FESParams()) -> FrameFeatures:
     """The orientation channels of one frame (``(H, W, 3)`` uint8 BGR or ``(H, W)`` grey)."""
     img = np.asarray(frame_bgr)
-    if img.ndim == 3 and img.shape[2] == 3:
-        grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
-    elif img.ndim == 2:
-        grey = img
-    else:
+    if img.ndim == 2:
+        img = img[..., None]
+    if img.ndim != 3 or img.shape[2] not in (1, 3):
         raise ValueError(f"frame: expected (H, W, 3) BGR or (H, W) grey, found shape {img.shape}")
-    grey = grey.astype(np.float32)
-    # ∇I by Sobel, scaled to grey levels per pixel (Sobel / 8)
-    gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3) / 8.0
-    gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3) / 8.0
+    img = img.astype(np.float32)
+    # ∇I by Sobel per colour channel, scaled to levels per pixel (Sobel / 8); at each
+    # pixel the channel of the largest |∇I| (a red car on a grey road has little grey edge)
+    gx = np.stack([cv2.Sobel(img[..., c], cv2.CV_32F, 1, 0, ksize=3) for c in range(img.shape[2])], axis=-1) / 8.0
+    gy = np.stack([cv2.Sobel(img[..., c], cv2.CV_32F, 0, 1, ksize=3) for c in range(img.shape[2])], axis=-1) / 8.0
+    pick = np.argmax(gx * gx + gy * gy, axis=-1)[..., None]
+    gx = np.take_along_axis(gx, pick, axis=-1)[..., 0]
+    gy = np.take_along_axis(gy, pick, axis=-1)[..., 0]
     strong = np.hypot(gx, gy) > params.grad_threshold
     K = params.n_orientations
     theta = np.arange(K) * np.pi / K
-    channels = np.empty(grey.shape + (K,), dtype=np.float32)
+    channels = np.empty(gx.shape + (K,), dtype=np.float32)
     for k in range(K):  # K channels (8), not pixels
         # c_k = G_σ ∗ (|∇I · n_k| [|∇I| > τ]),  n_k = (cos θ_k, sin θ_k)
         c = np.abs(gx * np.cos(theta[k]) + gy * np.sin(theta[k])) * strong

@@ -1,0 +1,95 @@
+"""EMNA_global: pose refinement, shape over a track's frames, type by presets."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from synth.vehicle import VehicleShape, preset, sample_shape, vertices_world_batch
+from tracker.methods.kcmk3d.emna import PAPER_SETTINGS, EMNASettings, ShapeAccumulator, emna_global, fit_pose, \
+    fit_type, valid_shapes
+from tracker.methods.kcmk3d.fes import frame_features
+
+from _frames import sequence  # tests/tracker/kcmk3d/_frames.py
+
+
+def eq6(P, X, P_true, X_true) -> float:
+    """Lee 2013 eq. 6: Σ over the 16 vertices of ‖x_i − g_i‖ (metres)."""
+    a = vertices_world_batch(np.atleast_2d(P), np.atleast_2d(X))
+    b = vertices_world_batch(np.atleast_2d(P_true), np.atleast_2d(X_true))
+    return float(np.linalg.norm(a - b, axis=-1).sum())
+
+
+@pytest.fixture(scope="module")
+def sedan_track():
+    shape = sample_shape("sedan", np.random.default_rng(5))
+    cam, imgs, poses = sequence(shape)
+    return cam, shape.as_array(), [frame_features(i) for i in imgs], poses
+
+
+def test_emna_global_finds_the_maximum_of_a_known_function_and_stops_early():
+    c = np.array([1.0, -2.0, 0.5])
+    fit = emna_global(lambda X: 10.0 - ((X - c) ** 2).sum(axis=1), np.zeros(3), np.ones(3),
+                      EMNASettings(n_drawn=200, n_kept=20, max_generations=30, rel_tol=1e-3),
+                      np.random.default_rng(0))
+    np.testing.assert_allclose(fit.x, c, atol=0.05)
+    assert fit.generations < 30
+
+
+def test_pose_refinement_from_half_a_metre_and_ten_degrees_off(sedan_track):
+    cam, P, F, poses = sedan_track
+    rng = np.random.default_rng(0)
+    errors = []
+    for Fk, X in zip(F[2:], poses[2:]):
+        start = X + np.array([0.35, -0.35, np.radians(10)])
+        fit = fit_pose(Fk, cam, P, start, EMNASettings(), rng)
+        errors.append(eq6(P, fit.x, P, X))
+        assert eq6(P, fit.x, P, X) < eq6(P, start, P, X) / 4
+    # stated tolerance: eq. 6 ≤ 1 m in every frame (a vertex off by ≤ 6 cm on average)
+    assert max(errors) < 1.0, errors
+
+
+def test_the_shape_is_recovered_over_the_frames_of_a_track(sedan_track):
+    cam, P_true, F, poses = sedan_track
+    rng = np.random.default_rng(0)
+    P0 = preset("sedan").as_array()
+    starts = [fit_pose(Fk, cam, P0, X + [0.3, -0.3, 0.1], EMNASettings(), rng).x for Fk, X in zip(F, poses)]
+    acc = ShapeAccumulator(cam, P0, EMNASettings(n_drawn=300, n_kept=30))
+    for Fk, X in zip(F, starts):
+        acc.add(Fk, X)
+    P, fitted, _ = acc.estimate(rng)
+    VehicleShape.from_array(P)  # a valid shape
+    err_preset = np.median([eq6(P0, x, P_true, X) for x, X in zip(starts, poses)])
+    err_fit = np.median([eq6(P, x, P_true, X) for x, X in zip(fitted, poses)])
+    # stated tolerances: every parameter within 0.2 m of the truth (the preset is 0.4 m
+    # off in one), and the track's eq. 6 error at least a third smaller than the preset's
+    assert np.abs(P - P_true).max() < 0.2, np.round(P - P_true, 2)
+    assert np.abs(P0 - P_true).max() > 0.3
+    assert err_fit < 0.67 * err_preset, (err_fit, err_preset)
+
+
+def test_the_type_is_the_preset_that_fits_best(sedan_track):
+    cam, _, F, poses = sedan_track
+    obs = [(Fk, X + [0.3, -0.3, 0.1]) for Fk, X in zip(F[2:5], poses[2:5])]
+    best, scores, _ = fit_type(obs, cam, EMNASettings(), np.random.default_rng(0))
+    assert best == "sedan", scores
+
+
+def test_valid_shapes_agrees_with_the_model():
+    rng = np.random.default_rng(2)
+    P = preset("suv").as_array() * rng.normal(1, 0.25, (400, 12))
+    ok = valid_shapes(P)
+    for p, flag in zip(P, ok):
+        try:
+            VehicleShape.from_array(p)
+            assert flag
+        except ValueError:
+            assert not flag
+    assert ok.any() and not ok.all()
+
+
+def test_settings_are_validated_and_the_paper_setting_is_there():
+    assert (PAPER_SETTINGS.n_drawn, PAPER_SETTINGS.n_kept) == (2000, 100)
+    with pytest.raises(ValueError, match="n_kept"):
+        EMNASettings(n_drawn=10, n_kept=20)
+    with pytest.raises(ValueError, match="rel_tol"):
+        EMNASettings(rel_tol=0)

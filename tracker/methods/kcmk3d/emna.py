@@ -1,0 +1,271 @@
+"""EMNA_global shape and pose fitting against the FES (Lee 2013 §2.2, after Zhang 2012).
+
+EMNA_global (estimation of multivariate normal algorithm, global): draw R candidates
+from N(μ, Σ), score them all (:func:`.fes.fes_scores`, one vectorised call), keep the
+N best, refit μ and Σ to the kept, repeat until the mean score of the kept changes
+by less than ``rel_tol`` or ``max_generations`` pass.
+
+A prototype here found that one frame cannot fix the shape (a depth/size ambiguity:
+algorithms.md §1), so the fitting is split:
+
+- :func:`fit_pose` — the per-frame work: the 3 pose parameters with the shape known;
+- :class:`ShapeAccumulator` — the shape of a track from many of its frames at once:
+  each candidate is 12 shape parameters plus one offset (forward, left, yaw) in the
+  vehicle frame shared by all the frames (a longer body moves the centre the same way
+  in every view), scored by the sum of its FES over the frames;
+- :func:`fit_type` — the vehicle type: each preset's pose fitted, the best summed
+  score wins (the nearest preset is written per track).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from synth.camera import Camera
+from synth.vehicle import VEHICLE_TYPES, preset
+
+from .fes import FrameFeatures, fes_scores
+
+__all__ = ["EMNASettings", "PAPER_SETTINGS", "Fit", "emna_global", "valid_shapes", "shape_prior_sigma",
+           "fit_pose", "fit_shape_pose", "fit_type", "ShapeAccumulator"]
+
+
+@dataclass(frozen=True)
+class EMNASettings:
+    """Settings of one EMNA_global run.
+
+    Attributes
+    ----------
+    n_drawn : R, candidates drawn per generation (the paper: 2000)
+    n_kept : N, best candidates the normal is refitted to (the paper: 100)
+    max_generations : generation cap
+    min_generations : generations always run before the stopping rule may fire
+    rel_tol : stop when the kept candidates' mean score changes by less than this fraction
+    pose_sigma_m, yaw_sigma_rad : initial spread of a pose refinement around its start
+    shape_rel_sigma : initial spread of the shape around its prior (fraction of each size;
+        of the length for the x positions)
+    """
+
+    n_drawn: int = 100
+    n_kept: int = 10
+    max_generations: int = 8
+    min_generations: int = 3
+    rel_tol: float = 0.01
+    pose_sigma_m: float = 0.5
+    yaw_sigma_rad: float = 0.17
+    shape_rel_sigma: float = 0.06
+
+    def __post_init__(self) -> None:
+        for name in ("n_drawn", "n_kept", "max_generations", "min_generations"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"EMNASettings.{name}: expected an int ≥ 1, found {v!r}")
+        if self.n_kept < 2 or self.n_kept > self.n_drawn:
+            raise ValueError(f"EMNASettings.n_kept: expected 2 ≤ n_kept ≤ n_drawn = {self.n_drawn}, "
+                             f"found {self.n_kept}")
+        for name in ("rel_tol", "pose_sigma_m", "yaw_sigma_rad", "shape_rel_sigma"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"EMNASettings.{name}: expected > 0, found {getattr(self, name)!r}")
+
+
+#: The paper's setting (Lee 2013 §4: "N = 2000, R = 100", read as 2000 drawn, 100 kept).
+PAPER_SETTINGS = EMNASettings(n_drawn=2000, n_kept=100)
+
+
+@dataclass(frozen=True)
+class Fit:
+    """The result of an EMNA_global run: best candidate, its score, generations run."""
+
+    x: np.ndarray
+    score: float
+    generations: int
+    history: tuple[float, ...] = field(default=())
+
+
+def emna_global(score: Callable[[np.ndarray], np.ndarray], mean0: np.ndarray, sigma0: np.ndarray,
+                settings: EMNASettings, rng: np.random.Generator) -> Fit:
+    """Maximise ``score`` ((R, D) → (R,), −inf for an invalid candidate) by EMNA_global
+    from N(mean0, diag(sigma0²)).  The start ``mean0`` is scored in the first
+    generation, so the result is never worse than it."""
+    mu = np.asarray(mean0, dtype=np.float64)
+    sigma0 = np.asarray(sigma0, dtype=np.float64)
+    cov = np.diag(sigma0 ** 2)
+    # a floor on Σ keeps the search alive once the kept collapse: (1 % σ0)²
+    floor = np.diag((0.01 * sigma0) ** 2)
+    best_x, best_s = mu.copy(), -np.inf
+    history: list[float] = []
+    g = 0
+    for g in range(1, settings.max_generations + 1):
+        # x_r ~ N(μ, Σ), r = 1..R
+        X = rng.multivariate_normal(mu, cov, size=settings.n_drawn, method="cholesky")
+        if g == 1:
+            X[0] = mu
+        s = np.asarray(score(X), dtype=np.float64)
+        s = np.where(np.isfinite(s), s, -np.inf)
+        kept = np.argsort(-s)[: settings.n_kept]
+        kept = kept[np.isfinite(s[kept])]
+        if len(kept) and s[kept[0]] > best_s:
+            best_x, best_s = X[kept[0]].copy(), float(s[kept[0]])
+        if len(kept) < 2:
+            continue  # nothing valid to refit to: draw again from the same normal
+        # μ = mean of the kept; Σ = their covariance (+ floor)
+        mu = X[kept].mean(axis=0)
+        cov = np.cov(X[kept], rowvar=False) + floor
+        history.append(float(s[kept].mean()))
+        if g >= settings.min_generations and len(history) >= 2:
+            prev, cur = history[-2], history[-1]
+            if abs(cur - prev) <= settings.rel_tol * max(abs(prev), 1e-9):
+                break
+    return Fit(best_x, best_s, g, tuple(history))
+
+
+def valid_shapes(P: np.ndarray) -> np.ndarray:
+    """(N,) bool: each row of (N, 12) shape parameters obeys the model's validity rules
+    (:class:`synth.vehicle.VehicleShape`)."""
+    L, W1, W2, Ta, H1, H2, H3, H4, X1, X2, X3, X4 = np.moveaxis(np.atleast_2d(P), -1, 0)
+    positive = (L > 0) & (W1 > 0) & (W2 > 0) & (H1 > 0) & (H2 > 0) & (H3 > 0) & (H4 > 0) & (Ta >= 0)
+    # L/2 ≥ X1 ≥ X3 > X4 ≥ X2 ≥ −L/2;  W2 ≤ W1;  H1, H2 ≤ H3 < H4
+    order = (X1 <= L / 2) & (X3 <= X1) & (X4 < X3) & (X2 <= X4) & (X2 >= -L / 2)
+    return positive & order & (W2 <= W1) & (H1 <= H3) & (H2 <= H3) & (H3 < H4)
+
+
+def shape_prior_sigma(shape_params: np.ndarray, rel_sigma: float) -> np.ndarray:
+    """(12,) spread of a shape prior: ``rel_sigma`` × each size, × the length for the
+    four x positions (which may be near 0)."""
+    P = np.asarray(shape_params, dtype=np.float64)
+    scale = np.abs(P.copy())
+    scale[8:12] = P[0]
+    return rel_sigma * scale
+
+
+def fit_pose(features: FrameFeatures, camera: Camera, shape_params: np.ndarray, pose0: np.ndarray,
+             settings: EMNASettings = EMNASettings(), rng: np.random.Generator | None = None) -> Fit:
+    """Refine a pose (x_m, y_m, yaw_rad) with the shape known: the per-frame work."""
+    rng = rng if rng is not None else np.random.default_rng(0)
+    P = np.asarray(shape_params, dtype=np.float64)
+    sigma0 = np.array([settings.pose_sigma_m, settings.pose_sigma_m, settings.yaw_sigma_rad])
+    return emna_global(lambda X: fes_scores(features, camera, P, X), np.asarray(pose0, float), sigma0,
+                       settings, rng)
+
+
+def fit_shape_pose(features: FrameFeatures, camera: Camera, shape0: np.ndarray, pose0: np.ndarray,
+                   settings: EMNASettings = EMNASettings(), rng: np.random.Generator | None = None) -> Fit:
+    """Fit the 12 shape and 3 pose parameters from one frame (``Fit.x`` is (15,):
+    shape then pose).  One frame does not fix the shape well (see the module
+    docstring); :class:`ShapeAccumulator` uses many."""
+    rng = rng if rng is not None else np.random.default_rng(0)
+    shape0 = np.asarray(shape0, dtype=np.float64)
+    sigma0 = np.concatenate([shape_prior_sigma(shape0, settings.shape_rel_sigma),
+                             [settings.pose_sigma_m, settings.pose_sigma_m, settings.yaw_sigma_rad]])
+
+    def score(X: np.ndarray) -> np.ndarray:
+        ok = valid_shapes(X[:, :12])
+        s = np.full(len(X), -np.inf)
+        if ok.any():
+            s[ok] = fes_scores(features, camera, X[ok, :12], X[ok, 12:])
+        return s
+
+    return emna_global(score, np.concatenate([shape0, np.asarray(pose0, float)]), sigma0, settings, rng)
+
+
+def offset_poses(poses: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """Poses (K, 3) moved by offsets (R, 3) = (forward_m, left_m, yaw_rad) in each
+    vehicle's own frame → (R, K, 3)."""
+    poses = np.asarray(poses, dtype=np.float64)
+    offset = np.atleast_2d(offset)
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    # (x, y) += Rz(yaw) (f, l);  yaw += δ
+    x = poses[None, :, 0] + c[None] * offset[:, 0:1] - s[None] * offset[:, 1:2]
+    y = poses[None, :, 1] + s[None] * offset[:, 0:1] + c[None] * offset[:, 1:2]
+    yaw = poses[None, :, 2] + offset[:, 2:3]
+    return np.stack([x, y, yaw], axis=-1)
+
+
+def fit_type(observations: Sequence[tuple[FrameFeatures, np.ndarray]], camera: Camera,
+             settings: EMNASettings = EMNASettings(), rng: np.random.Generator | None = None,
+             types: Sequence[str] = VEHICLE_TYPES) -> tuple[str, dict[str, float], dict[str, list[np.ndarray]]]:
+    """The vehicle type as the preset whose pose fits best, summed over the frames.
+
+    ``observations``: (features, pose0) per frame.  Returns the type, the summed score
+    of each type and each type's fitted poses (one per frame)."""
+    rng = rng if rng is not None else np.random.default_rng(0)
+    scores: dict[str, float] = {}
+    poses: dict[str, list[np.ndarray]] = {}
+    for vehicle_type in types:  # the 8 presets, not candidates: each fit is vectorised
+        P = preset(vehicle_type).as_array()
+        fits = [fit_pose(F, camera, P, pose0, settings, rng) for F, pose0 in observations]
+        scores[vehicle_type] = float(sum(f.score for f in fits))
+        poses[vehicle_type] = [f.x for f in fits]
+    best = max(scores, key=scores.__getitem__)
+    return best, scores, poses
+
+
+class ShapeAccumulator:
+    """The shape of one track, fitted over many of its frames at once.
+
+    :meth:`add` keeps up to ``max_frames`` (features, pose) observations, spread over
+    the track (a new one replaces the oldest but the first); :meth:`estimate` runs
+    EMNA_global over the 12 shape parameters plus a vehicle-frame offset shared by
+    the frames, the score being Σ_k FES_k(shape, pose_k ⊕ offset) less a Gaussian prior
+    around the type's preset (weight ``prior_weight`` per frame, spread
+    ``prior_rel_sigma`` as :func:`synth.vehicle.sample_shape` draws shapes), then refines
+    each frame's pose with the new shape.
+    """
+
+    def __init__(self, camera: Camera, shape0: np.ndarray, settings: EMNASettings = EMNASettings(),
+                 max_frames: int = 6, rounds: int = 2, prior_weight: float = 3.0, prior_rel_sigma: float = 0.06):
+        if max_frames < 1 or rounds < 1:
+            raise ValueError(f"ShapeAccumulator: expected max_frames, rounds ≥ 1, found {max_frames}, {rounds}")
+        self.camera = camera
+        self.settings = settings
+        self.max_frames = max_frames
+        self.rounds = rounds
+        self.shape = np.asarray(shape0, dtype=np.float64).copy()
+        self.prior = self.shape.copy()
+        self.prior_sigma = shape_prior_sigma(self.prior, prior_rel_sigma)
+        self.prior_weight = float(prior_weight)
+        self.observations: list[tuple[FrameFeatures, np.ndarray]] = []
+
+    def add(self, features: FrameFeatures, pose: np.ndarray) -> None:
+        """Keep one frame's features with the track's pose in it."""
+        if len(self.observations) >= self.max_frames:
+            del self.observations[1]
+        self.observations.append((features, np.asarray(pose, dtype=np.float64).copy()))
+
+    def _score(self, X: np.ndarray, poses: np.ndarray) -> np.ndarray:
+        """Σ_k FES_k of candidates X (R, 15) = shape + offset over the kept frames."""
+        ok = valid_shapes(X[:, :12])
+        s = np.full(len(X), -np.inf)
+        if not ok.any():
+            return s
+        moved = offset_poses(poses, X[ok, 12:])  # (R', K, 3)
+        total = np.zeros(int(ok.sum()))
+        for k, (F, _) in enumerate(self.observations):  # K frames (≤ max_frames), each vectorised
+            total += fes_scores(F, self.camera, X[ok, :12], moved[:, k])
+        # MAP: Σ_k FES_k − λ K · ½ ‖(p − p̄) / σ̄‖², the type's shape prior (p̄, σ̄)
+        z = (X[ok, :12] - self.prior) / self.prior_sigma
+        s[ok] = total - self.prior_weight * len(self.observations) * 0.5 * np.einsum("ij,ij->i", z, z)
+        return s
+
+    def estimate(self, rng: np.random.Generator) -> tuple[np.ndarray, list[np.ndarray], float]:
+        """Fit the shape to the kept frames: returns (shape (12,), refined poses, score)."""
+        if not self.observations:
+            raise ValueError("ShapeAccumulator.estimate: no frames added")
+        st = self.settings
+        poses = np.stack([p for _, p in self.observations])
+        score = -np.inf
+        for _ in range(self.rounds):
+            sigma0 = np.concatenate([shape_prior_sigma(self.shape, st.shape_rel_sigma),
+                                     [0.3 * st.pose_sigma_m, 0.3 * st.pose_sigma_m, 0.3 * st.yaw_sigma_rad]])
+            fit = emna_global(lambda X: self._score(X, poses), np.concatenate([self.shape, np.zeros(3)]),
+                              sigma0, st, rng)
+            self.shape = fit.x[:12].copy()
+            poses = offset_poses(poses, fit.x[12:])[0]
+            # each frame's pose refined with the new shape
+            refined = [fit_pose(F, self.camera, self.shape, p, st, rng) for (F, _), p in zip(self.observations, poses)]
+            poses = np.stack([f.x for f in refined])
+            score = float(sum(f.score for f in refined))
+        self.observations = [(F, p) for (F, _), p in zip(self.observations, poses)]
+        return self.shape.copy(), list(poses), score
