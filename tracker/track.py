@@ -13,7 +13,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from synth.vehicle import SHAPE_PARAMETERS, Pose, VehicleShape
+from synth.vehicle import SHAPE_PARAMETERS, VEHICLE_TYPES, Pose, VehicleShape
 
 __all__ = ["Track", "OCCLUSION_STATES", "TrackFormatError"]
 
@@ -73,6 +73,8 @@ class Track:
     shape : the 12 named shape parameters (3-D methods)
     vertices_world : (16, 3) float64 metres (3-D methods)
     occlusion : one of :data:`OCCLUSION_STATES` where the method classifies it
+    type : the vehicle type (one of :data:`synth.vehicle.VEHICLE_TYPES`, the nearest
+        preset) where the method estimates it (3-D methods)
     """
 
     id: int
@@ -84,6 +86,7 @@ class Track:
     shape: VehicleShape | None = None
     vertices_world: np.ndarray | None = None
     occlusion: str | None = None
+    type: str | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.id, bool) or not isinstance(self.id, (int, np.integer)) or not 1 <= self.id <= MAX_TRACK_ID:
@@ -115,6 +118,9 @@ class Track:
         if self.occlusion is not None and not (isinstance(self.occlusion, str) and self.occlusion in OCCLUSION_STATES):
             raise TrackFormatError(f"track {self.id} 'occlusion': expected one of {', '.join(OCCLUSION_STATES)}, "
                                    f"found {_shown(self.occlusion)}")
+        if self.type is not None and not (isinstance(self.type, str) and self.type in VEHICLE_TYPES):
+            raise TrackFormatError(f"track {self.id} 'type': expected one of {', '.join(VEHICLE_TYPES)}, "
+                                   f"found {_shown(self.type)}")
 
     # -- JSON -----------------------------------------------------------------
     def to_json_dict(self) -> dict[str, Any]:
@@ -132,6 +138,8 @@ class Track:
             out["vertices_world"] = np.round(self.vertices_world, 4).tolist()
         if self.occlusion is not None:
             out["occlusion"] = self.occlusion
+        if self.type is not None:
+            out["type"] = self.type
         return out
 
     @classmethod
@@ -159,4 +167,4 @@ class Track:
         return cls(id=data["id"], bbox=data["bbox"], score=data.get("score", 1.0),
                    ground_xy_m=data.get("ground_xy_m"), velocity_mps=data.get("velocity_mps"),
                    pose=pose, shape=shape, vertices_world=data.get("vertices_world"),
-                   occlusion=data.get("occlusion"))
+                   occlusion=data.get("occlusion"), type=data.get("type"))
