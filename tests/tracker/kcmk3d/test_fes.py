@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synth.vehicle import Pose, preset, sample_shape
+from synth.vehicle import Pose, preset, sample_shape, vertices_world_batch
 from tracker.methods.kcmk3d.fes import FESParams, fes_scores, frame_features
 
 from _frames import frame  # tests/tracker/kcmk3d/_frames.py (pytest puts this folder on sys.path)
@@ -82,3 +82,27 @@ def test_bad_parameters_and_frames_are_named():
         FESParams(backend="gpu")
     with pytest.raises(ValueError, match="frame"):
         frame_features(np.zeros((4, 4, 2), np.uint8))
+
+
+def test_the_count_is_the_rectangles_scored(scene):
+    cam, img, P = scene
+    for backend in ("numpy", "numba"):
+        if backend == "numba":
+            pytest.importorskip("numba")
+        F = frame_features(img, FESParams(backend=backend))
+        s, n = fes_scores(F, cam, P, np.stack([TRUE_POSE, TRUE_POSE + [0.0, -60.0, 0.0]]), with_count=True)
+        # a vehicle 60 m to the side is out of the image: nothing scored
+        assert n[0] > 50 and n[1] == 0 and s[1] == 0
+
+
+def test_a_crop_around_the_vehicle_scores_as_the_whole_frame(scene):
+    cam, img, P = scene
+    for backend in ("numpy", "numba"):
+        if backend == "numba":
+            pytest.importorskip("numba")
+        F = frame_features(img, FESParams(backend=backend))
+        uv, _ = cam.project(vertices_world_batch(P[None], TRUE_POSE[None])[0])
+        small = F.crop((*uv.min(axis=0), *uv.max(axis=0)), margin_px=30)
+        assert small.channels.size < F.channels.size / 10
+        poses = TRUE_POSE + np.random.default_rng(2).normal(0, [0.2, 0.2, 0.05], (50, 3))
+        np.testing.assert_allclose(fes_scores(small, cam, P, poses), fes_scores(F, cam, P, poses), rtol=1e-9)

@@ -90,15 +90,19 @@ def _bilinear(channels, x, y, c):  # pragma: no cover - compiled
             + (1 - fx) * fy * channels[y0 + 1, x0, c] + fx * fy * channels[y0 + 1, x0 + 1, c])
 
 
-def _fes_edges(channels, xy, edge_index, visible, K, dist, distort, rect_len, max_rects, floor, ref):  # pragma: no cover
+def _fes_edges(channels, ox, oy, xy, edge_index, visible, K, dist, distort, rect_len, max_rects, floor, ref):  # noqa  # pragma: no cover
     """The whole FES of :func:`tracker.methods.kcmk3d.fes.fes_scores` past the hidden-line
     test: rectangles along each visible edge, channel lookups, Σ log.  ``xy`` (N, 16, 2)
-    undistorted normalised vertex coordinates."""
+    undistorted normalised vertex coordinates; ``channels`` start at pixel (ox, oy)
+    (a crop).  Returns the scores and the rectangles
+    inside the image, (N,) each."""
     H, W, n_or = channels.shape
     N, E = visible.shape
     score = np.zeros(N)
+    count = np.zeros(N)
     for n in range(N):
         acc = 0.0
+        cnt = 0.0
         for e in range(E):
             if not visible[n, e]:
                 continue
@@ -118,11 +122,15 @@ def _fes_edges(channels, xy, edge_index, visible, K, dist, distort, rect_len, ma
             for j in range(int(m)):
                 t = (j + 0.5) / m
                 u, v = _to_pixel(ax + t * (bx - ax), ay + t * (by - ay), K, dist, distort)
+                u -= ox
+                v -= oy
                 if not (u >= 0.0 and v >= 0.0 and u <= W - 1.0 and v <= H - 1.0):
                     continue
                 acc += w * np.log((_bilinear(channels, u, v, c) + floor) / ref)
+                cnt += w
         score[n] = acc
-    return score
+        count[n] = cnt
+    return score, count
 
 
 hidden_points = _jit(_hidden_points)

@@ -86,10 +86,30 @@ class FrameFeatures:
     channels : (H, W, K) float32 — c_k = G_σ ∗ (|∇I · n_k| · [|∇I| > τ]), levels per pixel
         (∇I of the colour channel with the largest |∇I| at each pixel)
     params : the :class:`FESParams` they were made with
+    origin_px : (x0, y0) the frame pixel of ``channels[0, 0]`` (a crop, :meth:`crop`)
+    frame_size : (W, H) of the whole frame
     """
 
     channels: np.ndarray
     params: FESParams
+    origin_px: tuple[int, int] = (0, 0)
+    frame_size: tuple[int, int] | None = None
+
+    def __post_init__(self) -> None:
+        if self.frame_size is None:
+            object.__setattr__(self, "frame_size", (int(self.channels.shape[1]), int(self.channels.shape[0])))
+
+    def crop(self, box_px, margin_px: int = 8) -> "FrameFeatures":
+        """The channels inside ``box_px`` (x1, y1, x2, y2, frame pixels) plus a margin:
+        a small copy to keep for later fits (a track's shape frames)."""
+        x1, y1, x2, y2 = box_px
+        ox, oy = self.origin_px
+        H, W = self.channels.shape[:2]
+        a = int(np.clip(np.floor(x1) - margin_px - ox, 0, W - 2))
+        b = int(np.clip(np.ceil(x2) + margin_px - ox, a + 2, W))
+        c = int(np.clip(np.floor(y1) - margin_px - oy, 0, H - 2))
+        d = int(np.clip(np.ceil(y2) + margin_px - oy, c + 2, H))
+        return FrameFeatures(self.channels[c:d, a:b].copy(), self.params, (ox + a, oy + c), self.frame_size)
 
     @property
     def height(self) -> int:
@@ -177,8 +197,9 @@ def rectangle_samples(camera: Camera, shape_params: np.ndarray, poses: np.ndarra
     return uv, channel, weight
 
 
-def _lookup_numpy(channels: np.ndarray, uv: np.ndarray, k: np.ndarray, w: np.ndarray, params: FESParams) -> np.ndarray:
-    """Σ_r w_r log((g_r + g_floor) / g_ref) per hypothesis, in numpy."""
+def _lookup_numpy(channels: np.ndarray, uv: np.ndarray, k: np.ndarray, w: np.ndarray,
+                  params: FESParams) -> tuple[np.ndarray, np.ndarray]:
+    """Σ_r w_r log((g_r + g_floor) / g_ref) and Σ_r w_r (inside the image) per hypothesis, in numpy."""
     H, W, K = channels.shape
     u, v = uv[..., 0], uv[..., 1]
     inside = (w > 0) & (u >= 0) & (v >= 0) & (u <= W - 1) & (v <= H - 1)
@@ -193,21 +214,25 @@ def _lookup_numpy(channels: np.ndarray, uv: np.ndarray, k: np.ndarray, w: np.nda
     g = ((1 - fx) * (1 - fy) * flat[base] + fx * (1 - fy) * flat[base + K]
          + (1 - fx) * fy * flat[base + W * K] + fx * fy * flat[base + W * K + K])
     term = np.log((g + params.g_floor) / params.g_ref)
-    return np.where(inside, w * term, 0.0).reshape(len(uv), -1).sum(axis=1)
+    N = len(uv)
+    return np.where(inside, w * term, 0.0).reshape(N, -1).sum(axis=1), np.where(inside, w, 0.0).reshape(N, -1).sum(axis=1)
 
 
 def fes_scores(features: FrameFeatures, camera: Camera, shape_params: np.ndarray, poses: np.ndarray,
-               visible: np.ndarray | None = None) -> np.ndarray:
+               visible: np.ndarray | None = None, with_count: bool = False):
     """FES of every hypothesis, (N,) float64 (higher fits better).
 
     ``shape_params`` (N, 12) or (12,), ``poses`` (N, 3) ``x_m, y_m, yaw_rad``;
     ``visible`` (N, 26) the visible edges if already known (else the hidden-line test
     runs here).  The camera must match the frame the features came from.
+    ``with_count``: also return the rectangles scored (inside the image), (N,) —
+    FES / count is the mean log-support per rectangle, comparable across sizes.
     """
     params = features.params
-    if (camera.height, camera.width) != (features.height, features.width):
-        raise ValueError(f"fes: camera is {camera.width}x{camera.height}, features are "
-                         f"{features.width}x{features.height}")
+    if (camera.width, camera.height) != tuple(features.frame_size):
+        raise ValueError(f"fes: camera is {camera.width}x{camera.height}, features are of a "
+                         f"{features.frame_size[0]}x{features.frame_size[1]} frame")
+    ox, oy = features.origin_px
     if resolve_backend(params.backend) == "numba":
         P, X = as_population(shape_params, poses)
         if visible is None:
@@ -215,9 +240,13 @@ def fes_scores(features: FrameFeatures, camera: Camera, shape_params: np.ndarray
         Xc = camera.world_to_camera(vertices_world_batch(P, X))
         with np.errstate(divide="ignore", invalid="ignore"):
             xy = Xc[..., :2] / Xc[..., 2:3]  # (N, 16, 2) undistorted, normalised
-        return compiled.fes_edges(features.channels, np.ascontiguousarray(xy), EDGE_INDEX,
-                                  np.ascontiguousarray(visible), camera.K, camera.dist, camera.has_distortion,
-                                  float(params.rect_length_px), float(params.max_rects_per_edge),
-                                  float(params.g_floor), float(params.g_ref))
-    uv, k, w = rectangle_samples(camera, shape_params, poses, params, visible)
-    return _lookup_numpy(features.channels, uv, k, w, params)
+        score, count = compiled.fes_edges(features.channels, float(ox), float(oy), np.ascontiguousarray(xy),
+                                          EDGE_INDEX, np.ascontiguousarray(visible), camera.K, camera.dist,
+                                          camera.has_distortion, float(params.rect_length_px),
+                                          float(params.max_rects_per_edge), float(params.g_floor),
+                                          float(params.g_ref))
+    else:
+        uv, k, w = rectangle_samples(camera, shape_params, poses, params, visible)
+        uv = uv - np.array([ox, oy], dtype=np.float64)
+        score, count = _lookup_numpy(features.channels, uv, k, w, params)
+    return (score, count) if with_count else score
