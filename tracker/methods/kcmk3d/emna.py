@@ -183,19 +183,23 @@ def offset_poses(poses: np.ndarray, offset: np.ndarray) -> np.ndarray:
     return np.stack([x, y, yaw], axis=-1)
 
 
-def fit_type(observations: Sequence[tuple[FrameFeatures, np.ndarray]], camera: Camera,
+def fit_type(observations: Sequence[tuple[FrameFeatures, np.ndarray | None]], camera: Camera,
              settings: EMNASettings = EMNASettings(), rng: np.random.Generator | None = None,
-             types: Sequence[str] = VEHICLE_TYPES) -> tuple[str, dict[str, float], dict[str, list[np.ndarray]]]:
+             types: Sequence[str] = VEHICLE_TYPES, starts: dict[str, list[np.ndarray]] | None = None,
+             ) -> tuple[str, dict[str, float], dict[str, list[np.ndarray]]]:
     """The vehicle type as the preset whose pose fits best, summed over the frames.
 
-    ``observations``: (features, pose0) per frame.  Returns the type, the summed score
-    of each type and each type's fitted poses (one per frame)."""
+    ``observations``: (features, pose0) per frame; ``starts``: per type, its own start
+    pose in each frame (instead of pose0: a longer preset sits elsewhere on the same
+    blob).  Returns the type, the summed score of each type and each type's fitted
+    poses (one per frame)."""
     rng = rng if rng is not None else np.random.default_rng(0)
     scores: dict[str, float] = {}
     poses: dict[str, list[np.ndarray]] = {}
     for vehicle_type in types:  # the 8 presets, not candidates: each fit is vectorised
         P = preset(vehicle_type).as_array()
-        fits = [fit_pose(F, camera, P, pose0, settings, rng) for F, pose0 in observations]
+        pose0s = starts[vehicle_type] if starts is not None else [p for _, p in observations]
+        fits = [fit_pose(F, camera, P, p0, settings, rng) for (F, _), p0 in zip(observations, pose0s)]
         scores[vehicle_type] = float(sum(f.score for f in fits))
         poses[vehicle_type] = [f.x for f in fits]
     best = max(scores, key=scores.__getitem__)

@@ -1,0 +1,312 @@
+"""Births of 3-D tracks from blobs that a fitted model explains, and a track's type and shape.
+
+Shared by ``kcmk3d`` and ``pf3d`` on top of the shared blob detector
+(:class:`tracker.detect.BlobDetector`, which stays as it is):
+
+1. *residual blobs*: the foreground mask less the projected silhouettes of the
+   models already tracked, opened, in connected components large enough for a
+   vehicle — a blob wholly explained by tracks leaves nothing; a merged blob that
+   holds a tracked vehicle and a new one leaves the new one (the merged blob is
+   split by the fitted models);
+2. *candidates*: residual blobs associated frame to frame by the nearest
+   ground-contact point (the blob's back-projected bottom centre) within ``gate_m``;
+3. *births*: a candidate seen in ``n_init`` frames that moved ``min_motion_m``
+   (heading = its direction of motion) is fitted: the position is moved until the
+   preset's projected bottom centre meets the blob's, then each type's pose is
+   refined (:func:`.emna.fit_type`); it is born when the best model explains edges
+   (mean FES support per rectangle ≥ ``min_support``) and covers the blob (box IoU ≥
+   ``min_iou``).  A ghost (a hole left in the background model) neither moves nor
+   shows a vehicle's edges.
+
+:class:`TrackModel` keeps a track's type (scores summed over its first frames) and
+shape (:class:`.emna.ShapeAccumulator` over frames spread along the track).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from synth.camera import Camera
+from synth.vehicle import VEHICLE_TYPES, preset
+
+from ...detect import pixels_per_metre
+from ...ground import GroundPlane
+from .emna import EMNASettings, ShapeAccumulator, fit_pose, fit_type
+from .fes import FrameFeatures, fes_scores
+from .geometry import FACE_INDEX, project_models
+
+__all__ = ["BirthParams", "Birth", "ModelBirths", "TrackModel", "model_boxes", "silhouette_mask"]
+
+
+@dataclass(frozen=True)
+class BirthParams:
+    """Parameters of births and of a track's type and shape.
+
+    Attributes
+    ----------
+    n_init : frames a candidate blob is seen before it may be born
+    gate_m : candidate association gate between frames (ground metres)
+    min_motion_m : a candidate must have moved this far (its heading comes from it)
+    min_support : least mean FES per rectangle of the fitted model (0: its rectangles
+        see edges of g_ref − g_floor on average; measured: 1.0–1.4 on clear vehicles,
+        about −1 for a preset fitted to bare road)
+    min_iou : box IoU of the fitted model's projection and the blob
+    max_iou_tracked : a fitted model overlapping a tracked one by this box IoU is not born
+    min_area_m2 : a residual blob smaller than this much road is dropped
+    open_px : opening of the residual mask (slivers along a tracked model's outline)
+    type_frames : frames whose type scores are summed before the type is fixed
+    shape_frames : frames kept for the shape fit (spaced ``shape_every`` frames)
+    shape_every : frames between two shape observations
+    max_types : presets fitted at birth (those whose projected box fits the blob best)
+    """
+
+    n_init: int = 3
+    gate_m: float = 3.0
+    min_motion_m: float = 0.8
+    min_support: float = -0.2
+    min_iou: float = 0.4
+    max_iou_tracked: float = 0.3
+    min_area_m2: float = 1.5
+    open_px: int = 5
+    type_frames: int = 3
+    shape_frames: int = 6
+    shape_every: int = 5
+    max_types: int = 4
+
+    def __post_init__(self) -> None:
+        for name in ("n_init", "type_frames", "shape_frames", "shape_every", "max_types", "open_px"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"BirthParams.{name}: expected an int ≥ 1, found {v!r}")
+        for name in ("gate_m", "min_area_m2"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"BirthParams.{name}: expected > 0, found {getattr(self, name)!r}")
+        for name in ("min_iou", "max_iou_tracked"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"BirthParams.{name}: expected a fraction in [0, 1], found {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class Birth:
+    """A new track: its pose, speed (from the candidate's motion), type and the support."""
+
+    pose: np.ndarray
+    speed_mps: float
+    vehicle_type: str
+    type_scores: dict[str, float]
+    support: float
+    blob_box_px: np.ndarray
+
+
+def model_boxes(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """(N, 4) image boxes (x1, y1, x2, y2 px) of the projected models (NaN where behind)."""
+    uv, _ = project_models(camera, shape_params, poses)
+    return np.concatenate([uv.min(axis=1), uv.max(axis=1)], axis=1)
+
+
+def silhouette_mask(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """(H, W) bool: pixels covered by any of the projected models (their faces filled)."""
+    mask = np.zeros((camera.height, camera.width), np.uint8)
+    P = np.atleast_2d(shape_params)
+    X = np.atleast_2d(poses)
+    if len(X) == 0:
+        return mask.astype(bool)
+    uv, z = project_models(camera, P, X)
+    for n in range(len(uv)):  # one polygon fill per tracked vehicle (a handful)
+        if not np.all(z[n] > 0.1):
+            continue
+        polys = [np.round(uv[n, FACE_INDEX[f]] * 4).astype(np.int32) for f in range(FACE_INDEX.shape[0])]
+        cv2.fillPoly(mask, polys, 1, lineType=cv2.LINE_8, shift=2)
+    return mask.astype(bool)
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    w = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+    h = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - w * h
+    return float(w * h / union) if union > 0 else 0.0
+
+
+@dataclass
+class _Candidate:
+    feet_m: list = field(default_factory=list)
+    frames: list = field(default_factory=list)
+
+
+class ModelBirths:
+    """Births from residual blobs that a fitted model explains (module docstring)."""
+
+    def __init__(self, camera: Camera, fps: float, params: BirthParams = BirthParams(),
+                 settings: EMNASettings = EMNASettings(), seed: int = 0):
+        self.camera, self.params, self.settings = camera, params, settings
+        self.dt = 1.0 / float(fps)
+        self.rng = np.random.default_rng(seed)
+        self.ground = GroundPlane(camera)
+        ppm = pixels_per_metre(camera, np.arange(camera.height, dtype=float))
+        self._ppm_row = np.where(np.isfinite(ppm) & (ppm > 0), ppm, np.nanmin(np.where(ppm > 0, ppm, np.nan)))
+        self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (params.open_px, params.open_px))
+        self._candidates: list[_Candidate] = []
+
+    def residual_blobs(self, foreground: np.ndarray, tracked: np.ndarray) -> np.ndarray:
+        """(M, 4) boxes (x1, y1, x2, y2 px, x2/y2 exclusive) of the foreground not explained by
+        the tracked models' silhouettes ``tracked`` (H, W) bool."""
+        rest = np.where(foreground & ~tracked, np.uint8(255), np.uint8(0))
+        rest = cv2.morphologyEx(rest, cv2.MORPH_OPEN, self._kernel)
+        n, _, stats, _ = cv2.connectedComponentsWithStats(rest, connectivity=8)
+        boxes = stats[1:, :4].astype(np.float64)
+        boxes[:, 2:] += boxes[:, :2]
+        area = stats[1:, 4].astype(np.float64)
+        # a vehicle covers at least min_area_m2 of road: area ≥ A_min · ppm(v_foot)²
+        rows = np.clip(boxes[:, 3].astype(int) - 1, 0, self.camera.height - 1)
+        big = area >= self.params.min_area_m2 * self._ppm_row[rows] ** 2
+        return boxes[big]
+
+    def _associate(self, feet: np.ndarray, frame: int) -> list[int]:
+        """Greedy nearest association of this frame's residual feet to the candidates;
+        returns the candidate index of each foot (new candidates appended)."""
+        out = [-1] * len(feet)
+        live = [c for c in self._candidates if c.frames and frame - c.frames[-1] <= 2]
+        self._candidates = live
+        taken: set[int] = set()
+        pairs = sorted(((float(np.linalg.norm(f - c.feet_m[-1])), i, j) for i, f in enumerate(feet)
+                        for j, c in enumerate(live) if np.all(np.isfinite(f))), key=lambda p: p[0])
+        for d, i, j in pairs:  # a handful of blobs and candidates
+            if d <= self.params.gate_m and out[i] < 0 and j not in taken:
+                out[i] = j
+                taken.add(j)
+        for i, f in enumerate(feet):
+            if out[i] < 0 and np.all(np.isfinite(f)):
+                self._candidates.append(_Candidate())
+                out[i] = len(self._candidates) - 1
+        for i, f in enumerate(feet):
+            if out[i] >= 0:
+                self._candidates[out[i]].feet_m.append(f)
+                self._candidates[out[i]].frames.append(frame)
+        return out
+
+    def place(self, shape_params: np.ndarray, foot_m: np.ndarray, yaw: float, blob_box: np.ndarray) -> np.ndarray:
+        """A pose whose projected model has its bottom centre on the blob's: starting at
+        the blob's ground foot, x ← x + G(foot_blob) − G(foot_model(x)), three times."""
+        X = np.array([foot_m[0], foot_m[1], yaw], dtype=np.float64)
+        target = self.ground.point(np.array([(blob_box[0] + blob_box[2]) / 2, blob_box[3]]))
+        for _ in range(3):
+            b = model_boxes(self.camera, shape_params, X[None])[0]
+            g = self.ground.point(np.array([(b[0] + b[2]) / 2, b[3]]))
+            if not (np.all(np.isfinite(g)) and np.all(np.isfinite(target))):
+                break
+            X[:2] += target - g
+        return X
+
+    def step(self, frame: int, features: FrameFeatures, foreground: np.ndarray, tracked: np.ndarray,
+             tracked_boxes: np.ndarray | None = None) -> list[Birth]:
+        """One frame: update the candidates from the residual blobs; return the births.
+
+        ``foreground`` (H, W) bool — the blob detector's cleaned mask; ``tracked`` (H, W)
+        bool — the silhouettes of the models already tracked (:func:`silhouette_mask`);
+        ``tracked_boxes`` (M, 4) their boxes (:func:`model_boxes`): a fitted model whose box
+        overlaps one of them by IoU ≥ ``max_iou_tracked`` is that vehicle again, not a birth.
+        """
+        tracked_boxes = np.zeros((0, 4)) if tracked_boxes is None else np.asarray(tracked_boxes).reshape(-1, 4)
+        P = self.params
+        boxes = self.residual_blobs(foreground, tracked)
+        feet = self.ground.point(np.stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]], axis=1)) \
+            if len(boxes) else np.zeros((0, 2))
+        owner = self._associate(feet, frame)
+        births: list[Birth] = []
+        born: set[int] = set()
+        for i, j in enumerate(owner):
+            c = self._candidates[j] if j >= 0 else None
+            if c is None or len(c.frames) < P.n_init:
+                continue
+            move = c.feet_m[-1] - c.feet_m[-P.n_init]
+            dist = float(np.linalg.norm(move))
+            if dist < P.min_motion_m:
+                continue
+            birth = self._fit(features, boxes[i], c.feet_m[-1], float(np.arctan2(move[1], move[0])),
+                              dist / ((c.frames[-1] - c.frames[-P.n_init]) * self.dt))
+            if birth is not None:
+                box = model_boxes(self.camera, preset(birth.vehicle_type).as_array(), birth.pose[None])[0]
+                if any(_iou(box, b) >= P.max_iou_tracked for b in tracked_boxes) or \
+                        any(_iou(box, b.blob_box_px) >= P.max_iou_tracked for b in births):
+                    continue
+                tracked_boxes = np.vstack([tracked_boxes, box])
+                births.append(birth)
+                born.add(j)
+        self._candidates = [c for k, c in enumerate(self._candidates) if k not in born]
+        return births
+
+    def _fit(self, features: FrameFeatures, box: np.ndarray, foot_m: np.ndarray, yaw: float,
+             speed_mps: float) -> Birth | None:
+        """Fit the presets to one candidate blob; the birth if the best explains it."""
+        P = self.params
+        starts = {t: self.place(preset(t).as_array(), foot_m, yaw, box) for t in VEHICLE_TYPES}
+        # the presets whose projected box fits the blob's best
+        iou = {t: _iou(model_boxes(self.camera, preset(t).as_array(), X[None])[0], box) for t, X in starts.items()}
+        types = sorted(iou, key=lambda t: -iou[t])[: P.max_types]
+        best, scores, poses = fit_type([(features, None)], self.camera, self.settings, self.rng, types,
+                                       starts={t: [starts[t]] for t in types})
+        X = poses[best][0]
+        Pb = preset(best).as_array()
+        s, n = fes_scores(features, self.camera, Pb, X, with_count=True)
+        support = float(s[0] / n[0]) if n[0] > 0 else -np.inf
+        if support < P.min_support or _iou(model_boxes(self.camera, Pb, X[None])[0], box) < P.min_iou:
+            return None
+        return Birth(X, float(speed_mps), best, scores, support, box.copy())
+
+
+class TrackModel:
+    """A track's vehicle type and shape, refined as the track goes on.
+
+    The type is the preset of the best summed pose-fit score over the track's first
+    ``type_frames`` frames (births included); the shape starts at that preset and is
+    fitted over ``shape_frames`` frames ``shape_every`` apart
+    (:class:`.emna.ShapeAccumulator`), once they are in, and again after each full
+    turnover of them.
+    """
+
+    def __init__(self, camera: Camera, birth: Birth, params: BirthParams = BirthParams(),
+                 settings: EMNASettings = EMNASettings(), shape_settings: EMNASettings | None = None):
+        self.camera, self.params, self.settings = camera, params, settings
+        self.type_scores = dict(birth.type_scores)
+        self.type_frames = 1
+        self.vehicle_type = birth.vehicle_type
+        self.shape = preset(self.vehicle_type).as_array()
+        self.shape_settings = shape_settings or EMNASettings(n_drawn=300, n_kept=30)
+        self.accumulator: ShapeAccumulator | None = None
+        self._since = 0
+        self._added = 0
+
+    def observe(self, features: FrameFeatures, pose: np.ndarray, box_px: np.ndarray,
+                rng: np.random.Generator) -> np.ndarray | None:
+        """One frame of the track at ``pose``; returns a refined pose when the type or the
+        shape changed it (else None)."""
+        P = self.params
+        if self.type_frames < P.type_frames:
+            types = sorted(self.type_scores, key=lambda t: -self.type_scores[t])[:P.max_types]
+            _, scores, poses = fit_type([(features, pose)], self.camera, self.settings, rng, types)
+            for t in types:
+                self.type_scores[t] = self.type_scores.get(t, 0.0) + scores[t]
+            self.type_frames += 1
+            best = max(types, key=lambda t: self.type_scores[t])
+            if best != self.vehicle_type:
+                self.vehicle_type = best
+                self.shape = preset(best).as_array()
+                return poses[best][0]
+            return None
+        if self.accumulator is None:
+            self.accumulator = ShapeAccumulator(self.camera, self.shape, self.shape_settings,
+                                                max_frames=P.shape_frames)
+        self._since += 1
+        if self._since < P.shape_every:
+            return None
+        self._since = 0
+        self.accumulator.add(features.crop(box_px, margin_px=24), pose)
+        self._added += 1
+        # fitted once the frames are in, then after each full turnover of them
+        if len(self.accumulator.observations) < P.shape_frames or self._added < P.shape_frames:
+            return None
+        self._added = 0
+        self.shape, poses, _ = self.accumulator.estimate(rng)
+        return poses[-1]
