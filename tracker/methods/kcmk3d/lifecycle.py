@@ -117,8 +117,8 @@ def silhouette_mask(camera: Camera, shape_params: np.ndarray, poses: np.ndarray)
     for n in range(len(uv)):  # one polygon fill per tracked vehicle (a handful)
         if not np.all(z[n] > 0.1):
             continue
-        polys = [np.round(uv[n, FACE_INDEX[f]] * 4).astype(np.int32) for f in range(FACE_INDEX.shape[0])]
-        cv2.fillPoly(mask, polys, 1, lineType=cv2.LINE_8, shift=2)
+        for f in range(FACE_INDEX.shape[0]):  # one fill per face: fillPoly of several is even-odd
+            cv2.fillPoly(mask, [np.round(uv[n, FACE_INDEX[f]] * 4).astype(np.int32)], 1, lineType=cv2.LINE_8, shift=2)
     return mask.astype(bool)
 
 
