@@ -242,9 +242,13 @@ class ModelBirths:
         """Fit the presets to one candidate blob; the birth if the best explains it."""
         P = self.params
         starts = {t: self.place(preset(t).as_array(), foot_m, yaw, box) for t in VEHICLE_TYPES}
-        # the presets whose projected box fits the blob's best
+        # the silhouette cue: only presets whose projected box fits the blob's (box IoU ≥
+        # min_iou), the best max_types of them — the FES alone favours long models lying
+        # along the road's lines (a bus scores above the true sedan on lane markings)
         iou = {t: _iou(model_boxes(self.camera, preset(t).as_array(), X[None])[0], box) for t, X in starts.items()}
-        types = sorted(iou, key=lambda t: -iou[t])[: P.max_types]
+        types = [t for t in sorted(iou, key=lambda t: -iou[t]) if iou[t] >= P.min_iou][: P.max_types]
+        if not types:
+            return None
         best, scores, poses = fit_type([(features, None)], self.camera, self.settings, self.rng, types,
                                        starts={t: [starts[t]] for t in types})
         X = poses[best][0]
