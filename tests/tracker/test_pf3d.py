@@ -56,3 +56,28 @@ def test_pf3d_tracks_the_vehicles_in_3d(pf3d_tracks):
     print(f"pf3d on passing_run: {found}/{n_gt} vehicle-frames found, ground median {np.median(ground):.2f} m, "
           f"eq. 6 median {np.median(errors):.2f} m, "
           f"type right {np.mean(types):.2f}")
+
+
+def test_eval_scores_the_type_by_hand():
+    from tracker.eval.groundtruth import GTFrame
+    from tracker.eval.matching import FrameMatch, type_accuracy
+    from tracker.io import TrackFrame
+    from tracker.track import Track
+
+    def gt(types):
+        n = len(types)
+        return GTFrame(0, np.arange(1, n + 1), np.zeros((n, 4)), np.zeros((n, 4)), np.zeros(n, np.int64),
+                       np.ones(n), np.full((n, 16, 3), np.nan), tuple(types))
+
+    box = (0.0, 0.0, 10.0, 10.0)
+    frames = [gt(["sedan", "van"]), gt(["sedan", "van"]), gt(["sedan", "van"])]
+    tracks = [TrackFrame(0, (Track(1, box, type="sedan"), Track(2, box, type="bus"))),
+              TrackFrame(1, (Track(1, box, type="sedan"), Track(2, box, type="van"))),
+              TrackFrame(2, (Track(1, box, type="suv"), Track(2, box)))]
+    matches = [FrameMatch(k, {0: 0, 1: 1}, {}) for k in range(3)]
+    r = type_accuracy(frames, tracks, matches)
+    # 5 pairs state a type (the last van none); right: sedan, sedan, van → 3 / 5
+    assert r["pairs"] == 5 and r["accuracy"] == pytest.approx(0.6)
+    # the sedan is most often called sedan; the van bus once and van once (the first kept)
+    assert r["by_vehicle"]["1"] == {"truth": "sedan", "given": "sedan"}
+    assert type_accuracy(frames, [TrackFrame(k, [Track(1, box), Track(2, box)]) for k in range(3)], matches) is None

@@ -15,7 +15,7 @@ from ..io import RUN_JSON, TRACKS_JSONL, TRACKS_MOT, InputError, TrackFrame, rea
 from ..mot import looks_like_jsonl, read_mot_tracks
 from ..track import OCCLUSION_STATES
 from .groundtruth import EvalError, GroundTruth, read_ground_truth
-from .matching import match_frames, occlusion_confusion, reid_after_total_occlusion, vertex_error
+from .matching import match_frames, occlusion_confusion, reid_after_total_occlusion, type_accuracy, vertex_error
 from .scoring import DEFAULT_SCOPE, IOU_THRESHOLD, sequence_data, trackeval_metrics
 
 __all__ = ["evaluate", "evaluate_frames", "write_metrics", "metrics_table", "METRICS_JSON", "METRICS_MD"]
@@ -72,6 +72,7 @@ def evaluate_frames(gt: GroundTruth, tracks: list[TrackFrame], tracks_name: str 
         "reid_after_total_occlusion": reid_after_total_occlusion(frames, tracks, matches, reid_window),
         "vertex_error": verr,
         "occlusion_confusion": occlusion_confusion(frames, tracks, matches),
+        "type_accuracy": type_accuracy(frames, tracks, matches),
         "per_frame": {"gt_visible": per_frame_gt, "matched": per_frame_matched, "tracks": per_frame_tracks,
                       "mean_iou": per_frame_iou,
                       "vertex_error_m": verr["per_frame_m"] if verr else None},
@@ -174,6 +175,10 @@ def metrics_table(result: dict[str, Any]) -> str:
                   f"accuracy {c['accuracy']:.3f}", ""]
     else:
         lines += ["not applicable (the method does not classify occlusion)", ""]
+    ta = result.get("type_accuracy")
+    if ta:  # only for the methods that estimate the type (3-D methods)
+        lines += ["## Vehicle type", "", f"accuracy {ta['accuracy']:.3f} over {ta['pairs']} matched frames; "
+                  f"{ta['vehicles_right']} of {ta['vehicles']} vehicles given their type most often", ""]
     if result.get("fps") is not None:
         lines += [f"speed: {result['fps']:.1f} frames/s (method only), {result.get('fps_with_decode') or 0:.1f} with decoding", ""]
     return "\n".join(lines)

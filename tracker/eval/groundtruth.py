@@ -39,6 +39,7 @@ class GTFrame:
     occlusion : (N,) int64 index into :data:`~tracker.track.OCCLUSION_STATES`
     visible_fraction : (N,) float64
     vertices_world : (N, 16, 3) float64 metres, NaN where absent
+    types : (N,) the vehicle types (str, "" where absent)
     """
 
     frame: int
@@ -48,6 +49,7 @@ class GTFrame:
     occlusion: np.ndarray
     visible_fraction: np.ndarray
     vertices_world: np.ndarray
+    types: tuple[str, ...] = ()
 
     def scoring_boxes(self) -> np.ndarray:
         """(N, 4) the box each vehicle is matched by: visible box, amodal when totally occluded."""
@@ -114,7 +116,8 @@ def _vehicle(v, where: str, j: int) -> tuple:
         raise EvalError(f"{where}: {path}.visible_fraction: expected a number in [0, 1] or null, found {_shown(frac)}")
     return (vid, _box(v["bbox_visible"], where, f"{path}.bbox_visible"),
             _box(v.get("bbox_amodal"), where, f"{path}.bbox_amodal"), OCCLUSION_STATES.index(occ),
-            np.nan if frac is None else float(frac), _vertices(v.get("vertices_world"), where, f"{path}.vertices_world"))
+            np.nan if frac is None else float(frac), _vertices(v.get("vertices_world"), where, f"{path}.vertices_world"),
+            v["type"] if isinstance(v.get("type"), str) else "")
 
 
 def read_ground_truth(path: str | os.PathLike[str]) -> GroundTruth:
@@ -130,7 +133,7 @@ def read_ground_truth(path: str | os.PathLike[str]) -> GroundTruth:
     hint = f" (evaluation needs the generator's {GT_NAME})"
     for where, _, obj in iter_frame_objects(path, "vehicles", EvalError, missing_hint=hint):
         rows = [_vehicle(v, where, j) for j, v in enumerate(obj["vehicles"])]
-        ids, vis, amo, occ, frac, verts = (list(c) for c in zip(*rows)) if rows else ([], [], [], [], [], [])
+        ids, vis, amo, occ, frac, verts, types = (list(c) for c in zip(*rows)) if rows else ([],) * 7
         if len(set(ids)) != len(ids):
             raise EvalError(f"{where}: a vehicle id occurs twice in frame {obj['frame']}: {sorted(ids)[:20]}")
         n = len(ids)
@@ -138,7 +141,7 @@ def read_ground_truth(path: str | os.PathLike[str]) -> GroundTruth:
             frame=obj["frame"], ids=np.array(ids, dtype=np.int64),
             bbox_visible=np.array(vis, dtype=float).reshape(n, 4), bbox_amodal=np.array(amo, dtype=float).reshape(n, 4),
             occlusion=np.array(occ, dtype=np.int64), visible_fraction=np.array(frac, dtype=float),
-            vertices_world=np.array(verts, dtype=float).reshape(n, 16, 3)))
+            vertices_world=np.array(verts, dtype=float).reshape(n, 16, 3), types=tuple(types)))
     if not frames:
         raise EvalError(f"{path}: no frames")
     return GroundTruth(path, tuple(frames))

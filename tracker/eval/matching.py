@@ -131,6 +131,33 @@ def vertex_error(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame
     }
 
 
+def type_accuracy(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame],
+                  matches: Sequence[FrameMatch]) -> dict | None:
+    """Fraction of the matched pairs whose track's vehicle type is the ground truth's,
+    over the pairs whose track states a type (and whose ground truth has one); also
+    per vehicle (the type most often given it).  None when no track states a type."""
+    right = total = 0
+    given: dict[int, dict[str, int]] = {}
+    truth: dict[int, str] = {}
+    for g, tf, fm in zip(gt_frames, track_frames, matches):
+        for row, ti in fm.pairs.items():
+            t = getattr(tf.tracks[ti], "type", None)
+            gt_type = g.types[row] if row < len(g.types) else ""
+            if t is None or not gt_type:
+                continue
+            total += 1
+            right += int(t == gt_type)
+            vid = int(g.ids[row])
+            truth[vid] = gt_type
+            given.setdefault(vid, {})[t] = given.setdefault(vid, {}).get(t, 0) + 1
+    if total == 0:
+        return None
+    majority = {v: max(c, key=c.__getitem__) for v, c in given.items()}
+    return {"accuracy": right / total, "pairs": total,
+            "vehicles_right": sum(majority[v] == truth[v] for v in majority), "vehicles": len(majority),
+            "by_vehicle": {str(v): {"truth": truth[v], "given": majority[v]} for v in sorted(majority)}}
+
+
 def occlusion_confusion(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame],
                         matches: Sequence[FrameMatch]) -> dict | None:
     """Confusion matrix (rows: ground truth, columns: method) of the occlusion
