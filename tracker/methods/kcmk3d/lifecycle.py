@@ -10,10 +10,10 @@ Shared by ``kcmk3d`` and ``pf3d`` on top of the shared blob detector
    split by the fitted models);
 2. *candidates*: residual blobs associated frame to frame by the nearest
    ground-contact point (the blob's back-projected bottom centre) within ``gate_m``;
-3. *births*: a candidate seen in ``n_init`` frames that moved ``min_motion_m``
-   (heading = its direction of motion) is fitted: the position is moved until the
-   preset's projected bottom centre meets the blob's, then each type's pose is
-   refined (:func:`.emna.fit_type`); it is born when the best model explains edges
+3. *births*: a candidate seen in ``n_init`` frames that has moved ``min_motion_m``
+   over its last ``max_history`` frames (heading = its direction of motion) is
+   fitted: the position is moved until the preset's projected bottom centre meets
+   the blob's, then each type's pose is refined (:func:`.emna.fit_type`); it is born when the best model explains edges
    (mean FES support per rectangle ≥ ``min_support``) and covers the blob (box IoU ≥
    ``min_iou``).  A ghost (a hole left in the background model) neither moves nor
    shows a vehicle's edges.
@@ -48,7 +48,9 @@ class BirthParams:
     ----------
     n_init : frames a candidate blob is seen before it may be born
     gate_m : candidate association gate between frames (ground metres)
-    min_motion_m : a candidate must have moved this far (its heading comes from it)
+    min_motion_m : a candidate must have moved this far over its kept frames (its
+        heading and speed come from that motion)
+    max_history : frames a candidate keeps (its motion is measured over them)
     min_support : least mean FES per rectangle of the fitted model (0: its rectangles
         see edges of g_ref − g_floor on average; measured: 1.0–1.4 on clear vehicles,
         about −1 for a preset fitted to bare road)
@@ -65,6 +67,7 @@ class BirthParams:
     n_init: int = 3
     gate_m: float = 3.0
     min_motion_m: float = 0.8
+    max_history: int = 15
     min_support: float = -0.2
     min_iou: float = 0.4
     max_iou_tracked: float = 0.3
@@ -76,7 +79,7 @@ class BirthParams:
     max_types: int = 4
 
     def __post_init__(self) -> None:
-        for name in ("n_init", "type_frames", "shape_frames", "shape_every", "max_types", "open_px"):
+        for name in ("n_init", "type_frames", "shape_frames", "shape_every", "max_types", "open_px", "max_history"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"BirthParams.{name}: expected an int ≥ 1, found {v!r}")
@@ -182,8 +185,10 @@ class ModelBirths:
                 out[i] = len(self._candidates) - 1
         for i, f in enumerate(feet):
             if out[i] >= 0:
-                self._candidates[out[i]].feet_m.append(f)
-                self._candidates[out[i]].frames.append(frame)
+                c = self._candidates[out[i]]
+                c.feet_m.append(f)
+                c.frames.append(frame)
+                del c.feet_m[:-self.params.max_history], c.frames[:-self.params.max_history]
         return out
 
     def place(self, shape_params: np.ndarray, foot_m: np.ndarray, yaw: float, blob_box: np.ndarray) -> np.ndarray:
@@ -220,12 +225,14 @@ class ModelBirths:
             c = self._candidates[j] if j >= 0 else None
             if c is None or len(c.frames) < P.n_init:
                 continue
-            move = c.feet_m[-1] - c.feet_m[-P.n_init]
+            # heading and speed from the motion over the candidate's kept frames (up to
+            # max_history): it waits until it has moved min_motion_m
+            move = c.feet_m[-1] - c.feet_m[0]
             dist = float(np.linalg.norm(move))
             if dist < P.min_motion_m:
                 continue
             birth = self._fit(features, boxes[i], c.feet_m[-1], float(np.arctan2(move[1], move[0])),
-                              dist / ((c.frames[-1] - c.frames[-P.n_init]) * self.dt))
+                              dist / ((c.frames[-1] - c.frames[0]) * self.dt))
             if birth is not None:
                 box = model_boxes(self.camera, preset(birth.vehicle_type).as_array(), birth.pose[None])[0]
                 if any(_iou(box, b) >= P.max_iou_tracked for b in tracked_boxes) or \
