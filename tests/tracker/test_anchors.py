@@ -166,7 +166,7 @@ def test_bench_runs_anchors_beside_our_methods_on_shared_detections(passing_run,
     rows = json.loads((report / "bench.json").read_text())["results"]
     got = [(r["detections_source"], r["method"]) for r in rows]
     ours = ["kalman2d", "klt"]
-    assert got == ([("own", m) for m in ours]
+    assert got == ([("own", m) for m in ours + ["pf3d"]]  # pf3d has its own detector only
                    + [(s, m) for s in ("mog2", "oracle:low", "oracle:high") for m in ours + installed])
     # one detect per source and scenario, shared by every method on it
     for s in ("mog2", "oracle-low", "oracle-high"):

@@ -31,7 +31,7 @@ def ids_per_vehicle(run_dir, frames):
 
 def test_registry_lists_only_working_methods():
     # the anchor trackers (tracker/anchors/) are registered when their library is installed
-    assert method_names() == ["kalman2d", "klt", *(a.name for a in ANCHORS if a.installed)]
+    assert method_names() == ["kalman2d", "klt", "pf3d", *(a.name for a in ANCHORS if a.installed)]
     with pytest.raises(ParamError, match="unknown method 'kcmk3d'"):
         get_method("kcmk3d")
 
