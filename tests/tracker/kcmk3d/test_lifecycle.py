@@ -93,7 +93,7 @@ def test_the_track_model_sums_its_type_over_frames():
     masks = [silhouette_mask(cam, preset("suv").as_array(), X) for X in poses]
     out = _run(ModelBirths(cam, 10.0, BirthParams(n_init=3)), frames, masks)
     k = next(i for i, b in enumerate(out) if b)
-    model = TrackModel(cam, out[k][0], BirthParams(type_frames=2))
+    model = TrackModel(cam, out[k][0], BirthParams(type_frames=2, type_every=1))
     model.observe(frame_features(frames[k + 1]), poses[k + 1], model_boxes(cam, model.shape, poses[k + 1][None])[0],
                   np.random.default_rng(0))
     assert model.type_frames == 2 and model.vehicle_type == "suv", model.type_scores

@@ -59,6 +59,7 @@ class BirthParams:
     min_area_m2 : a residual blob smaller than this much road is dropped
     open_px : opening of the residual mask (slivers along a tracked model's outline)
     type_frames : frames whose type scores are summed before the type is fixed
+    type_every : frames between two of them
     shape_frames : frames kept for the shape fit (spaced ``shape_every`` frames)
     shape_every : frames between two shape observations
     max_types : presets fitted at birth (those whose projected box fits the blob best)
@@ -73,13 +74,14 @@ class BirthParams:
     max_iou_tracked: float = 0.3
     min_area_m2: float = 1.5
     open_px: int = 5
-    type_frames: int = 3
+    type_frames: int = 5
+    type_every: int = 3
     shape_frames: int = 6
     shape_every: int = 5
     max_types: int = 4
 
     def __post_init__(self) -> None:
-        for name in ("n_init", "type_frames", "shape_frames", "shape_every", "max_types", "open_px", "max_history"):
+        for name in ("n_init", "type_frames", "type_every", "shape_frames", "shape_every", "max_types", "open_px", "max_history"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"BirthParams.{name}: expected an int ≥ 1, found {v!r}")
@@ -270,18 +272,20 @@ class ModelBirths:
 class TrackModel:
     """A track's vehicle type and shape, refined as the track goes on.
 
-    The type is the preset of the best summed pose-fit score over the track's first
-    ``type_frames`` frames (births included); the shape starts at that preset and is
-    fitted over ``shape_frames`` frames ``shape_every`` apart
-    (:class:`.emna.ShapeAccumulator`), once they are in, and again after each full
-    turnover of them.
+    The type is the preset of the best summed pose-fit score over ``type_frames``
+    frames ``type_every`` apart in which the model lies wholly inside the image (a
+    blob cut by the border fits any preset; the birth's scores count only if its blob
+    was inside); the shape starts at that preset and is fitted over ``shape_frames``
+    frames ``shape_every`` apart (:class:`.emna.ShapeAccumulator`), once they are in,
+    and again after each full turnover of them.
     """
 
     def __init__(self, camera: Camera, birth: Birth, params: BirthParams = BirthParams(),
                  settings: EMNASettings = EMNASettings(), shape_settings: EMNASettings | None = None):
         self.camera, self.params, self.settings = camera, params, settings
-        self.type_scores = dict(birth.type_scores)
-        self.type_frames = 1
+        inside = self.inside(birth.blob_box_px)
+        self.type_scores = {t: (s if inside else 0.0) for t, s in birth.type_scores.items()}
+        self.type_frames = int(inside)
         self.vehicle_type = birth.vehicle_type
         self.shape = preset(self.vehicle_type).as_array()
         self.shape_settings = shape_settings or EMNASettings(n_drawn=300, n_kept=30)
@@ -289,12 +293,24 @@ class TrackModel:
         self._since = 0
         self._added = 0
 
+    def inside(self, box_px: np.ndarray, margin_px: float = 2.0) -> bool:
+        """The box lies wholly inside the image, ``margin_px`` from its borders."""
+        x1, y1, x2, y2 = box_px
+        return bool(x1 >= margin_px and y1 >= margin_px and x2 <= self.camera.width - margin_px
+                    and y2 <= self.camera.height - margin_px)
+
     def observe(self, features: FrameFeatures, pose: np.ndarray, box_px: np.ndarray,
                 rng: np.random.Generator) -> np.ndarray | None:
-        """One frame of the track at ``pose``; returns a refined pose when the type or the
-        shape changed it (else None)."""
+        """One frame of the track at ``pose`` (its model's box ``box_px``); returns a
+        refined pose when the type or the shape changed it (else None)."""
         P = self.params
+        if not self.inside(box_px):
+            return None
+        self._since += 1
         if self.type_frames < P.type_frames:
+            if self.type_frames > 0 and self._since < P.type_every:
+                return None
+            self._since = 0
             types = sorted(self.type_scores, key=lambda t: -self.type_scores[t])[:P.max_types]
             _, scores, poses = fit_type([(features, pose)], self.camera, self.settings, rng, types)
             for t in types:
@@ -309,7 +325,6 @@ class TrackModel:
         if self.accumulator is None:
             self.accumulator = ShapeAccumulator(self.camera, self.shape, self.shape_settings,
                                                 max_frames=P.shape_frames)
-        self._since += 1
         if self._since < P.shape_every:
             return None
         self._since = 0
