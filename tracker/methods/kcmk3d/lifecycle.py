@@ -8,8 +8,9 @@ Shared by ``kcmk3d`` and ``pf3d`` on top of the shared blob detector
    vehicle — a blob wholly explained by tracks leaves nothing; a merged blob that
    holds a tracked vehicle and a new one leaves the new one (the merged blob is
    split by the fitted models);
-2. *candidates*: residual blobs associated frame to frame by the nearest
-   ground-contact point (the blob's back-projected bottom centre) within ``gate_m``;
+2. *candidates*: residual blobs clear of the image border (a cut blob's foot slides
+   along the border) associated frame to frame by the nearest ground-contact point
+   (the blob's back-projected bottom centre) within ``gate_m``;
 3. *births*: a candidate seen in ``n_init`` frames that has moved ``min_motion_m``
    over its last ``max_history`` frames (heading = its direction of motion) is
    fitted: the position is moved until the preset's projected bottom centre meets
@@ -218,6 +219,11 @@ class ModelBirths:
         tracked_boxes = np.zeros((0, 4)) if tracked_boxes is None else np.asarray(tracked_boxes).reshape(-1, 4)
         P = self.params
         boxes = self.residual_blobs(foreground, tracked)
+        # a blob cut by the image border has a wrong foot (it slides along the border):
+        # candidates are made of whole blobs only
+        W, H = self.camera.width, self.camera.height
+        whole = (boxes[:, 0] >= 2) & (boxes[:, 1] >= 2) & (boxes[:, 2] <= W - 2) & (boxes[:, 3] <= H - 2)
+        boxes = boxes[whole]
         feet = self.ground.point(np.stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]], axis=1)) \
             if len(boxes) else np.zeros((0, 2))
         owner = self._associate(feet, frame)
