@@ -47,8 +47,8 @@ def test_pf3d_tracks_the_vehicles_in_3d(pf3d_tracks):
                                                    axis=1).sum()))
                 types.append(near[0].type == v["type"])
     # measured on this 320x240, 10 frames/s clip (vehicles 50 px long, flat-shaded):
-    # 79 % of the vehicle-frames within 1.5 m, ground error median 0.46 m, eq. 6 median
-    # 11 m, type right 20 % (the far car is typed suv, the near one lags: the fixed proposal variance
+    # 72 % of the vehicle-frames within 1.5 m, ground error median 0.50 m, eq. 6 median
+    # 12 m, type right 12 % (the far car is typed suv, the near one lags: the fixed proposal variance
     # of the baseline cannot follow 1 m a frame, and it sticks to the wall it passes)
     assert found >= 0.5 * n_gt, (found, n_gt)
     assert np.median(ground) < 0.6, np.median(ground)
