@@ -52,6 +52,7 @@ class BirthParams:
     min_motion_m : a candidate must have moved this far over its kept frames (its
         heading and speed come from that motion)
     max_history : frames a candidate keeps (its motion is measured over them)
+    min_size_px : a blob whose box's longer side is shorter is too small to fit a model
     min_support : least mean FES per rectangle of the fitted model (0: its rectangles
         see edges of g_ref − g_floor on average; measured: 1.0–1.4 on clear vehicles,
         about −1 for a preset fitted to bare road)
@@ -70,6 +71,7 @@ class BirthParams:
     gate_m: float = 3.0
     min_motion_m: float = 0.8
     max_history: int = 15
+    min_size_px: float = 24.0
     min_support: float = -0.2
     min_iou: float = 0.4
     max_iou_tracked: float = 0.3
@@ -223,7 +225,9 @@ class ModelBirths:
         # candidates are made of whole blobs only
         W, H = self.camera.width, self.camera.height
         whole = (boxes[:, 0] >= 2) & (boxes[:, 1] >= 2) & (boxes[:, 2] <= W - 2) & (boxes[:, 3] <= H - 2)
-        boxes = boxes[whole]
+        # and large enough for a 3-D fit (a few rectangles an edge)
+        big = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1]) >= P.min_size_px
+        boxes = boxes[whole & big]
         feet = self.ground.point(np.stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]], axis=1)) \
             if len(boxes) else np.zeros((0, 2))
         owner = self._associate(feet, frame)
