@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from synth.camera import Camera
-from synth.vehicle import BOTTOM_FACE, EDGES, KERNELS, N_KERNELS, N_VERTICES, vertices_world_batch
+from synth.vehicle import BOTTOM_FACE, EDGES, KERNELS, N_KERNELS, vertices_world_batch
 
 from . import compiled
 
@@ -221,4 +221,3 @@ def face_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray,
     return model_visibility(camera, shape_params, poses, backend)[1]
 
 
-assert N_VERTICES == 16 and FACE_INDEX.shape == (12, 6)
