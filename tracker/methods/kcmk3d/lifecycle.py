@@ -34,7 +34,7 @@ from synth.vehicle import VEHICLE_TYPES, preset
 
 from ...detect import pixels_per_metre
 from ...ground import GroundPlane
-from .emna import EMNASettings, ShapeAccumulator, fit_pose, fit_type
+from .emna import EMNASettings, ShapeAccumulator, fit_type
 from .fes import FrameFeatures, fes_scores
 from .geometry import FACE_INDEX, project_models
 
