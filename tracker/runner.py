@@ -82,7 +82,10 @@ def track_sequence(run_dir: str | os.PathLike[str], method: str, out_dir: str | 
     t0 = time.perf_counter()
     for k, frame in seq:
         t1 = time.perf_counter()
-        tracks = tracker.update(frame) if dets is None else tracker.update(frame, dets.frames[k])
+        try:
+            tracks = tracker.update(frame) if dets is None else tracker.update(frame, dets.frames[k])
+        except ParamError as exc:  # a method refusing this video (kalman2d: a moving camera): nothing is written
+            raise ParamError(f"{seq.run_dir}: {exc}") from None
         t_update += time.perf_counter() - t1
         frames.append(TrackFrame(k, tuple(tracks)))
     t_total = time.perf_counter() - t0

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from synth.camera import Camera
@@ -54,13 +55,14 @@ from ..detect import BlobDetector, Detections, DetectorParams
 from ..detections import FrameDetections, boxes_to_blobs
 from ..ground import GroundPlane
 from ..kalman import MotionParams, mahalanobis_sq, measurement_noise
+from ..registration import FrameRegistration, RegistrationParams
 from ..track import Track
 from ..tracktable import GroundTrackTable, HoldPolicy
 from . import register
-from .base import Method
+from .base import Method, ParamError
 
 # box_from_foot, foot_of_box and index_box_to_px are tracker.boxes' (re-exported: they were defined here first)
-__all__ = ["Kalman2D", "Kalman2DParams", "box_from_foot", "foot_of_box"]
+__all__ = ["Kalman2D", "Kalman2DParams", "MovingCameraError", "box_from_foot", "foot_of_box"]
 
 index_box_to_px = px_box_from_index
 
@@ -96,6 +98,12 @@ class Kalman2DParams:
         its longest uniform face, ~5 m, sooner) and that have travelled ``freeze_min_travel_m``
         from their birth (a slow track that never went anywhere may be a ghost or a false blob:
         freezing it would keep it alive)
+    camera_check : with its own detector, refuse a moving camera (:class:`MovingCameraError`): the
+        first ``registration.probe_frames`` frames are registered (:mod:`tracker.registration`,
+        ``auto``) and a camera found moving stops the run — background subtraction and the
+        fixed road-plane model need a still camera (``features`` and ``klt`` register the frames).
+        false: track anyway (the results are not meaningful)
+    registration : the probe's parameters (only ``probe_frames``, ``static_px`` and the fit's matter)
     """
 
     detector: DetectorParams = field(default_factory=DetectorParams)
@@ -114,6 +122,8 @@ class Kalman2DParams:
     size_free_s: float = 1.0
     freeze_speed_mps: float = 6.0
     freeze_min_travel_m: float = 2.0
+    camera_check: bool = True
+    registration: RegistrationParams = field(default_factory=RegistrationParams)
 
     def __post_init__(self) -> None:
         for name in ("gate_chi2", "group_overlap", "group_noise_factor", "anchor_ratio", "size_smoothing", "border_noise_factor"):
@@ -121,6 +131,10 @@ class Kalman2DParams:
                 raise ValueError(f"kalman2d {name!r}: expected > 0, found {getattr(self, name)!r}")
         if int(self.output_coast) < 0:
             raise ValueError(f"kalman2d 'output_coast': expected ≥ 0, found {self.output_coast!r}")
+
+
+class MovingCameraError(ParamError):
+    """``kalman2d`` was given a video whose camera moves (it needs a still one)."""
 
 
 class Kalman2D(Method):
@@ -138,6 +152,7 @@ class Kalman2D(Method):
         self.tracks = GroundTrackTable(P.life, HoldPolicy.from_seconds(P.stopped_speed_mps, P.stopped_hold_s, self.fps),
                                        self.dt, P.motion, self.ground, self._f)
         self._frame = 0  # the frame of the next update
+        self._probe = FrameRegistration(P.registration, camera.width, camera.height) if P.camera_check else None
 
     # -- the loop ---------------------------------------------------------------
     def update(self, frame_bgr: np.ndarray, detections: FrameDetections | None = None) -> list[Track]:
@@ -156,6 +171,8 @@ class Kalman2D(Method):
         7. birth tentative tracks from the blobs nobody claims;
         8. delete the dead and those gone out of the image.
         """
+        if detections is None and self._probe is not None:
+            self._check_camera(frame_bgr)
         pred_box, confirmed = self._predict()  # 1
         det = self._detect(frame_bgr, detections, pred_box, confirmed)  # 2
         det_box, alive = self._merge_fragments(det.bbox_px.copy(), pred_box, confirmed)  # 3
@@ -166,6 +183,19 @@ class Kalman2D(Method):
         self._deaths()  # 8
         self._frame += 1
         return self._output()
+
+    def _check_camera(self, frame_bgr: np.ndarray) -> None:
+        """Register the first frames (``auto``: until the camera is found still) and refuse a moving camera."""
+        probe = self._probe
+        probe.update(cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2GRAY))
+        if probe.moving is False:
+            self._probe = None  # still: no more registration
+        elif probe.moving:
+            raise MovingCameraError(
+                f"kalman2d: the camera moves (by frame {self._frame} the image moved {probe.probe_shift_px:.1f} px, "
+                f"more than registration.static_px = {probe.params.static_px}); its "
+                "background subtraction and road-plane model need a still camera — use --method features or klt "
+                "(they register the frames), or --param camera_check=false to track anyway")
 
     def _predict(self) -> tuple[np.ndarray, np.ndarray]:
         """Step 1: x⁻ = F x;  P⁻ = F P Fᵀ + Q (every track); the predicted boxes (T, 4) and
