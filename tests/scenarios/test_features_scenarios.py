@@ -18,12 +18,14 @@ PASSING = ("passing at 320x240: the far pickup (vehicle 2) is 8x6 px when it ent
            "SSD window is mostly road, so they stick to the road and are dropped; the merged region of the pass "
            "(frames ~110-145) then gives the SUV's track to the pickup (measured: vehicle 1 ids {2: 94}, lost from "
            "frame 110; vehicle 2 ids {2: 34, 3: 29, 1: 28})")
-AERIAL_PASSING = ("aerial_passing: with the camera passing over, the ~10x5 px vehicles' boxes from the change regions "
-                  "rarely reach IoU 0.5 and their points are lost within a second (measured: vehicle 1 never "
-                  "matched, nor vehicle 2; vehicles 3 and 4 under ids {4: 14} and {2: 4})")
-AERIAL_TURNING = ("aerial_turning: the sedan (vehicle 1) stops 1.5 s at the line, where three-frame change detection "
-                  "sees nothing and its box drifts off it under the moving camera; it is re-born after the stop "
-                  "(measured: ids {5: 10, 1: 7}; 17 matched frames of 135)")
+AERIAL_PASSING = ("aerial_passing: the cars are ~20x8 px (measured on the render's visible boxes, like aerial_turning's "
+                  "and aerial_sign's); with the camera passing over at 5 m/s, their change regions give boxes that rarely "
+                  "reach IoU 0.5 and their points are lost within a second (measured: vehicle 1 never matched, nor "
+                  "vehicle 2; vehicles 3 and 4 under ids {4: 14} and {2: 4})")
+AERIAL_TURNING = ("aerial_turning: the sedan (vehicle 1) now keeps one id through its 1.5 s stop (its points go on by SSD "
+                  "while it shows no change), but its box, from the change region of a flat-shaded car moving along its "
+                  "length (~12x14 px against its 12x26 px), rarely reaches IoU 0.5 (measured: ids {6: 17}, 17 matched "
+                  "frames of 135)")
 
 
 def matched_ids(runs, scenario, vid, frames=None):
@@ -70,6 +72,18 @@ def test_passing_vehicles_keep_their_ids(scenario_runs, scenario):
         assert sum(ids.values()) >= 0.5 * seen, f"{scenario}: vehicle {vid} matched {sum(ids.values())} of {seen}"
         owners.append(ids.most_common(1)[0][0])
     assert len(set(owners)) == len(owners), f"{scenario}: vehicles share a track: {owners}"
+
+
+def test_kalman2d_refuses_a_moving_camera(scenario_runs, tmp_path):
+    """aerial_turning's camera drifts (≈ 0.1 px a frame at first): kalman2d's background subtraction
+    needs a still camera, so it stops with an error naming the run, and writes nothing."""
+    from tracker.methods import ParamError
+    from tracker.runner import track_sequence
+    run = scenario_runs.run_dir("aerial_turning")
+    with pytest.raises(ParamError, match="the camera moves") as exc:
+        track_sequence(run, "kalman2d", tmp_path / "out")
+    assert str(run) in str(exc.value)
+    assert not (tmp_path / "out").exists()
 
 
 def test_the_vehicle_is_reacquired_after_the_overpass(scenario_runs):

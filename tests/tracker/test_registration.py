@@ -3,7 +3,8 @@ import cv2
 import numpy as np
 import pytest
 
-from tracker.registration import FrameRegistration, RegistrationParams, corner_shift_px, estimate_homography
+from tracker.registration import FrameRegistration, RegistrationParams, background_motion_px, corner_shift_px, \
+    estimate_homography
 
 
 def scene(seed=2, shape=(240, 320)):
@@ -55,6 +56,27 @@ def test_auto_mode_finds_a_moving_camera():
     out = [reg.update(f) for f in frames]
     assert out[0] is None and reg.moving is True
     assert all(np.allclose(h[:2, 2], [3.0, 1.0], atol=0.2) for h in out[1:])
+
+
+def test_auto_mode_finds_a_drift_too_slow_to_see_frame_to_frame():
+    """0.1 px a frame (aerial_turning's camera): under static_px from frame to frame, over it since the first frame."""
+    a = scene()
+    reg = FrameRegistration(RegistrationParams(), 320, 240)
+    frames = [cv2.warpAffine(a, np.float32([[1, 0, 0.1 * k], [0, 1, 0.0]]), (320, 240)) for k in range(10)]
+    moving = []
+    for f in frames:
+        reg.update(f)
+        moving.append(reg.moving)
+    assert moving[2] is None and reg.moving is True
+
+
+def test_a_still_cameras_vehicles_do_not_move_the_background():
+    """Large parts of the image moving (a third of it: near vehicles) leave the lower decile of the corners still."""
+    a = scene()
+    b = a.copy()
+    b[:, :100] = np.roll(a[:, :100], 3, axis=1)
+    assert background_motion_px(a, b) < 0.05
+    assert background_motion_px(a, np.roll(a, 2, axis=1)) > 1.5
 
 
 def test_off_never_registers_and_bad_modes_are_named():

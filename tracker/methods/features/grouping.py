@@ -25,7 +25,8 @@ class FeaturePoints:
     disp : (N, 2) float64 the last frame's own motion (after undoing the camera's); NaN: no history yet
     owner : (N,) int64 the ``key`` of the vehicle the point belongs to
     ssd : (N,) float64 the last match's E (eq. 3)
-    off : (N,) int64 frames in a row the point was off the change mask
+    off : (N,) int64 frames in a row the point was off the change mask while its vehicle was on it
+    still : (N,) int64 frames in a row the point was off the mask with all its vehicle (stopped)
     """
 
     def __init__(self) -> None:
@@ -34,6 +35,7 @@ class FeaturePoints:
         self.owner = np.zeros(0, np.int64)
         self.ssd = np.zeros(0)
         self.off = np.zeros(0, np.int64)
+        self.still = np.zeros(0, np.int64)
 
     def __len__(self) -> int:
         return len(self.owner)
@@ -42,7 +44,7 @@ class FeaturePoints:
         """Keep only the points where ``mask`` (N,) is true."""
         mask = np.asarray(mask, dtype=bool)
         self.xy, self.disp, self.owner, self.ssd = self.xy[mask], self.disp[mask], self.owner[mask], self.ssd[mask]
-        self.off = self.off[mask]
+        self.off, self.still = self.off[mask], self.still[mask]
 
     def add(self, xy: np.ndarray, key: int) -> None:
         """Append the new points ``xy`` (M, 2) of vehicle ``key`` (no motion history)."""
@@ -52,6 +54,7 @@ class FeaturePoints:
         self.owner = np.concatenate([self.owner, np.full(n, key, np.int64)])
         self.ssd = np.concatenate([self.ssd, np.zeros(n)])
         self.off = np.concatenate([self.off, np.zeros(n, np.int64)])
+        self.still = np.concatenate([self.still, np.zeros(n, np.int64)])
 
     def count(self, keys: np.ndarray) -> np.ndarray:
         """(V,) the number of points of each vehicle ``keys`` (V,)."""

@@ -89,7 +89,9 @@ class FeaturesParams:
     reacquire_iou : IoU of a coasting vehicle's predicted box with a new region to re-acquire it
     output_coast : a confirmed vehicle without points is reported for up to this many frames
     off_mask_s : a point off the change mask this long is dropped (it has slid onto the
-        background; a vehicle that stops keeps its points this long)
+        background while the rest of its vehicle is seen moving)
+    stopped_hold_s : a vehicle with every point off the change mask has stopped (a stopped vehicle
+        shows no change): its points go on by SSD alone, for up to this long
     min_region_fraction, shrink_rate : a vehicle's region narrower or lower than this fraction of
         its box does not set the box (it is moved by its points); a smaller region shrinks the
         box by this fraction of the difference a frame
@@ -127,6 +129,7 @@ class FeaturesParams:
     reacquire_iou: float = 0.1
     output_coast: int = 3
     off_mask_s: float = 2.0
+    stopped_hold_s: float = 6.0
     min_region_fraction: float = 0.5
     shrink_rate: float = 0.5
     max_accel_px: float = 0.75
@@ -164,6 +167,7 @@ class Features(Method):
         self.tracks = BoxTrackTable(P.life, HoldPolicy(0.0, 0))
         self.points = FeaturePoints()
         self._off_mask_frames = int(round(P.off_mask_s * self.fps))
+        self._stopped_frames = int(round(P.stopped_hold_s * self.fps))
         self._target: dict[int, int] = {}  # vehicle key → the points it had at its last (re)selection
         self._grey: list[np.ndarray] = []  # I_{t−2}, I_{t−1} (float32, as given: feature selection)
         self._H_prev: np.ndarray | None = None  # H_{t−1 ← t−2}
@@ -198,9 +202,14 @@ class Features(Method):
             self.regions = regions
             rows = self.tracks.rows_of(self.points.owner)
             labels = self.points.labels_under(regions.labels)
-            # a point off the mask too long has slid onto the background (a stopped vehicle's stay)
-            self.points.off = np.where(labels > 0, 0, self.points.off + 1)
-            keep = self.points.off <= self._off_mask_frames
+            # a point off the mask while its vehicle's other points are on it has slid onto the background
+            # (dropped after off_mask_s); a vehicle with every point off the mask has stopped: its points
+            # track by SSD alone (§2.2 needs no change), for up to stopped_hold_s
+            on = labels > 0
+            seen_moving = np.isin(self.points.owner, self.points.owner[on])
+            self.points.off = np.where(on, 0, self.points.off + seen_moving)
+            self.points.still = np.where(on, 0, self.points.still + ~seen_moving)
+            keep = (self.points.off <= self._off_mask_frames) & (self.points.still <= self._stopped_frames)
             self.dropped["off_mask"] += int(np.count_nonzero(~keep))
             self.points.keep(keep)
             rows, labels = rows[keep], labels[keep]
