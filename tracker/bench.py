@@ -131,7 +131,7 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
     meta = run_metadata(command or command_line(None, "tracker"))
     meta["detection_sources"] = [s.name for s in sources]
     t0 = time.perf_counter()
-    results, files, runs = [], [], {}
+    results, files, runs, refused = [], [], {}, []
     plots: list[tuple[str, str]] = []
     output = OutputDir(out_dir, "tracker-bench", overwrite=overwrite,
                        planned=("index.md", "index.html", "bench.json", "tracks/", "plots/", "overlays/",
@@ -147,7 +147,7 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
         for scen in scenarios:
             scen_results, scen_files = _bench_scenario(
                 scen, sources, pairs, Path(runs_dir), Path(scenario_dir), render_args, tmp, Path(out_dir),
-                overlays, bar, runs)
+                overlays, bar, runs, refused)
             results += scen_results
             files += scen_files
             if scen != scenarios[-1]:
@@ -160,17 +160,19 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
         meta["wall_s"] = round(time.perf_counter() - t0, 1)
         _write_page(tmp, results, files, scenarios, meta, runs, None, plots)
         comparison = _features_comparison(Path(runs_dir), scenarios, methods, results, tmp, bar)
-        (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta, plots) + comparison)
-        (tmp / "bench.json").write_text(json.dumps(_jsonable(_bench_json(results, files, meta, runs)), indent=1)
+        (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta, plots, refused) + comparison)
+        (tmp / "bench.json").write_text(json.dumps(_jsonable(_bench_json(results, files, meta, runs, refused)), indent=1)
                                         + "\n")
     return Path(out_dir) / "index.html"
 
 
 def _bench_scenario(scen: str, sources, pairs, runs_dir: Path, scenario_dir: Path, render_args: Sequence[str],
-                    tmp: Path, out_dir: Path, overlays: bool, bar, runs: dict) -> tuple[list, list]:
+                    tmp: Path, out_dir: Path, overlays: bool, bar, runs: dict, refused: list) -> tuple[list, list]:
     """One scenario of the bench: render it if missing, make each detection source's
     detections once, run every (source, method) pair on it, score it, draw its overlays
-    and its per-frame plot; returns its results and their files (paths in the report)."""
+    and its per-frame plot; returns its results and their files (paths in the report).
+    A method that refuses the video (a ParamError while tracking) is appended to
+    ``refused`` with its reason instead."""
     run_dir = runs_dir / scen
     bar.set_postfix_str(f"{scen}: rendering" if not _is_run(run_dir) else scen)
     rendered = None if _is_run(run_dir) else shlex.join(
@@ -190,8 +192,13 @@ def _bench_scenario(scen: str, sources, pairs, runs_dir: Path, scenario_dir: Pat
             tdir = tmp / f["tracks_dir"]
             bar.set_postfix_str(f"{scen}/{key}: tracking")
             # run.json, metrics.json and metrics.md name the final places, not the partial directory
-            res = track_sequence(run_dir, m, tdir, detections=None if dets_rel is None else tmp / dets_rel,
-                                 detections_as=None if dets_rel is None else out_dir / dets_rel)
+            try:
+                res = track_sequence(run_dir, m, tdir, detections=None if dets_rel is None else tmp / dets_rel,
+                                     detections_as=None if dets_rel is None else out_dir / dets_rel)
+            except ParamError as exc:  # the method refuses this video (kalman2d: a moving camera)
+                refused.append({"scenario": scen, "method": key, "reason": str(exc)})
+                bar.update(1)
+                continue
             bar.set_postfix_str(f"{scen}/{key}: scoring")
             r = evaluate(run_dir, tdir)
             r["scenario"], r["detections_source"] = scen, src.name
@@ -221,7 +228,7 @@ def _features_comparison(runs_dir: Path, scenarios, methods, results, tmp: Path,
     return "\n" + text
 
 
-def _bench_json(results: list, files: list, meta: dict, runs: dict) -> dict:
+def _bench_json(results: list, files: list, meta: dict, runs: dict, refused: Sequence[dict] = ()) -> dict:
     """bench.json: the metadata, the runs and each result without its per-frame series,
     paths relative to the report."""
     slim = []
@@ -233,7 +240,8 @@ def _bench_json(results: list, files: list, meta: dict, runs: dict) -> dict:
         row["files"] = f
         slim.append(row)
     return {"bench": "tracker-bench", "paths": "relative to this report's directory, except run directories",
-            "metadata": meta, "runs": runs, "results": slim, "table2": table2(labelled(results))}
+            "metadata": meta, "runs": runs, "results": slim, "table2": table2(labelled(results)),
+            "refused": list(refused)}
 
 
 NOTES = ("HOTA/CLEAR/Identity from TrackEval on box IoU ≥ 0.5 against bbox_visible; totally occluded "
@@ -283,13 +291,15 @@ def _write_page(tmp: Path, results, files, scenarios, meta, runs, progress, plot
     part.replace(tmp / "index.html")  # a reader of the partial page never sees half of it
 
 
-def _markdown(results, files, scenarios, meta, plots=()) -> str:
+def _markdown(results, files, scenarios, meta, plots=(), refused=()) -> str:
     git = meta.get("git")
     m = meta["machine"]
     named = labelled(results)
     t2 = table2_markdown(named)
     t2 = ["## Lee 2013 Table II: eq. 6 average error per vehicle", "", T2_NOTE, "", t2, ""] if t2 else []
-    md = ["# Tracker bench", "", NOTES, "", *_source_sections(results, plots), markdown_table(named), "", *t2,
+    no = ["## Runs a method refused", "", *(f"- {r['scenario']} / {r['method']}: {r['reason']}" for r in refused),
+          ""] if refused else []
+    md = ["# Tracker bench", "", NOTES, "", *_source_sections(results, plots), markdown_table(named), "", *no, *t2,
           f"`{meta['command']}` — {meta['started']}, {meta['wall_s']} s; "
           f"source {git['commit'] + (' (dirty)' if git['dirty'] else '') if git else 'not a git tree'}; "
           f"{m['cpu']}, {m['cores_usable']} cores, {m['os']}, {m['python']}. Details: bench.json, index.html.", ""]

@@ -33,3 +33,26 @@ def test_failed_bench_leaves_no_report(tmp_path):
     with pytest.raises(BenchError):
         run_bench(["nope"], None, tmp_path / "runs", tmp_path / "report", scenario_dir=tmp_path)
     assert not (tmp_path / "report").exists()
+
+
+def test_a_method_that_refuses_the_video_is_reported_not_fatal(passing_run, tmp_path, monkeypatch):
+    """A method that refuses a video (kalman2d: a moving camera, MovingCameraError) is listed with
+    its reason in index.md and bench.json, and the bench goes on with the other methods."""
+    from tracker.methods import kalman2d
+
+    def refuse(self, frame_bgr, detections=None):
+        raise kalman2d.MovingCameraError("kalman2d: the camera moves (test)")
+
+    monkeypatch.setattr(kalman2d.Kalman2D, "update", refuse)
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    shutil.copytree(passing_run, runs / "syn")
+    index = run_bench(["syn"], ["kalman2d", "klt"], runs, tmp_path / "report", scenario_dir=tmp_path,
+                      overlays=False)
+    bench = json.loads((index.parent / "bench.json").read_text())
+    assert [(r["scenario"], r["method"]) for r in bench["results"]] == [("syn", "klt")]
+    assert [(r["scenario"], r["method"]) for r in bench["refused"]] == [("syn", "kalman2d")]
+    assert "the camera moves (test)" in bench["refused"][0]["reason"]
+    md = (index.parent / "index.md").read_text()
+    assert "## Runs a method refused" in md and "syn / kalman2d" in md
+    assert not (index.parent / "tracks" / "syn" / "kalman2d" / "tracks.jsonl").exists()
