@@ -1,0 +1,100 @@
+"""Occlusion justification: eq. 4 and eq. 5 on hand-made inputs, and the vertices another
+vehicle's model hides."""
+import numpy as np
+import pytest
+
+from synth.camera import Camera
+from synth.vehicle import KERNELS, Pose, preset, vertices_world
+from tracker.methods.kcmk3d.geometry import face_visibility
+from tracker.methods.kcmk3d.occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity,
+                                              hidden_by_others, justify, rays_blocked)
+
+# α1 = 0.6, α2 = 0.2, β1 = 3, β2 = 5 (the paper's)
+CASES = [
+    # (avg.simi, N_v, state)  — one comment per case
+    (0.90, 0, NORMAL),  # similar, nothing hidden
+    (0.61, 2, NORMAL),  # just above α1, N_v just below β1
+    (0.60, 0, PARTIAL),  # avg.simi = α1: α1 ≥ avg.simi > α2
+    (0.90, 3, PARTIAL),  # N_v = β1
+    (0.90, 4, PARTIAL),  # β1 ≤ N_v < β2
+    (0.21, 0, PARTIAL),  # just above α2
+    (0.20, 0, TOTAL),  # avg.simi = α2
+    (0.05, 0, TOTAL),  # dissimilar
+    (0.90, 5, TOTAL),  # N_v = β2
+    (0.95, 16, TOTAL),  # every vertex hidden
+    (0.40, 5, TOTAL),  # partial by similarity, total by N_v: total wins
+    (0.10, 4, TOTAL),  # total by similarity, partial by N_v: total wins
+    (0.40, 2, PARTIAL),  # partial by similarity only
+]
+
+
+@pytest.mark.parametrize("avg, n_v, state", CASES)
+def test_eq5_by_hand(avg, n_v, state):
+    assert justify(avg, n_v) == state
+
+
+def test_eq5_vectorised_equals_the_cases():
+    a, n, s = map(np.array, zip(*CASES))
+    np.testing.assert_array_equal(justify(a, n), s)
+
+
+def test_eq5_with_other_thresholds():
+    p = OcclusionParams(alpha1=0.8, alpha2=0.5, beta1=1, beta2=2)
+    np.testing.assert_array_equal(justify([0.85, 0.8, 0.5, 0.85, 0.85], [0, 0, 0, 1, 2], p),
+                                  [NORMAL, PARTIAL, TOTAL, PARTIAL, TOTAL])
+
+
+def test_eq4_average_over_the_visible_kernels_only():
+    simi = np.array([[0.9, 0.3, 0.6, 0.0], [0.5, 0.5, 0.5, 0.5]])
+    vis = np.array([[True, True, False, False], [False, False, False, False]])
+    np.testing.assert_allclose(average_similarity(simi, vis), [0.6, 0.0])
+    assert justify(average_similarity(simi, vis)[1], 0) == TOTAL  # no visible kernel
+
+
+def test_thresholds_are_checked():
+    with pytest.raises(ValueError, match="alpha"):
+        OcclusionParams(alpha1=0.2, alpha2=0.6)
+    with pytest.raises(ValueError, match="beta"):
+        OcclusionParams(beta1=5, beta2=3)
+
+
+CAMERA = Camera.look_at([0.0, -25.0, 8.0], [0.0, 0.0, 0.0], 640, 480, hfov_deg=60.0)
+
+
+def _model(x, y, yaw=0.0, kind="sedan"):
+    shape = preset(kind)
+    V = vertices_world(shape, Pose(x, y, yaw))
+    vis = face_visibility(CAMERA, shape.as_array(), np.array([x, y, yaw]))[0]
+    return V, vis
+
+
+def test_a_vehicle_behind_another_has_its_vertices_hidden_and_the_front_one_none():
+    V_far, vis_far = _model(0.5, 4.0)  # farther from the camera, behind a van
+    V_van, vis_van = _model(0.0, 0.0, kind="van")
+    hidden, occluded = hidden_by_others(CAMERA, V_far, vis_far, V_van[None])
+    assert hidden.sum() >= 5 and occluded.any()
+    own = set(v for k in np.flatnonzero(vis_far) for v in KERNELS[k])
+    assert set(np.flatnonzero(hidden)) <= own  # only visible vertices count
+    hidden_front, occ_front = hidden_by_others(CAMERA, V_van, vis_van, V_far[None])
+    assert hidden_front.sum() == 0 and not occ_front.any()
+
+
+def test_side_by_side_vehicles_hide_nothing():
+    V_a, vis_a = _model(-4.0, 0.0)
+    V_b, _ = _model(4.0, 0.0)
+    hidden, occluded = hidden_by_others(CAMERA, V_a, vis_a, V_b[None])
+    assert hidden.sum() == 0 and not occluded.any()
+    hidden0, _ = hidden_by_others(CAMERA, V_a, vis_a, np.zeros((0, 16, 3)))
+    assert hidden0.sum() == 0
+
+
+def test_a_point_beyond_a_face_is_blocked_and_one_before_it_is_not():
+    V_van, _ = _model(0.0, 0.0, kind="van")
+    C = CAMERA.center_world
+    centre = V_van.mean(axis=0)
+    behind = C + 1.5 * (centre - C)  # on the same sight line, past the van
+    before = C + 0.5 * (centre - C)  # between camera and van
+    pts = np.stack([behind, before])
+    xc = CAMERA.world_to_camera(np.concatenate([pts, V_van]))
+    xy = xc[:, :2] / xc[:, 2:3]
+    np.testing.assert_array_equal(rays_blocked(C, pts, xy[:2], V_van[None], xy[2:][None]), [True, False])

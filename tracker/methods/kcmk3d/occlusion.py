@@ -1,0 +1,147 @@
+"""Occlusion justification (Lee 2013 §3.2, eq. 4–5) and the vertices of a model that
+other tracked vehicles' models hide.
+
+Eq. 4, the average similarity of the K_v visible kernels:
+
+    avg.simi = (Σ_{i ∈ K_v} simi_i) / K_v
+
+Eq. 5 with N_v the number of the model's visible vertices hidden by something
+else (here: by another tracked vehicle's fitted model):
+
+    normal  : avg.simi > α1  and  N_v < β1
+    total   : avg.simi ≤ α2  or   N_v ≥ β2
+    partial : otherwise, i.e. α1 ≥ avg.simi > α2 or β1 ≤ N_v < β2
+
+The paper prints the partial row as "β1 ≥ N_v > β2", which no N_v meets for
+β1 = 3 < β2 = 5; it is read as β1 ≤ N_v < β2 (design notes, algorithms.md §3),
+and where both the partial and the total row hold (α2 < avg.simi ≤ α1 with
+N_v ≥ β2) the total row wins, as the thresholds are ordered.  No visible kernel
+(K_v = 0) gives avg.simi = 0: total.
+
+Hidden vertices: a point P of one model is hidden by another model when the
+segment from the camera centre C to P crosses one of that model's faces F
+before P — X(s) = C + s (P − C) meets F's plane n_F·X = d_F at
+s* = (d_F − n_F·C) / (n_F·(P − C)) with 0 < s* < 1 − ε — and P's image lies in
+F's projected polygon (undistorted normalised coordinates, where straight edges
+stay straight).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from synth.camera import Camera
+from synth.vehicle import BOTTOM_FACE, KERNELS, N_KERNELS
+
+from .kernels import inside_polygons
+
+__all__ = ["OcclusionParams", "NORMAL", "PARTIAL", "TOTAL", "average_similarity", "justify", "rays_blocked",
+           "hidden_by_others", "kernel_test_points"]
+
+NORMAL, PARTIAL, TOTAL = 0, 1, 2  # indices into tracker.track.OCCLUSION_STATES
+_FACES = tuple(KERNELS) + (BOTTOM_FACE,)
+_FACE_INDEX = np.array([list(f) + [f[-1]] * (6 - len(f)) for f in _FACES], dtype=np.intp)  # (12, 6)
+_EPS_S = 1e-4
+
+
+@dataclass(frozen=True)
+class OcclusionParams:
+    """The thresholds of eq. 5 (the paper's values by default)."""
+
+    alpha1: float = 0.6
+    alpha2: float = 0.2
+    beta1: int = 3
+    beta2: int = 5
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.alpha2 < self.alpha1 <= 1:
+            raise ValueError(f"occlusion 'alpha1', 'alpha2': expected 0 ≤ α2 < α1 ≤ 1, found α1 = {self.alpha1!r}, "
+                             f"α2 = {self.alpha2!r}")
+        if not 0 < self.beta1 < self.beta2:
+            raise ValueError(f"occlusion 'beta1', 'beta2': expected 0 < β1 < β2, found β1 = {self.beta1!r}, "
+                             f"β2 = {self.beta2!r}")
+
+
+def average_similarity(simi: np.ndarray, visible: np.ndarray) -> np.ndarray:
+    """Eq. 4 over the last axis: avg.simi = Σ_{visible} simi_i / K_v (0 where K_v = 0)."""
+    k_v = visible.sum(-1)
+    total = np.where(visible, simi, 0.0).sum(-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(k_v > 0, total / np.maximum(k_v, 1), 0.0)
+
+
+def justify(avg_simi: np.ndarray, n_v: np.ndarray, params: OcclusionParams = OcclusionParams()) -> np.ndarray:
+    """Eq. 5: the occlusion state (:data:`NORMAL`, :data:`PARTIAL`, :data:`TOTAL`) of each
+    (avg.simi, N_v) pair, broadcast; int64."""
+    a = np.asarray(avg_simi, dtype=np.float64)
+    n = np.asarray(n_v)
+    total = (a <= params.alpha2) | (n >= params.beta2)  # avg.simi ≤ α2 or N_v ≥ β2
+    normal = (a > params.alpha1) & (n < params.beta1)  # avg.simi > α1 and N_v < β1
+    return np.where(total, TOTAL, np.where(normal, NORMAL, PARTIAL)).astype(np.int64)
+
+
+def rays_blocked(C: np.ndarray, points: np.ndarray, xy_points: np.ndarray, V_others: np.ndarray,
+                 xy_others: np.ndarray) -> np.ndarray:
+    """(P,) bool: the sight line from ``C`` (3,) to each of ``points`` (P, 3) crosses a face
+    of one of the models ``V_others`` (M, 16, 3) before the point.  ``xy_points`` (P, 2) and
+    ``xy_others`` (M, 16, 2) are the same points in undistorted normalised image coordinates."""
+    P = len(points)
+    if P == 0 or len(V_others) == 0:
+        return np.zeros(P, dtype=bool)
+    Pf = V_others[:, _FACE_INDEX]  # (M, 12, 6, 3)
+    # Newell: n = Σ p_i × p_{i+1};  d = n·p_0
+    n = np.cross(Pf, np.roll(Pf, -1, axis=2)).sum(axis=2)  # (M, 12, 3)
+    d = np.einsum("mfk,mfk->mf", n, Pf[:, :, 0])
+    ray = points - C  # (P, 3)
+    denom = np.einsum("mfk,pk->mfp", n, ray)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # s* = (d_F − n_F·C) / (n_F·(P − C))
+        s = (d - n @ C)[..., None] / denom
+    crosses = np.isfinite(s) & (s > 0) & (s < 1 - _EPS_S)  # (M, 12, P)
+    inside = inside_polygons(xy_others[:, _FACE_INDEX], xy_points)  # (M, 12, P)
+    return np.any(crosses & inside, axis=(0, 1))
+
+
+def kernel_test_points(V: np.ndarray) -> np.ndarray:
+    """(11, 7, 3): each kernel's vertices (padded to 6) pulled 5 % towards its centroid, then
+    the centroid — the points that say whether another vehicle hides part of the kernel."""
+    idx = _FACE_INDEX[:N_KERNELS]
+    c = np.stack([V[list(f)].mean(axis=0) for f in KERNELS])  # (11, 3)
+    pts = c[:, None] + 0.95 * (V[idx] - c[:, None])
+    return np.concatenate([pts, c[:, None]], axis=1)
+
+
+def hidden_by_others(camera: Camera, V: np.ndarray, visible_kernels: np.ndarray,
+                     V_others: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Which of a model's visible vertices, and which of its visible kernels, other models hide.
+
+    Parameters
+    ----------
+    V : (16, 3) the model's world vertices;  visible_kernels : (11,) its completely visible kernels
+    V_others : (M, 16, 3) the other tracked vehicles' fitted models
+
+    Returns
+    -------
+    hidden_vertices : (16,) bool — a vertex of a visible kernel that another model hides (N_v = sum)
+    occluded_kernels : (11,) bool — a visible kernel with a test point another model hides
+    """
+    visible_kernels = np.asarray(visible_kernels, dtype=bool)
+    own = np.zeros(16, dtype=bool)
+    for k in np.flatnonzero(visible_kernels):
+        own[list(KERNELS[k])] = True
+    if len(V_others) == 0 or not own.any():
+        return np.zeros(16, dtype=bool), np.zeros(N_KERNELS, dtype=bool)
+    T = kernel_test_points(V)[visible_kernels].reshape(-1, 3)
+    pts = np.concatenate([V[own], T])
+    C = camera.center_world
+    allpts = np.concatenate([pts, np.asarray(V_others).reshape(-1, 3)])
+    Xc = camera.world_to_camera(allpts)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = Xc[:, :2] / Xc[:, 2:3]
+    blocked = rays_blocked(C, pts, xy[:len(pts)], np.asarray(V_others), xy[len(pts):].reshape(-1, 16, 2))
+    hidden_v = np.zeros(16, dtype=bool)
+    hidden_v[own] = blocked[:own.sum()]
+    occluded = np.zeros(N_KERNELS, dtype=bool)
+    occluded[visible_kernels] = blocked[own.sum():].reshape(-1, 7).any(axis=1)
+    return hidden_v, occluded
