@@ -54,6 +54,7 @@ def create_method(name: str, camera: Camera, fps: float, overrides: Mapping[str,
 
 from . import kalman2d as _kalman2d  # noqa: E402,F401  (registers kalman2d)
 from . import klt as _klt  # noqa: E402,F401  (registers klt)
+from .kcmk3d import method as _kcmk3d  # noqa: E402,F401  (registers kcmk3d)
 
 
 def _register_anchors() -> None:

@@ -104,12 +104,15 @@ def test_layout_is_renewed_past_the_scale_and_heading_thresholds():
 
 
 def _blocks_frame(offset):
-    """Three coloured blocks on grey, moved by ``offset`` (u, v) pixels."""
+    """Three coloured, textured blocks on grey, moved by ``offset`` (u, v) pixels."""
     img = np.full((120, 160, 3), 128, np.uint8)
     colours = [(0, 0, 220), (0, 200, 0), (220, 0, 0)]
+    ramp = np.linspace(0.35, 1.0, 24)
     for (cu, cv), col in zip([(40, 40), (80, 60), (120, 50)], colours):
         u, v = cu + offset[0], cv + offset[1]
-        img[v - 12:v + 12, u - 12:u + 12] = col
+        # a colour ramp across the block (brightness grows to the right and down): a clear optimum
+        shade = np.sqrt(ramp[:, None] * ramp[None, :])[..., None]
+        img[v - 12:v + 12, u - 12:u + 12] = (shade * np.array(col)).astype(np.uint8)
     return img
 
 

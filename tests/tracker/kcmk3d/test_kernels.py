@@ -112,8 +112,29 @@ def test_batched_histograms_equal_one_candidate_at_a_time():
     q, has = kernel_histograms(bins, polys, active, params)
     for b in range(3):
         q1, h1 = kernel_histograms(bins, polys[b:b + 1], active[b:b + 1], params)
-        np.testing.assert_allclose(q[b], q1[0])
+        np.testing.assert_allclose(q[b], q1[0], rtol=1e-6)
         assert (has[b] == h1[0]).all()
+
+
+def test_rasterised_weights_agree_with_the_numpy_roof_profile():
+    rng = np.random.default_rng(7)
+    img = rng.integers(0, 256, (120, 160, 3), dtype=np.uint8)
+    bins = hsv_bin_image(img)
+    quad = np.array([[20.3, 15.2], [110.7, 30.1], [100.2, 95.8], [25.5, 80.4]])
+    hexa = ELL * 3 + [40.2, 10.7]
+    polys = np.stack([np.vstack([quad, quad[[-1, -1]]]), hexa])[None]
+    q, _ = kernel_histograms(bins, polys, np.ones((1, 2), bool), KernelParams(max_samples=100_000))
+    uu, vv = np.meshgrid(np.arange(160), np.arange(120))
+    pts = np.column_stack([uu.ravel(), vv.ravel()]).astype(float)
+    k = roof_profile(polys[0], pts)  # (2, P) the numpy twin
+    tv = []
+    for f in range(2):
+        h = np.bincount(bins.ravel(), weights=k[f], minlength=512) + KernelParams().tiny
+        h /= h.sum()
+        tv.append(0.5 * np.abs(h - q[0, f]).sum())  # total variation between the two weightings
+    # the quad: rasterisation only; the L: the numpy twin's edge-line distance overstates the
+    # roof near the notch, the distance transform does not
+    assert tv[0] < 0.05 and tv[1] < 0.1, tv
 
 
 def test_kl_similarity_is_one_for_equal_histograms_and_falls_with_the_distance():

@@ -55,7 +55,7 @@ class KernelParams:
 
     bins: int = 8
     tiny: float = 1e-4
-    max_samples: int = 4096
+    max_samples: int = 2048
     min_weight: float = 3.0
 
     def __post_init__(self) -> None:
@@ -123,19 +123,45 @@ def inside_polygons(polys: np.ndarray, pts: np.ndarray) -> np.ndarray:
 
 def roof_profile(polys: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """(..., V, 2) polygons, (P, 2) points → (..., P) roof kernel weights in [0, 1]:
-    k(p) = d(p, ∂K) / max d inside the polygon, 0 outside."""
+    k(p) = d(p, ∂K) / max d inside the polygon, 0 outside.  d is the distance to the nearest
+    edge line, |e × (p − a)| / ‖e‖ — the distance to the boundary for a convex face (every
+    face of a valid model seen from outside but the two sides, whose notch is shallow)."""
     a = polys[..., :, None, :]
     e = np.roll(polys, -1, axis=-2)[..., :, None, :] - a  # edge vectors b − a
-    ap = pts - a  # (..., V, P, 2)
-    ee = (e * e).sum(-1)
+    length = np.hypot(e[..., 0], e[..., 1])  # (..., V, 1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        # t* = clip(((p − a)·e) / ‖e‖², 0, 1);  d = ‖p − a − t* e‖
-        t = np.clip(np.where(ee > 0, (ap * e).sum(-1) / ee, 0.0), 0.0, 1.0)
-    d = np.linalg.norm(ap - t[..., None] * e, axis=-1).min(axis=-2)  # distance to the boundary
+        # d_e(p) = |e_u (p_v − a_v) − e_v (p_u − a_u)| / ‖e‖
+        d = np.abs(e[..., 0] * (pts[:, 1] - a[..., 1]) - e[..., 1] * (pts[:, 0] - a[..., 0])) / length
+    d = np.where(length > 0, d, np.inf).min(axis=-2)
     d = np.where(inside_polygons(polys, pts), d, 0.0)
     peak = d.max(axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(peak > 0, d / peak, 0.0)
+
+
+def _tile_weights(polys: np.ndarray, active: np.ndarray, origin: np.ndarray, stride: int,
+                  tile_hw: tuple[int, int]) -> np.ndarray:
+    """(B, F, th, tw) roof weights of every polygon on the sample grid ``origin + stride·(j, i)``:
+    the polygons are filled into one mosaic of non-overlapping tiles (one cv2.fillPoly call,
+    8 sub-pixel bits) and one distance transform gives every pixel's distance to its polygon's
+    boundary; each tile is then divided by its peak (the roof profile k of the module)."""
+    B, F = active.shape
+    th, tw = tile_hw
+    rows, cols = B, F
+    mosaic = np.zeros((rows * (th + 2), cols * (tw + 2)), np.uint8)
+    b_idx, f_idx = np.nonzero(active)
+    # tile (b, f) starts at (1 + f (tw + 2), 1 + b (th + 2)); sample (j, i) ↔ pixel origin + stride (j, i)
+    offs = np.stack([1 + f_idx * (tw + 2), 1 + b_idx * (th + 2)], axis=1).astype(np.float64)
+    P = (polys[b_idx, f_idx] - origin) / stride + offs[:, None, :]  # (A, V, 2) mosaic coordinates
+    good = np.all(np.isfinite(P), axis=(1, 2))
+    if good.any():
+        cv2.fillPoly(mosaic, list(np.round(P[good] * 256).astype(np.int32)), 1, lineType=cv2.LINE_8, shift=8)
+    dist = cv2.distanceTransform(mosaic, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    tiles = dist.reshape(rows, th + 2, cols, tw + 2)[:, 1:-1, :, 1:-1].transpose(0, 2, 1, 3)  # (B, F, th, tw)
+    tiles = tiles * active[..., None, None]
+    peak = tiles.max(axis=(-2, -1), keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(peak > 0, tiles / peak, 0.0)
 
 
 def kernel_histograms(bin_img: np.ndarray, polys: np.ndarray, active: np.ndarray,
@@ -153,24 +179,28 @@ def kernel_histograms(bin_img: np.ndarray, polys: np.ndarray, active: np.ndarray
     hist : (B, F, bins³) float64, each row normalised (tiny constant in every bin);
         rows of kernels without enough samples are uniform
     has : (B, F) bool — the kernel is active and covered at least ``min_weight`` samples
+
+    The samples are the grid of :func:`sample_grid` over the active polygons' common box; the
+    weights come from one rasterisation of all polygons (:func:`_tile_weights`), the histograms
+    from one ``bincount``.
     """
     B, F = active.shape
     n = params.n_cells
-    hist = np.zeros((B, F, n))
     H, W = bin_img.shape
-    pts, _ = sample_grid(polys, active, W, H, params.max_samples)
-    if len(pts):
-        k = roof_profile(polys, pts) * active[..., None]  # (B, F, P)
-        bins = bin_img[pts[:, 1].astype(np.int64), pts[:, 0].astype(np.int64)]  # (P,)
-        k2 = k.reshape(B * F, -1)
-        bf, p = np.nonzero(k2 > 0)
-        # h_{bf, u} = Σ_{p: b(p) = u} k_bf(p)   — one bincount for all kernels of all candidates
-        flat = np.bincount(bf * n + bins[p], weights=k2[bf, p], minlength=B * F * n)
-        hist = flat.reshape(B, F, n)
-        mass = k.sum(-1)
-    else:
-        mass = np.zeros((B, F))
-    has = active & (mass >= params.min_weight)
+    pts, area = sample_grid(polys, active, W, H, params.max_samples)
+    if len(pts) == 0:
+        return np.full((B, F, n), 1.0 / n), np.zeros((B, F), bool)
+    stride = int(round(math.sqrt(area)))
+    origin = pts.min(axis=0)
+    tw = int(round((pts[:, 0].max() - origin[0]) / stride)) + 1
+    th = int(round((pts[:, 1].max() - origin[1]) / stride)) + 1
+    k = _tile_weights(polys, active, origin, stride, (th, tw)).reshape(B * F, th * tw)
+    grid_bins = bin_img[int(origin[1]):int(origin[1]) + th * stride:stride,
+                        int(origin[0]):int(origin[0]) + tw * stride:stride].ravel()
+    bf, p = np.nonzero(k > 0)
+    # h_{bf, u} = Σ_{p: b(p) = u} k_bf(p)   — one bincount for all kernels of all candidates
+    hist = np.bincount(bf * n + grid_bins[p], weights=k[bf, p], minlength=B * F * n).reshape(B, F, n)
+    has = active & (k.sum(-1).reshape(B, F) >= params.min_weight)
     # q_u = (h_u + ε) / Σ (h + ε)
     hist = hist * has[..., None] + params.tiny
     return hist / hist.sum(-1, keepdims=True), has

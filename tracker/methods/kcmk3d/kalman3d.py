@@ -1,0 +1,93 @@
+"""The Kalman filter of a kcmk3d track: the ground-plane pose with constant velocity, on filterpy.
+
+State (world metres, radians, per second)::
+
+    x = [x, y, yaw, vx, vy, ω]ᵀ,    x_{k+1} = F x_k + w,   F = [[I₃, dt I₃], [0, I₃]]
+
+Measurement: the pose found by constrained multiple-kernel tracking,
+z = [x, y, yaw]ᵀ = H x + v.  Yaw is an angle: the measured yaw is wrapped to
+within π of the prediction before the update (y = z − H x stays small).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+__all__ = ["PoseMotionParams", "make_pose_filter", "wrap_angle", "measure", "measure_heading"]
+
+
+@dataclass(frozen=True)
+class PoseMotionParams:
+    """Noise of the pose model.
+
+    Attributes
+    ----------
+    accel_std_mps2 : σ_a, white acceleration noise of x and y (m/s²)
+    yaw_accel_std_radps2 : σ_α, white angular acceleration noise (rad/s²)
+    init_speed_std_mps : prior σ of vx, vy at birth (m/s)
+    init_yaw_rate_std_radps : prior σ of ω at birth (rad/s)
+    """
+
+    accel_std_mps2: float = 3.0
+    yaw_accel_std_radps2: float = 1.0
+    init_speed_std_mps: float = 8.0
+    init_yaw_rate_std_radps: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name in ("accel_std_mps2", "yaw_accel_std_radps2", "init_speed_std_mps", "init_yaw_rate_std_radps"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"motion {name!r}: expected > 0, found {getattr(self, name)!r}")
+
+
+def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
+    """a mapped to [−π, π)."""
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
+
+
+def make_pose_filter(pose: np.ndarray, R: np.ndarray, dt: float, params: PoseMotionParams = PoseMotionParams(),
+                     velocity_mps: np.ndarray | None = None) -> KalmanFilter:
+    """A filterpy KalmanFilter started at ``pose`` (3,) with noise ``R`` (3, 3), at rest unless
+    ``velocity_mps`` (2,) is given.  x₀ = [pose, v, 0]ᵀ;  P₀ = blockdiag(R, σ_v² I₂, σ_ω²)."""
+    kf = KalmanFilter(dim_x=6, dim_z=3)
+    F = np.eye(6)
+    F[0, 3] = F[1, 4] = F[2, 5] = dt  # x += dt vx;  y += dt vy;  yaw += dt ω
+    kf.F = F
+    # Q = G diag(σ_a², σ_a², σ_α²) Gᵀ, G = [[dt²/2 I₃], [dt I₃]]  (discretised white-noise acceleration)
+    G = np.vstack([0.5 * dt * dt * np.eye(3), dt * np.eye(3)])
+    kf.Q = G @ np.diag([params.accel_std_mps2 ** 2] * 2 + [params.yaw_accel_std_radps2 ** 2]) @ G.T
+    kf.H = np.hstack([np.eye(3), np.zeros((3, 3))])  # z = H x = [x, y, yaw]ᵀ
+    kf.R = np.array(R, dtype=float)
+    v = np.zeros(2) if velocity_mps is None else np.asarray(velocity_mps, float)
+    kf.x = np.array([pose[0], pose[1], pose[2], v[0], v[1], 0.0]).reshape(6, 1)
+    P = np.zeros((6, 6))
+    P[:3, :3] = R
+    P[3, 3] = P[4, 4] = params.init_speed_std_mps ** 2
+    P[5, 5] = params.init_yaw_rate_std_radps ** 2
+    kf.P = P
+    return kf
+
+
+def measure(kf: KalmanFilter, pose: np.ndarray, R: np.ndarray) -> None:
+    """Update with a measured pose (3,) of noise ``R`` (3, 3); its yaw is wrapped to the prediction's side.
+    K = P⁻Hᵀ(H P⁻ Hᵀ + R)⁻¹;  x = x⁻ + K (z − H x⁻);  P = (I − K H) P⁻ (filterpy)."""
+    z = np.asarray(pose, dtype=float).copy()
+    z[2] = float(kf.x[2, 0]) + float(wrap_angle(z[2] - kf.x[2, 0]))
+    kf.update(z.reshape(3, 1), R=np.asarray(R, dtype=float))
+
+
+def measure_heading(kf: KalmanFilter, yaw_std_rad: float, min_speed_mps: float) -> bool:
+    """A vehicle drives along its x axis: the velocity heading atan2(v_y, v_x) is a pseudo-
+    measurement of the yaw when the speed is at least ``min_speed_mps``.  H = [0 0 1 0 0 0];
+    the measured heading is wrapped to the prediction's side.  Returns whether it was applied."""
+    vx, vy = float(kf.x[3, 0]), float(kf.x[4, 0])
+    if math.hypot(vx, vy) < min_speed_mps:
+        return False
+    yaw = float(kf.x[2, 0])
+    z = yaw + float(wrap_angle(math.atan2(vy, vx) - yaw))
+    H = np.zeros((1, 6))
+    H[0, 2] = 1.0
+    kf.update(np.array([[z]]), R=np.array([[yaw_std_rad ** 2]]), H=H)
+    return True

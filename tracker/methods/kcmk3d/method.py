@@ -1,0 +1,403 @@
+"""``kcmk3d``: Lee, Lee, Hwang 2013 — Kalman-based constrained multiple-kernel tracking
+on the 16-vertex deformable vehicle model, with occlusion justification.
+
+Per frame (:meth:`KCMK3D.update`, one function per step of the paper's Figure 3):
+
+1. Kalman prediction of every track's ground-plane pose (:mod:`.kalman3d`, filterpy);
+2. the models at the prediction: projected faces, the completely visible kernels, and the
+   vertices and kernels that other tracked vehicles' models hide (:mod:`.occlusion`);
+3. background subtraction and blob tracks (the source of births and of the support of a track);
+4. constrained multiple-kernel tracking (eq. 1–3) of the unhidden visible kernels from the
+   prediction (:mod:`.measure`, either form of :mod:`.constrained`);
+5. occlusion justification (eq. 4–5) from avg.simi and N_v;
+6. correction by state: normal — Kalman update, reference histograms renewed; partial — update
+   from the non-occluded kernels with inflated noise, their references renewed; total — the
+   track coasts on the motion model;
+7. model refresh: the model is re-placed on the vehicle's blob when the fit degrades and
+   nothing occludes the vehicle;
+8. births from blob tracks that no model explains, each first offered to re-identification
+   of the lost (totally occluded) tracks: shape similarity and the motion prediction;
+9. deaths: tracks gone from the image, lost too long, or without support.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synth.camera import Camera
+from synth.vehicle import VehicleShape, vertices_world_batch
+
+from ...association import IdCounter
+from ...boxes import box_iou, box_overlap_fraction
+from ...track import OCCLUSION_STATES, Track
+from .. import register
+from ..base import Method
+from ..kalman2d import Kalman2D, Kalman2DParams
+from .constrained import ConstrainedParams
+from .geometry import face_visibility, project_models
+from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, wrap_angle
+from .kernels import KernelParams, hsv_bin_image
+from .measure import in_image, image_scale, measure_pose, reference_histograms, similarities
+from .occlusion import NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify
+from .vehicles import Vehicle, initial_models, place_on_box, shape_distance
+
+__all__ = ["KCMK3D", "KCMK3DParams"]
+
+#: H of a position measurement of the pose state [x, y, yaw, vx, vy, ω]: z = [x, y]
+_H_XY = np.hstack([np.eye(2), np.zeros((2, 4))])
+
+
+@dataclass(frozen=True)
+class KCMK3DParams:
+    """Parameters of ``kcmk3d``.
+
+    Attributes
+    ----------
+    kernels, constrained, occlusion, motion : the kernels' appearance, the optimisation
+        (``constrained.form``: ``pose3d`` or the paper's ``kernel2d``), eq. 5's thresholds,
+        the pose filter's noise
+    blobs : the blob tracker whose confirmed tracks are the births' source
+    pixel_std_px : σ of the kernels' position measurement (pixels at the vehicle)
+    yaw_std_rad : σ of the yaw measured by the kernels (pose3d)
+    partial_noise_factor : measurement σ multiplier in partial occlusion
+    reference_rate : λ, q ← (1 − λ) q + λ p on the kernels renewed this frame
+    min_heading_speed_mps : the velocity heading measures the yaw above this speed; slower blob tracks bear no birth
+    max_lost_s : a track in total occlusion (or without support) coasts this long, then dies
+    reid_gate_m : a birth this near a lost track's prediction may be that track
+    tau_shape : … if its shape distance (mean relative difference of the 12 parameters) is below this
+    refit_simi : in the normal state, avg.simi below this (fit degraded) re-places the model on its blob
+    heading_std_rad : σ of the velocity heading as a pseudo-measurement of the yaw
+    blob_std_px : σ of the position from a blob box (pixels at the vehicle)
+    blob_min_iou : a blob box overlapping the predicted model box at least this much measures it
+    birth_min_travel_m : a blob track is born a model once it has travelled this far (its heading is then known)
+    """
+
+    kernels: KernelParams = field(default_factory=KernelParams)
+    constrained: ConstrainedParams = field(default_factory=ConstrainedParams)
+    occlusion: OcclusionParams = field(default_factory=OcclusionParams)
+    motion: PoseMotionParams = field(default_factory=PoseMotionParams)
+    blobs: Kalman2DParams = field(default_factory=Kalman2DParams)
+    pixel_std_px: float = 1.5
+    yaw_std_rad: float = 0.08
+    partial_noise_factor: float = 3.0
+    reference_rate: float = 0.3
+    min_heading_speed_mps: float = 2.0
+    max_lost_s: float = 2.0
+    reid_gate_m: float = 4.0
+    tau_shape: float = 0.35
+    refit_simi: float = 0.45
+    heading_std_rad: float = 0.1
+    blob_std_px: float = 3.0
+    blob_min_iou: float = 0.3
+    birth_min_travel_m: float = 1.5
+
+    def __post_init__(self) -> None:
+        for name in ("pixel_std_px", "yaw_std_rad", "partial_noise_factor", "min_heading_speed_mps", "max_lost_s",
+                     "reid_gate_m", "tau_shape", "heading_std_rad", "blob_std_px", "blob_min_iou", "birth_min_travel_m"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"kcmk3d {name!r}: expected > 0, found {getattr(self, name)!r}")
+        for name in ("reference_rate", "refit_simi"):
+            if not 0 <= float(getattr(self, name)) <= 1:
+                raise ValueError(f"kcmk3d {name!r}: expected a number in [0, 1], found {getattr(self, name)!r}")
+
+
+@dataclass
+class _Frame:
+    """What step 2 knows of every track at the prediction (T tracks)."""
+
+    poses: np.ndarray  # (T, 3)
+    V: np.ndarray  # (T, 16, 3)
+    uv: np.ndarray  # (T, 16, 2)
+    visible: np.ndarray  # (T, 11) completely visible kernels, inside the image
+    occluded: np.ndarray  # (T, 11) visible kernels another tracked model hides
+    n_v: np.ndarray  # (T,) visible vertices other tracked models hide
+    boxes: np.ndarray  # (T, 4) projected model boxes (px)
+
+
+class KCMK3D(Method):
+    name = "kcmk3d"
+    summary = "Lee 2013: constrained multiple-kernel tracking of the 3-D model's faces, Kalman, occlusion eq. 4-5"
+    Params = KCMK3DParams
+    outputs_3d = True
+    outputs_occlusion = True
+
+    def __init__(self, camera: Camera, fps: float, params: KCMK3DParams | None = None):
+        super().__init__(camera, fps, params)
+        self.blobs = Kalman2D(camera, self.fps, self.params.blobs)
+        self.vehicles: list[Vehicle] = []
+        self.ids = IdCounter()
+        self._bins: np.ndarray | None = None
+        self._blob_start: dict[int, np.ndarray] = {}  # blob track id → its first ground point
+
+    # -- the loop ---------------------------------------------------------------
+    def update(self, frame_bgr: np.ndarray, detections=None) -> list[Track]:
+        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks,
+        each with pose, shape, vertices and its occlusion state (eq. 5).  The steps are the
+        module docstring's."""
+        self._bins = hsv_bin_image(frame_bgr, self.params.kernels.bins)
+        self._predict()  # 1
+        at = self._models_at_prediction()  # 2
+        blob_tracks = self.blobs.update(frame_bgr)  # 3
+        found = self._track_kernels(at)  # 4
+        states = self._justify(at, found)  # 5
+        blob_boxes = np.array([t.bbox for t in blob_tracks]).reshape(-1, 4)
+        self._correct(at, found, states, blob_boxes)  # 6
+        self._refresh_models(at, states, blob_tracks)  # 7
+        self._births(at, blob_tracks)  # 8
+        self._deaths(blob_tracks)  # 9
+        return self._output()
+
+    def _predict(self) -> None:
+        """Step 1: x⁻ = F x;  P⁻ = F P Fᵀ + Q for every track."""
+        for v in self.vehicles:
+            v.kf.predict()
+            v.kf.x[2, 0] = wrap_angle(v.kf.x[2, 0])
+
+    def _models_at_prediction(self) -> _Frame:
+        """Step 2: every model at its predicted pose — the completely visible kernels (front-facing,
+        unhidden by the model itself, inside the image) and what the other tracks' models hide."""
+        T = len(self.vehicles)
+        poses = np.array([v.pose for v in self.vehicles]).reshape(T, 3)
+        shapes = np.array([v.shape for v in self.vehicles]).reshape(T, 12)
+        if T == 0:
+            z = np.zeros((0, 11), bool)
+            return _Frame(poses, np.zeros((0, 16, 3)), np.zeros((0, 16, 2)), z, z, np.zeros(0, np.int64), np.zeros((0, 4)))
+        V = vertices_world_batch(shapes, poses)
+        uv, _ = project_models(self.camera, shapes, poses)
+        visible = face_visibility(self.camera, shapes, poses) & in_image(uv, self.camera.width, self.camera.height)
+        occluded = np.zeros((T, 11), bool)
+        n_v = np.zeros(T, np.int64)
+        boxes = _boxes(uv, self.camera.width, self.camera.height)
+        for i in range(T):
+            # the occluders: the other tracks whose model's box touches this one's (cheap pre-test)
+            others = [j for j in range(T) if j != i and box_iou(boxes[i], boxes[j])[0, 0] > 0]
+            if others:
+                hidden, occluded[i] = hidden_by_others(self.camera, V[i], visible[i], V[others])
+                n_v[i] = int(hidden.sum())
+        return _Frame(poses, V, uv, visible, occluded, n_v, boxes)
+
+    def _track_kernels(self, at: _Frame) -> list:
+        """Step 4: eq. 2 on the visible kernels that no other model hides and that have a
+        reference, from the prediction; then the similarity of every visible kernel there."""
+        P = self.params
+        found = []
+        for i, v in enumerate(self.vehicles):
+            active = at.visible[i] & ~at.occluded[i] & v.has_q
+            m = measure_pose(self._bins, self.camera, v.shape, at.poses[i], v.q, active, v.layout, P.kernels,
+                             P.constrained)
+            # eq. 4 is over all visible kernels: measure the hidden ones too, at the pose found
+            rest = at.visible[i] & ~active & v.has_q
+            simi = m.simi.copy()
+            if rest.any():
+                simi[rest] = similarities(self._bins, self.camera, v.shape, m.pose, v.q, rest, P.kernels)[rest]
+            v.layout = m.layout
+            found.append((m, simi))
+        return found
+
+    def _justify(self, at: _Frame, found: list) -> np.ndarray:
+        """Step 5: eq. 4 avg.simi over the visible kernels with a reference, eq. 5 with N_v."""
+        if not self.vehicles:
+            return np.zeros(0, np.int64)
+        simi = np.array([s for _, s in found])
+        vis = at.visible & np.array([v.has_q for v in self.vehicles])
+        return justify(average_similarity(simi, vis), at.n_v, self.params.occlusion)
+
+    def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray) -> None:
+        """Step 6: Kalman update by occlusion state — the kernels' pose (normal; partial with
+        inflated noise; a total occlusion coasts), the blob of a vehicle that no other model
+        touches (measurement selection), the velocity heading; the reference histograms of the
+        kernels that took part are renewed."""
+        P = self.params
+        for i, (v, (m, simi)) in enumerate(zip(self.vehicles, found)):
+            v.state = int(states[i])
+            v.avg_simi = float(average_similarity(simi, at.visible[i] & v.has_q))
+            kernels = v.state != TOTAL and m.measured.any()
+            if kernels:
+                m_per_px, _ = image_scale(self.camera, v.shape, m.pose)
+                sxy = P.pixel_std_px * m_per_px * (P.partial_noise_factor if v.state == PARTIAL else 1.0)
+                if P.constrained.form == "pose3d":
+                    # z = [x, y, yaw];  R = diag(σ_xy², σ_xy², σ_yaw²)
+                    measure(v.kf, m.pose, np.diag([sxy ** 2, sxy ** 2, P.yaw_std_rad ** 2]))
+                else:  # the 2-D form measures the position only: z = [x, y], H = [I₂ 0]
+                    v.kf.update(m.pose[:2].reshape(2, 1), R=sxy * sxy * np.eye(2), H=_H_XY)
+            blob = self._blob_update(i, v, at, blob_boxes)
+            measure_heading(v.kf, P.heading_std_rad, P.min_heading_speed_mps)
+            v.lost = 0 if (kernels or blob) else v.lost + 1
+            if kernels:
+                self._renew_references(v, m.measured if v.state == PARTIAL else at.visible[i])
+
+    def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
+        """Measurement selection: the blob box that best overlaps the model's predicted box, when
+        no other track's model touches that blob and it is not cut by the image border, places
+        the model (its shape, the filter's yaw) — a position measurement."""
+        if not len(blob_boxes):
+            return False
+        iou = box_iou(at.boxes[i], blob_boxes)[0]
+        j = int(np.argmax(iou))
+        if iou[j] < self.params.blob_min_iou:
+            return False
+        b = blob_boxes[j]
+        others = (np.arange(len(self.vehicles)) != i) & np.array([u.lost == 0 for u in self.vehicles])
+        W, H = self.camera.width, self.camera.height
+        if (others.any() and box_iou(b, at.boxes[others]).max() > 0) or b[0] <= 1 or b[1] <= 1 \
+                or b[2] >= W - 2 or b[3] >= H - 2:
+            return False
+        score, pose = place_on_box(self.camera, b, v.shape, v.pose)
+        if score < self.params.blob_min_iou:
+            return False
+        m_per_px, _ = image_scale(self.camera, v.shape, pose)
+        s = self.params.blob_std_px * m_per_px
+        # z = [x, y];  H = [I₂ 0];  R = σ² I₂
+        v.kf.update(pose[:2].reshape(2, 1), R=s * s * np.eye(2), H=_H_XY)
+        return True
+
+    def _renew_references(self, v: Vehicle, kernels: np.ndarray) -> None:
+        """q ← (1 − λ) q + λ p for ``kernels`` at the corrected pose; a kernel without a
+        reference takes p."""
+        if not kernels.any():
+            return
+        p, has = reference_histograms(self._bins, self.camera, v.shape, v.pose, kernels, self.params.kernels)
+        lam = self.params.reference_rate
+        old = has & v.has_q
+        new = has & ~v.has_q
+        v.q[old] = (1 - lam) * v.q[old] + lam * p[old]
+        v.q[new] = p[new]
+        v.has_q |= has
+
+    def _refresh_models(self, at: _Frame, states: np.ndarray, blob_tracks: list[Track]) -> None:
+        """Step 7: a model whose fit degraded (normal state but avg.simi < refit_simi, or lost)
+        while nothing occludes it is re-placed on the blob track it overlaps most."""
+        if not blob_tracks or not self.vehicles:
+            return
+        bb = np.array([t.bbox for t in blob_tracks])
+        for i, v in enumerate(self.vehicles):
+            degraded = v.avg_simi < self.params.refit_simi or v.lost > 0
+            if not degraded or at.n_v[i] > 0 or at.occluded[i].any():
+                continue
+            iou = box_iou(at.boxes[i], bb)[0]
+            j = int(np.argmax(iou))
+            if iou[j] < 0.3 or self._claimed(bb[j], i, at):
+                continue
+            self._replace(v, blob_tracks[j])
+
+    def _claimed(self, box: np.ndarray, i: int, at: _Frame) -> bool:
+        """Another track's model covers most of ``box``."""
+        others = [j for j in range(len(self.vehicles)) if j != i]
+        return bool(others) and float(box_overlap_fraction(box, at.boxes[others]).max()) > 0.6
+
+    def _replace(self, v: Vehicle, blob: Track) -> None:
+        """Fit the model to the blob track and restart the filter there (keeping the id and the shape)."""
+        fit = initial_models(self.camera, np.array([blob.bbox]), np.array([blob.ground_xy_m]),
+                             np.array([blob.velocity_mps]), shapes=np.array([v.shape]))
+        if fit[0] is None:
+            return
+        pose, _, _ = fit[0]
+        v.kf = make_pose_filter(pose, v.kf.R, self.dt, self.params.motion, velocity_mps=np.array(blob.velocity_mps))
+        v.lost = 0
+        v.has_q[:] = False
+        v.layout = None
+        self._renew_references(v, self._visible_now(v))
+
+    def _visible_now(self, v: Vehicle) -> np.ndarray:
+        uv, _ = project_models(self.camera, v.shape, v.pose)
+        return face_visibility(self.camera, v.shape, v.pose)[0] & in_image(uv, self.camera.width, self.camera.height)[0]
+
+    def _births(self, at: _Frame, blob_tracks: list[Track]) -> None:
+        """Step 8: a confirmed blob track that has travelled ``birth_min_travel_m`` (its heading is
+        then known) and that no model explains is placed a model; a lost track near the birth with
+        a similar shape takes it back (re-identification)."""
+        P = self.params
+        cand, heading = [], []
+        for t in blob_tracks:
+            if t.ground_xy_m is None or t.velocity_mps is None:
+                continue
+            start = self._blob_start.setdefault(t.id, np.array(t.ground_xy_m))
+            d = np.array(t.ground_xy_m) - start
+            if np.hypot(*d) >= P.birth_min_travel_m and math.hypot(*t.velocity_mps) >= P.min_heading_speed_mps:
+                cand.append(t)
+                heading.append(d / np.hypot(*d) * math.hypot(*t.velocity_mps))
+        if at.boxes.size and cand:
+            live = np.array([v.lost == 0 for v in self.vehicles])
+            if live.any():
+                cover = box_overlap_fraction(np.array([t.bbox for t in cand]), at.boxes[live]).max(axis=1)
+                cand = [t for t, c in zip(cand, cover) if c < 0.4]
+                heading = [h for h, c in zip(heading, cover) if c < 0.4]
+        if not cand:
+            return
+        fits = initial_models(self.camera, np.array([t.bbox for t in cand]), np.array([t.ground_xy_m for t in cand]),
+                              np.array(heading))
+        for vel, fit in zip(heading, fits):
+            if fit is None:
+                continue
+            pose, shape, vtype = fit
+            v = self._reidentify(pose, shape)
+            if v is not None:
+                v.kf = make_pose_filter(pose, v.kf.R, self.dt, P.motion, velocity_mps=vel)
+                v.lost, v.state = 0, NORMAL
+                v.layout = None
+                self._renew_references(v, self._visible_now(v) & ~v.has_q)
+                continue
+            self._add(pose, shape, vtype, vel)
+
+    def _reidentify(self, pose: np.ndarray, shape: np.ndarray) -> Vehicle | None:
+        """The lost track whose motion prediction is within ``reid_gate_m`` of ``pose`` and whose
+        shape is within ``tau_shape`` (the nearest such); None when there is none.  The plate
+        matcher (``plates``) adds its s_ssd test here."""
+        best, best_d = None, self.params.reid_gate_m
+        for v in self.vehicles:
+            if v.lost == 0:
+                continue
+            d = float(np.hypot(*(v.pose[:2] - pose[:2])))
+            if d < best_d and shape_distance(v.shape, shape) < self.params.tau_shape:
+                best, best_d = v, d
+        return best
+
+    def _add(self, pose: np.ndarray, shape: np.ndarray, vtype: str, velocity: np.ndarray) -> None:
+        P = self.params
+        m_per_px, _ = image_scale(self.camera, shape, pose)
+        sxy = P.pixel_std_px * m_per_px
+        R = np.diag([sxy ** 2, sxy ** 2, P.yaw_std_rad ** 2])
+        v = Vehicle(id=self.ids.next(), kf=make_pose_filter(pose, R, self.dt, P.motion, velocity_mps=velocity),
+                    shape=shape, vtype=vtype)
+        self._renew_references(v, self._visible_now(v))
+        self.vehicles.append(v)
+
+    def _deaths(self, blob_tracks: list[Track]) -> None:
+        """Step 9: delete tracks whose model left the image, or lost longer than ``max_lost_s``."""
+        W, H = self.camera.width, self.camera.height
+        keep = []
+        for v in self.vehicles:
+            uv, _ = project_models(self.camera, v.shape, v.pose)
+            b = _boxes(uv, W, H)[0]
+            gone = not np.all(np.isfinite(b)) or (b[2] - b[0]) < 2 or (b[3] - b[1]) < 2
+            if not gone and v.lost <= self.params.max_lost_s * self.fps:
+                keep.append(v)
+        self.vehicles = keep
+
+    def _output(self) -> list[Track]:
+        W, H = self.camera.width, self.camera.height
+        out = []
+        for v in self.vehicles:
+            uv, _ = project_models(self.camera, v.shape, v.pose)
+            b = _boxes(uv, W, H)[0]
+            if not (np.all(np.isfinite(b)) and b[2] > b[0] and b[3] > b[1]):
+                continue
+            V = vertices_world_batch(v.shape[None], v.pose[None])[0]
+            out.append(Track(id=v.id, bbox=tuple(b.tolist()), ground_xy_m=tuple(v.pose[:2].tolist()),
+                             velocity_mps=(float(v.kf.x[3, 0]), float(v.kf.x[4, 0])),
+                             pose=v.pose_value(), shape=VehicleShape.from_array(v.shape), vertices_world=V,
+                             occlusion=OCCLUSION_STATES[v.state]))
+        return out
+
+
+def _boxes(uv: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(T, 4) boxes of projected models (T, 16, 2), clipped to the image (px)."""
+    with np.errstate(invalid="ignore"):
+        lo = np.clip(np.nanmin(uv, axis=1), 0, [width - 1, height - 1])
+        hi = np.clip(np.nanmax(uv, axis=1), 0, [width - 1, height - 1])
+    return np.concatenate([lo, hi], axis=1)
+
+
+register(KCMK3D)

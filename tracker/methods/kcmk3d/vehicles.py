@@ -1,0 +1,125 @@
+"""The per-track record of ``kcmk3d`` and the placement of a model on a blob track.
+
+:func:`initial_models` is the tracker's own minimal model placement: the vehicle's heading
+from the blob track's velocity, then a vectorised search over the eight type presets
+and a grid of ground positions for the projected model whose box best overlaps the
+blob's (IoU).  The fitting side's EMNA_global fit (:mod:`.emna`, :mod:`.lifecycle`)
+fits shape and pose to the image instead, where it is available.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+from synth.camera import Camera
+from synth.vehicle import VEHICLE_TYPES, Pose, preset
+
+from ...boxes import box_iou
+from .constrained import KernelLayout
+from .geometry import project_models
+from .kalman3d import wrap_angle
+
+__all__ = ["Vehicle", "initial_models", "place_on_box", "shape_distance", "PRESETS"]
+
+#: (8, 12) the type presets, in the order of :data:`synth.vehicle.VEHICLE_TYPES`.
+PRESETS = np.array([preset(t).as_array() for t in VEHICLE_TYPES])
+_N_BINS = 512
+
+
+@dataclass
+class Vehicle:
+    """One tracked vehicle.
+
+    id : the track id;  kf : its pose filter (:mod:`.kalman3d`);  shape : (12,) parameters;
+    vtype : the vehicle type;  q : (11, n) reference histograms, has_q : (11,) which are set;
+    layout : the 2-D form's eq. 3 constants;  state : occlusion state of this frame (eq. 5);
+    lost : frames in a row without a measurement (total occlusion);  avg_simi : eq. 4 this frame
+    """
+
+    id: int
+    kf: KalmanFilter
+    shape: np.ndarray
+    vtype: str
+    q: np.ndarray = field(default_factory=lambda: np.full((11, _N_BINS), 1.0 / _N_BINS))
+    has_q: np.ndarray = field(default_factory=lambda: np.zeros(11, bool))
+    layout: KernelLayout | None = None
+    state: int = 0
+    lost: int = 0
+    avg_simi: float = 1.0
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(3,) x, y, yaw of the filter's state."""
+        x = self.kf.x[:3, 0].astype(float).copy()
+        x[2] = float(wrap_angle(x[2]))
+        return x
+
+    def pose_value(self) -> Pose:
+        p = self.pose
+        return Pose(float(p[0]), float(p[1]), float(p[2]))
+
+
+def shape_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Mean relative difference of two shapes' 12 parameters, mean |a − b| / mean(|a|, |b|)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.mean(np.abs(a - b) / np.maximum(0.5 * (np.abs(a) + np.abs(b)), 1e-3)))
+
+
+def _grid(step: float, half: float) -> np.ndarray:
+    return np.arange(-half, half + 1e-9, step)
+
+
+def _best_placement(camera: Camera, box: np.ndarray, centre: np.ndarray, yaw: float, shapes: np.ndarray,
+                    along: np.ndarray, across: np.ndarray) -> tuple[float, int, np.ndarray]:
+    """The (IoU, shape index, origin) whose projected model box best overlaps ``box`` (4,), over
+    ``shapes`` (S, 12) × origins ``centre`` + a·heading + b·normal (a ∈ along, b ∈ across)."""
+    h = np.array([np.cos(yaw), np.sin(yaw)])
+    n = np.array([-h[1], h[0]])
+    A, Bq = np.meshgrid(along, across, indexing="ij")
+    origins = centre + A.reshape(-1, 1) * h + Bq.reshape(-1, 1) * n  # (G, 2)
+    S, G = len(shapes), len(origins)
+    poses = np.column_stack([np.tile(origins, (S, 1)), np.full(S * G, yaw)])
+    uv, depth = project_models(camera, np.repeat(shapes, G, axis=0), poses)
+    W, H = camera.width, camera.height
+    with np.errstate(invalid="ignore"):
+        lo = np.clip(uv.min(axis=1), 0, [W - 1, H - 1])
+        hi = np.clip(uv.max(axis=1), 0, [W - 1, H - 1])
+    boxes = np.concatenate([lo, hi], axis=1)
+    iou = box_iou(boxes, box)[:, 0]
+    iou[~np.all(np.isfinite(boxes), axis=1) | ~np.all(depth > 0, axis=1)] = -1.0
+    k = int(np.argmax(iou))
+    return float(iou[k]), k // G, origins[k % G]
+
+
+def initial_models(camera: Camera, boxes: np.ndarray, ground_xy: np.ndarray, velocity: np.ndarray,
+                   shapes: np.ndarray | None = None, min_iou: float = 0.4) -> list:
+    """Place a model on each blob track: ``boxes`` (N, 4) px, its ground point ``ground_xy``
+    (N, 2) and velocity (N, 2).  Yaw = atan2(v_y, v_x); the type preset (or the given
+    ``shapes`` (N, 12), one each) and the origin from a coarse (0.5 m) then a fine (0.1 m) grid
+    around the ground point.  Returns per blob ``(pose (3,), shape (12,), type)`` or None when
+    no placement reaches ``min_iou``."""
+    out = []
+    for i in range(len(boxes)):
+        yaw = float(np.arctan2(velocity[i][1], velocity[i][0]))
+        cand = PRESETS if shapes is None else np.asarray(shapes[i], float)[None]
+        iou, k, origin = _best_placement(camera, boxes[i], np.asarray(ground_xy[i], float), yaw, cand,
+                                         _grid(0.5, 7.0), _grid(0.5, 2.0))
+        iou, _, origin = _best_placement(camera, boxes[i], origin, yaw, cand[k:k + 1], _grid(0.1, 0.5),
+                                         _grid(0.1, 0.5))
+        if iou < min_iou:
+            out.append(None)
+            continue
+        vtype = VEHICLE_TYPES[k] if shapes is None else "unknown"
+        out.append((np.array([origin[0], origin[1], yaw]), cand[k].copy(), vtype))
+    return out
+
+
+def place_on_box(camera: Camera, box: np.ndarray, shape: np.ndarray, pose: np.ndarray, half_m: float = 1.0,
+                 step_m: float = 0.1) -> tuple[float, np.ndarray]:
+    """The ground position within ±``half_m`` of ``pose`` (3,) (yaw kept) at which the model
+    ``shape`` (12,) projects to the box that best overlaps ``box`` (4,): (IoU, pose (3,))."""
+    iou, _, origin = _best_placement(camera, np.asarray(box, float), np.asarray(pose[:2], float), float(pose[2]),
+                                     np.asarray(shape, float)[None], _grid(step_m, half_m), _grid(step_m, half_m))
+    return iou, np.array([origin[0], origin[1], pose[2]])
