@@ -116,7 +116,7 @@ def _blocks_frame(offset):
     return img
 
 
-def _score_2d(frame, ref_frame, polys0, kp=KernelParams(max_samples=20_000)):
+def _score_2d(frame, ref_frame, polys0, kp=KernelParams(max_samples=20_000, joint=True)):
     q, _ = kernel_histograms(hsv_bin_image(ref_frame), polys0[None], np.ones((1, len(polys0)), bool), kp)
     bins = hsv_bin_image(frame)
 

@@ -92,7 +92,7 @@ def test_histograms_see_the_colour_inside_each_kernel_and_nothing_for_hidden_one
     right = left + [40.0, 0.0]
     polys = np.stack([left, right, left])[None]  # B = 1, F = 3
     active = np.array([[True, True, False]])
-    q, has = kernel_histograms(bins, polys, active, KernelParams(max_samples=10_000))
+    q, has = kernel_histograms(bins, polys, active, KernelParams(max_samples=10_000, joint=True))
     assert has.tolist() == [[True, True, False]]
     red_bin = int(bins[0, 0])
     blue_bin = int(bins[0, 79])
@@ -123,7 +123,7 @@ def test_rasterised_weights_agree_with_the_numpy_roof_profile():
     quad = np.array([[20.3, 15.2], [110.7, 30.1], [100.2, 95.8], [25.5, 80.4]])
     hexa = ELL * 3 + [40.2, 10.7]
     polys = np.stack([np.vstack([quad, quad[[-1, -1]]]), hexa])[None]
-    q, _ = kernel_histograms(bins, polys, np.ones((1, 2), bool), KernelParams(max_samples=100_000))
+    q, _ = kernel_histograms(bins, polys, np.ones((1, 2), bool), KernelParams(max_samples=100_000, joint=True))
     uu, vv = np.meshgrid(np.arange(160), np.arange(120))
     pts = np.column_stack([uu.ravel(), vv.ravel()]).astype(float)
     k = roof_profile(polys[0], pts)  # (2, P) the numpy twin
@@ -184,3 +184,17 @@ def test_hsv_bins_agree_with_opencv_hsv():
     b = hsv_bin_image(img, 4)
     assert np.array_equal(b // 16, np.minimum(hsv[..., 0] * 4 // 180, 3))
     assert np.array_equal(b % 4, hsv[..., 2] * 4 // 256)
+
+
+def test_channel_histograms_are_the_marginals_of_the_joint_one():
+    rng = np.random.default_rng(3)
+    img = rng.integers(0, 256, (60, 80, 3), dtype=np.uint8)
+    bins = hsv_bin_image(img)
+    polys = np.array([[[[5.0, 5.0], [70.0, 8.0], [60.0, 50.0], [8.0, 45.0]]]])
+    kj = KernelParams(max_samples=100_000, joint=True, tiny=1e-12)
+    km = KernelParams(max_samples=100_000, tiny=1e-12)
+    qj, _ = kernel_histograms(bins, polys, np.ones((1, 1), bool), kj)
+    qm, _ = kernel_histograms(bins, polys, np.ones((1, 1), bool), km)
+    J = qj[0, 0].reshape(8, 8, 8)
+    assert qm.shape[-1] == 24 == km.n_cells
+    np.testing.assert_allclose(qm[0, 0], np.concatenate([J.sum((1, 2)), J.sum((0, 2)), J.sum((0, 1))]) / 3, atol=1e-9)

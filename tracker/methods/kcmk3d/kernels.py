@@ -51,12 +51,17 @@ class KernelParams:
     tiny : constant added to every bin before normalising (no empty bin: D_KL stays finite)
     max_samples : the most pixel samples per vehicle (the grid's stride grows to keep to it)
     min_weight : a kernel whose roof weights sum below this (pixel samples) has no histogram
+    joint : the joint H×S×V histogram (bins³ cells); False (default): the three channels'
+        histograms side by side (3 · bins cells, each channel a third of the mass), whose K-L
+        distance is the mean of the channels' — stable on the few dozen pixels of a small face
+        where a 512-cell joint histogram is mostly noise
     """
 
     bins: int = 8
     tiny: float = 1e-4
     max_samples: int = 2048
     min_weight: float = 3.0
+    joint: bool = False
 
     def __post_init__(self) -> None:
         if not (isinstance(self.bins, (int, np.integer)) and 2 <= self.bins <= 32):
@@ -67,7 +72,7 @@ class KernelParams:
 
     @property
     def n_cells(self) -> int:
-        return int(self.bins) ** 3
+        return int(self.bins) ** 3 if self.joint else 3 * int(self.bins)
 
 
 def hsv_bin_image(frame_bgr: np.ndarray, bins: int = 8) -> np.ndarray:
@@ -199,7 +204,14 @@ def kernel_histograms(bin_img: np.ndarray, polys: np.ndarray, active: np.ndarray
                         int(origin[0]):int(origin[0]) + tw * stride:stride].ravel()
     bf, p = np.nonzero(k > 0)
     # h_{bf, u} = Σ_{p: b(p) = u} k_bf(p)   — one bincount for all kernels of all candidates
-    hist = np.bincount(bf * n + grid_bins[p], weights=k[bf, p], minlength=B * F * n).reshape(B, F, n)
+    if params.joint:
+        hist = np.bincount(bf * n + grid_bins[p], weights=k[bf, p], minlength=B * F * n)
+    else:  # cells (h, s, v) → h, n_b + s, 2 n_b + v: the three channels side by side
+        nb = int(params.bins)
+        b = grid_bins[p]
+        cells = np.concatenate([b // (nb * nb), nb + (b // nb) % nb, 2 * nb + b % nb])
+        hist = np.bincount(np.tile(bf * n, 3) + cells, weights=np.tile(k[bf, p], 3), minlength=B * F * n)
+    hist = hist.reshape(B, F, n)
     has = active & (k.sum(-1).reshape(B, F) >= params.min_weight)
     # q_u = (h_u + ε) / Σ (h + ε)
     hist = hist * has[..., None] + params.tiny

@@ -79,8 +79,8 @@ class KCMK3DParams:
     occlusion: OcclusionParams = field(default_factory=OcclusionParams)
     motion: PoseMotionParams = field(default_factory=PoseMotionParams)
     blobs: Kalman2DParams = field(default_factory=Kalman2DParams)
-    pixel_std_px: float = 1.5
-    yaw_std_rad: float = 0.08
+    pixel_std_px: float = 3.0
+    yaw_std_rad: float = 0.2
     partial_noise_factor: float = 3.0
     reference_rate: float = 0.3
     min_heading_speed_mps: float = 2.0
@@ -89,7 +89,7 @@ class KCMK3DParams:
     tau_shape: float = 0.35
     refit_simi: float = 0.45
     heading_std_rad: float = 0.1
-    blob_std_px: float = 3.0
+    blob_std_px: float = 1.5
     blob_min_iou: float = 0.3
     birth_min_travel_m: float = 1.5
 
@@ -142,8 +142,8 @@ class KCMK3D(Method):
         blob_tracks = self.blobs.update(frame_bgr)  # 3
         found = self._track_kernels(at)  # 4
         states = self._justify(at, found)  # 5
-        blob_boxes = np.array([t.bbox for t in blob_tracks]).reshape(-1, 4)
-        self._correct(at, found, states, blob_boxes)  # 6
+        self._link_blobs(at, blob_tracks)
+        self._correct(at, found, states, {t.id: np.array(t.bbox) for t in blob_tracks})  # 6
         self._refresh_models(at, states, blob_tracks)  # 7
         self._births(at, blob_tracks)  # 8
         self._deaths(blob_tracks)  # 9
@@ -204,11 +204,29 @@ class KCMK3D(Method):
         vis = at.visible & np.array([v.has_q for v in self.vehicles])
         return justify(average_similarity(simi, vis), at.n_v, self.params.occlusion)
 
-    def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray) -> None:
+    def _link_blobs(self, at: _Frame, blob_tracks: list[Track]) -> None:
+        """Step 3 (end): each vehicle keeps the blob track it is linked to while that track lives,
+        else links to the free blob track whose box best overlaps its predicted model's box."""
+        ids = {t.id: np.array(t.bbox) for t in blob_tracks}
+        taken = {v.blob_id for v in self.vehicles if v.blob_id in ids}
+        for i, v in enumerate(self.vehicles):
+            if v.blob_id not in ids:
+                v.blob_id = 0
+                free = [t for t in ids if t not in taken]
+                if free:
+                    iou = box_iou(at.boxes[i], np.array([ids[t] for t in free]))[0]
+                    j = int(np.argmax(iou))
+                    if iou[j] >= self.params.blob_min_iou:
+                        v.blob_id = free[j]
+                        taken.add(free[j])
+            v.unsupported = 0 if v.blob_id else v.unsupported + 1
+
+    def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: dict) -> None:
         """Step 6: Kalman update by occlusion state — the kernels' pose (normal; partial with
         inflated noise; a total occlusion coasts), the blob of a vehicle that no other model
-        touches (measurement selection), the velocity heading; the reference histograms of the
-        kernels that took part are renewed."""
+        touches (measurement selection), the velocity heading.  The reference histograms are
+        renewed only where the blob placed the model (renewing them at the kernels' own result
+        lets the kernels drift with their references)."""
         P = self.params
         for i, (v, (m, simi)) in enumerate(zip(self.vehicles, found)):
             v.state = int(states[i])
@@ -225,20 +243,16 @@ class KCMK3D(Method):
             blob = self._blob_update(i, v, at, blob_boxes)
             measure_heading(v.kf, P.heading_std_rad, P.min_heading_speed_mps)
             v.lost = 0 if (kernels or blob) else v.lost + 1
-            if kernels:
-                self._renew_references(v, m.measured if v.state == PARTIAL else at.visible[i])
+            if blob:  # the silhouette confirms the pose: the kernels' references are renewed there
+                self._renew_references(v, at.visible[i] & ~at.occluded[i])
 
-    def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
-        """Measurement selection: the blob box that best overlaps the model's predicted box, when
-        no other track's model touches that blob and it is not cut by the image border, places
-        the model (its shape, the filter's yaw) — a position measurement."""
-        if not len(blob_boxes):
+    def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: dict) -> bool:
+        """Measurement selection: the box of the vehicle's blob track, when no other live track's
+        model touches it and the image border does not cut it, places the model (its shape, the
+        filter's yaw) — a position measurement."""
+        if v.blob_id not in blob_boxes:
             return False
-        iou = box_iou(at.boxes[i], blob_boxes)[0]
-        j = int(np.argmax(iou))
-        if iou[j] < self.params.blob_min_iou:
-            return False
-        b = blob_boxes[j]
+        b = blob_boxes[v.blob_id]
         others = (np.arange(len(self.vehicles)) != i) & np.array([u.lost == 0 for u in self.vehicles])
         W, H = self.camera.width, self.camera.height
         if (others.any() and box_iou(b, at.boxes[others]).max() > 0) or b[0] <= 1 or b[1] <= 1 \
@@ -310,8 +324,9 @@ class KCMK3D(Method):
         a similar shape takes it back (re-identification)."""
         P = self.params
         cand, heading = [], []
+        linked = {v.blob_id for v in self.vehicles}
         for t in blob_tracks:
-            if t.ground_xy_m is None or t.velocity_mps is None:
+            if t.ground_xy_m is None or t.velocity_mps is None or t.id in linked:
                 continue
             start = self._blob_start.setdefault(t.id, np.array(t.ground_xy_m))
             d = np.array(t.ground_xy_m) - start
@@ -328,18 +343,19 @@ class KCMK3D(Method):
             return
         fits = initial_models(self.camera, np.array([t.bbox for t in cand]), np.array([t.ground_xy_m for t in cand]),
                               np.array(heading))
-        for vel, fit in zip(heading, fits):
+        for t, vel, fit in zip(cand, heading, fits):
             if fit is None:
                 continue
             pose, shape, vtype = fit
             v = self._reidentify(pose, shape)
             if v is not None:
+                v.blob_id = t.id
                 v.kf = make_pose_filter(pose, v.kf.R, self.dt, P.motion, velocity_mps=vel)
                 v.lost, v.state = 0, NORMAL
                 v.layout = None
                 self._renew_references(v, self._visible_now(v) & ~v.has_q)
                 continue
-            self._add(pose, shape, vtype, vel)
+            self._add(pose, shape, vtype, vel, t.id)
 
     def _reidentify(self, pose: np.ndarray, shape: np.ndarray) -> Vehicle | None:
         """The lost track whose motion prediction is within ``reid_gate_m`` of ``pose`` and whose
@@ -354,25 +370,29 @@ class KCMK3D(Method):
                 best, best_d = v, d
         return best
 
-    def _add(self, pose: np.ndarray, shape: np.ndarray, vtype: str, velocity: np.ndarray) -> None:
+    def _add(self, pose: np.ndarray, shape: np.ndarray, vtype: str, velocity: np.ndarray, blob_id: int) -> None:
         P = self.params
         m_per_px, _ = image_scale(self.camera, shape, pose)
         sxy = P.pixel_std_px * m_per_px
         R = np.diag([sxy ** 2, sxy ** 2, P.yaw_std_rad ** 2])
         v = Vehicle(id=self.ids.next(), kf=make_pose_filter(pose, R, self.dt, P.motion, velocity_mps=velocity),
-                    shape=shape, vtype=vtype)
+                    shape=shape, vtype=vtype, blob_id=blob_id)
+        n = P.kernels.n_cells
+        v.q = np.full((11, n), 1.0 / n)
         self._renew_references(v, self._visible_now(v))
         self.vehicles.append(v)
 
     def _deaths(self, blob_tracks: list[Track]) -> None:
-        """Step 9: delete tracks whose model left the image, or lost longer than ``max_lost_s``."""
+        """Step 9: delete tracks whose model left the image, or lost (total occlusion) or without a
+        blob track longer than ``max_lost_s``."""
         W, H = self.camera.width, self.camera.height
         keep = []
         for v in self.vehicles:
             uv, _ = project_models(self.camera, v.shape, v.pose)
             b = _boxes(uv, W, H)[0]
             gone = not np.all(np.isfinite(b)) or (b[2] - b[0]) < 2 or (b[3] - b[1]) < 2
-            if not gone and v.lost <= self.params.max_lost_s * self.fps:
+            limit = self.params.max_lost_s * self.fps
+            if not gone and v.lost <= limit and v.unsupported <= limit:
                 keep.append(v)
         self.vehicles = keep
 

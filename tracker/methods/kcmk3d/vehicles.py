@@ -25,7 +25,7 @@ __all__ = ["Vehicle", "initial_models", "place_on_box", "shape_distance", "PRESE
 
 #: (8, 12) the type presets, in the order of :data:`synth.vehicle.VEHICLE_TYPES`.
 PRESETS = np.array([preset(t).as_array() for t in VEHICLE_TYPES])
-_N_BINS = 512
+_N_CELLS = 24  # 3 × 8 (the default kernels.KernelParams); the method sets q to its own size
 
 
 @dataclass
@@ -35,19 +35,22 @@ class Vehicle:
     id : the track id;  kf : its pose filter (:mod:`.kalman3d`);  shape : (12,) parameters;
     vtype : the vehicle type;  q : (11, n) reference histograms, has_q : (11,) which are set;
     layout : the 2-D form's eq. 3 constants;  state : occlusion state of this frame (eq. 5);
-    lost : frames in a row without a measurement (total occlusion);  avg_simi : eq. 4 this frame
+    lost : frames in a row without a measurement (total occlusion);  avg_simi : eq. 4 this frame;
+    blob_id : the blob track it is linked to (0: none);  unsupported : frames in a row without one
     """
 
     id: int
     kf: KalmanFilter
     shape: np.ndarray
     vtype: str
-    q: np.ndarray = field(default_factory=lambda: np.full((11, _N_BINS), 1.0 / _N_BINS))
+    q: np.ndarray = field(default_factory=lambda: np.full((11, _N_CELLS), 1.0 / _N_CELLS))
     has_q: np.ndarray = field(default_factory=lambda: np.zeros(11, bool))
     layout: KernelLayout | None = None
     state: int = 0
     lost: int = 0
     avg_simi: float = 1.0
+    blob_id: int = 0
+    unsupported: int = 0
 
     @property
     def pose(self) -> np.ndarray:
