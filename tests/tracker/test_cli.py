@@ -14,7 +14,7 @@ def test_methods_lists_one_line_each(capsys):
     assert main(["methods"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     methods = [l.split()[0] for l in lines if not l.startswith(("(", " ", "optional"))]  # then the anchors' note
-    assert methods == ["kalman2d", "klt", *(a.name for a in ANCHORS if a.installed)]
+    assert methods == ["kalman2d", "klt", "kcmk3d", *(a.name for a in ANCHORS if a.installed)]
 
 
 def test_run_then_eval(passing_run, tmp_path, capsys):

@@ -31,9 +31,9 @@ def ids_per_vehicle(run_dir, frames):
 
 def test_registry_lists_only_working_methods():
     # the anchor trackers (tracker/anchors/) are registered when their library is installed
-    assert method_names() == ["kalman2d", "klt", *(a.name for a in ANCHORS if a.installed)]
-    with pytest.raises(ParamError, match="unknown method 'kcmk3d'"):
-        get_method("kcmk3d")
+    assert method_names() == ["kalman2d", "klt", "kcmk3d", *(a.name for a in ANCHORS if a.installed)]
+    with pytest.raises(ParamError, match="unknown method 'plates'"):
+        get_method("plates")
 
 
 @pytest.mark.parametrize("overrides, message", [

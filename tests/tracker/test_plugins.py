@@ -110,7 +110,7 @@ def test_a_plugin_method_and_detector_are_listed(plugin, capsys):
     assert main(["methods"]) == 0
     names = [l.split()[0] for l in capsys.readouterr().out.splitlines() if not l.startswith(("(", " ", "optional"))]
     anchors = [a.name for a in ANCHORS if a.installed]  # built in when their library is installed
-    assert names == ["kalman2d", "klt", *anchors, "tinyiou"]
+    assert names == ["kalman2d", "klt", "kcmk3d", *anchors, "tinyiou"]
     assert main(["detectors"]) == 0
     assert [l.split()[0] for l in capsys.readouterr().out.splitlines()] == ["mog2", "oracle", "centre"]
     assert get_method("tinyiou").__module__ == "tiny_tracker_plugin"

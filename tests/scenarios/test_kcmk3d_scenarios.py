@@ -1,0 +1,87 @@
+"""What ``kcmk3d`` (Lee 2013) claims on the canonical scenarios, on the short low-resolution
+renders of conftest.py: every vehicle keeps one id (no id switch), and its eq. 6 vertex
+error — Σ over the 16 vertices of ‖x_i − g_i‖, averaged over the frames it is matched — stays
+below :data:`EQ6_BOUND_M`.
+
+The renders are deterministic, so a target that is not met is a strict xfail with the
+figures measured at 320×240 (docs/kcmk3d-tracking.md, "Measured").
+"""
+import numpy as np
+import pytest
+
+from tracker.eval import evaluate_frames, read_ground_truth
+
+pytestmark = [pytest.mark.gl, pytest.mark.slow]
+
+METHOD = "kcmk3d"
+#: eq. 6 bound per vehicle (metres, a sum over 16 vertices: ≈ 0.6 m per vertex).  The paper's
+#: Table II average is 3.172 m (4.729 m for the particle-filter baseline).
+EQ6_BOUND_M = 10.0
+#: a vehicle counts when it is visible (normal or partial) in at least this many frames
+MIN_FRAMES = 10
+
+# Measured failures (fix the method, then drop the mark); raises=AssertionError: a failed render still fails.
+IDS_NOT_MET = {
+    "partial_occlusion": (
+        "the van and the sedan start in frame 0, so both leave ghosts in the background model; the blob tracks "
+        "that births come from include the ghosts, the models placed on them are misplaced, and the van is "
+        "tracked by several short tracks (measured at 320x240: ids per vehicle {1: several}, HOTA 0.11)"),
+    "turning": (
+        "the SUV entering at the left border: its first blob track is cut by the border and the model placed "
+        "on it is lost; a second track takes the vehicle (measured at 320x240: vehicle 2 gets two ids)"),
+    "highway_multi": (
+        "a dozen vehicles in three lanes each way merge into few blobs far down the road; births from the "
+        "merged blob tracks are missed or misplaced (measured at 320x240: several vehicles never tracked "
+        "or with two ids)"),
+}
+EQ6_NOT_MET = {
+    "passing": (
+        "the tracker's own model placement picks a type preset by box overlap and gets the oncoming pickup's "
+        "type and depth wrong (measured at 320x240: eq. 6 per vehicle SUV 10.8 m, pickup 34.1 m)"),
+    "partial_occlusion": "the van is not tracked as one vehicle (see the id test); the sedan's eq. 6 is ~25 m",
+    "turning": ("model placement from box overlap: the turning vehicles' types and headings are off "
+                "(measured at 320x240: 10–27 m per vehicle)"),
+    "highway_multi": "vehicles never tracked have no eq. 6 (see the id test); the tracked ones are 10–40 m",
+}
+
+
+def _marked(table):
+    return [pytest.param(s, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=table[s]))
+            if s in table else s for s in ("partial_occlusion", "turning", "passing", "highway_multi")]
+
+
+def _vehicles(gt) -> list[int]:
+    """The vehicles visible (normal or partial) in at least MIN_FRAMES frames."""
+    counts: dict[int, int] = {}
+    for g in gt.frames:
+        for vid, occ in zip(g.ids.tolist(), g.occlusion.tolist()):
+            if occ < 2:
+                counts[vid] = counts.get(vid, 0) + 1
+    return sorted(v for v, n in counts.items() if n >= MIN_FRAMES)
+
+
+@pytest.mark.parametrize("scenario", _marked(IDS_NOT_MET))
+def test_kcmk3d_keeps_every_vehicles_id(scenario_runs, scenario):
+    gt = read_ground_truth(scenario_runs.run_dir(scenario))
+    vehicles = _vehicles(gt)
+    assert vehicles, f"{scenario}: no vehicle in view"
+    ids = scenario_runs.ids_per_vehicle(scenario, METHOD)
+    for vid in vehicles:
+        assert vid in ids, f"{scenario}: vehicle {vid} was never tracked"
+        assert len(ids[vid]) == 1, f"{scenario}: vehicle {vid} got track ids {dict(ids[vid])}"
+    owners = [ids[v].most_common(1)[0][0] for v in vehicles]
+    assert len(set(owners)) == len(owners), f"{scenario}: vehicles share a track: {owners}"
+    res = evaluate_frames(gt, scenario_runs.tracks(scenario, METHOD))
+    assert res["overall"]["IDSW"] == 0
+
+
+@pytest.mark.parametrize("scenario", _marked(EQ6_NOT_MET))
+def test_kcmk3d_eq6_error_per_vehicle_is_bounded(scenario_runs, scenario):
+    gt = read_ground_truth(scenario_runs.run_dir(scenario))
+    v = evaluate_frames(gt, scenario_runs.tracks(scenario, METHOD))["vertex_error"]
+    assert v is not None, f"{scenario}: no matched track with vertices"
+    err = {int(k): e for k, e in v["by_vehicle_m"].items()}
+    for vid in _vehicles(gt):
+        assert vid in err, f"{scenario}: vehicle {vid} has no eq. 6 error (never matched)"
+    worst = max(err, key=err.get)
+    assert err[worst] < EQ6_BOUND_M, f"{scenario}: eq. 6 per vehicle {np.round(list(err.values()), 1).tolist()} m"
