@@ -30,18 +30,21 @@ from synth.camera import Camera
 from synth.vehicle import VehicleShape, vertices_world_batch
 
 from ...association import IdCounter
-from ...boxes import box_iou, box_overlap_fraction
+from ...boxes import box_iou, px_box_from_index
+from ...detect import BlobDetector, DetectorParams
 from ...track import OCCLUSION_STATES, Track
 from .. import register
 from ..base import Method
-from ..kalman2d import Kalman2D, Kalman2DParams
 from .constrained import ConstrainedParams
+from .emna import EMNASettings, fit_pose
+from .fes import FESParams, FrameFeatures, frame_features
+from .lifecycle import Birth, BirthParams, ModelBirths, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, wrap_angle
 from .kernels import KernelParams, hsv_bin_image
 from .measure import in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify
-from .vehicles import Vehicle, initial_models, place_on_box, shape_distance
+from .vehicles import Vehicle, place_on_box, shape_distance
 
 __all__ = ["KCMK3D", "KCMK3DParams"]
 
@@ -58,7 +61,8 @@ class KCMK3DParams:
     kernels, constrained, occlusion, motion : the kernels' appearance, the optimisation
         (``constrained.form``: ``pose3d`` or the paper's ``kernel2d``), eq. 5's thresholds,
         the pose filter's noise
-    blobs : the blob tracker whose confirmed tracks are the births' source
+    detector, fes, births : the blob detector (foreground, blob boxes), the FES of the fitting
+        side and its births / type / shape (:mod:`.lifecycle`)
     pixel_std_px : σ of the kernels' position measurement (pixels at the vehicle)
     yaw_std_rad : σ of the yaw measured by the kernels (pose3d)
     partial_noise_factor : measurement σ multiplier in partial occlusion
@@ -67,18 +71,21 @@ class KCMK3DParams:
     max_lost_s : a track in total occlusion (or without support) coasts this long, then dies
     reid_gate_m : a birth this near a lost track's prediction may be that track
     tau_shape : … if its shape distance (mean relative difference of the 12 parameters) is below this
-    refit_simi : in the normal state, avg.simi below this (fit degraded) re-places the model on its blob
+    refit_simi : avg.simi below this (fit degraded) with nothing occluding refits the pose (EMNA_global, FES)
     heading_std_rad : σ of the velocity heading as a pseudo-measurement of the yaw
     blob_std_px : σ of the position from a blob box (pixels at the vehicle)
     blob_min_iou : a blob box overlapping the predicted model box at least this much measures it
-    birth_min_travel_m : a blob track is born a model once it has travelled this far (its heading is then known)
+    seed : of every random draw (the EMNA fits)
     """
 
     kernels: KernelParams = field(default_factory=KernelParams)
     constrained: ConstrainedParams = field(default_factory=ConstrainedParams)
     occlusion: OcclusionParams = field(default_factory=OcclusionParams)
     motion: PoseMotionParams = field(default_factory=PoseMotionParams)
-    blobs: Kalman2DParams = field(default_factory=Kalman2DParams)
+    detector: DetectorParams = field(default_factory=DetectorParams)
+    fes: FESParams = field(default_factory=FESParams)
+    births: BirthParams = field(default_factory=BirthParams)
+    seed: int = 0
     pixel_std_px: float = 3.0
     yaw_std_rad: float = 0.2
     partial_noise_factor: float = 3.0
@@ -91,11 +98,10 @@ class KCMK3DParams:
     heading_std_rad: float = 0.1
     blob_std_px: float = 1.5
     blob_min_iou: float = 0.3
-    birth_min_travel_m: float = 1.5
 
     def __post_init__(self) -> None:
         for name in ("pixel_std_px", "yaw_std_rad", "partial_noise_factor", "min_heading_speed_mps", "max_lost_s",
-                     "reid_gate_m", "tau_shape", "heading_std_rad", "blob_std_px", "blob_min_iou", "birth_min_travel_m"):
+                     "reid_gate_m", "tau_shape", "heading_std_rad", "blob_std_px", "blob_min_iou"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"kcmk3d {name!r}: expected > 0, found {getattr(self, name)!r}")
         for name in ("reference_rate", "refit_simi"):
@@ -125,29 +131,39 @@ class KCMK3D(Method):
 
     def __init__(self, camera: Camera, fps: float, params: KCMK3DParams | None = None):
         super().__init__(camera, fps, params)
-        self.blobs = Kalman2D(camera, self.fps, self.params.blobs)
+        P = self.params
+        self.detector = BlobDetector(camera, P.detector, self.fps)
+        self.births = ModelBirths(camera, self.fps, P.births, EMNASettings(), seed=P.seed + 1)
+        self.rng = np.random.default_rng(P.seed)
         self.vehicles: list[Vehicle] = []
         self.ids = IdCounter()
         self._bins: np.ndarray | None = None
-        self._blob_start: dict[int, np.ndarray] = {}  # blob track id → its first ground point
+        self._frame = 0
 
     # -- the loop ---------------------------------------------------------------
     def update(self, frame_bgr: np.ndarray, detections=None) -> list[Track]:
-        """See :meth:`Method.update`: call every frame; returns this frame's confirmed tracks,
-        each with pose, shape, vertices and its occlusion state (eq. 5).  The steps are the
-        module docstring's."""
+        """See :meth:`Method.update`: call every frame; returns this frame's tracks, each with
+        pose, shape, vertices, type and its occlusion state (eq. 5).  The steps are the module
+        docstring's."""
         self._bins = hsv_bin_image(frame_bgr, self.params.kernels.bins)
         self._predict()  # 1
         at = self._models_at_prediction()  # 2
-        blob_tracks = self.blobs.update(frame_bgr)  # 3
+        features, fg, blob_boxes = self._detect(frame_bgr, at)  # 3
         found = self._track_kernels(at)  # 4
         states = self._justify(at, found)  # 5
-        self._link_blobs(at, blob_tracks)
-        self._correct(at, found, states, {t.id: np.array(t.bbox) for t in blob_tracks})  # 6
-        self._refresh_models(at, states, blob_tracks)  # 7
-        self._births(at, blob_tracks)  # 8
-        self._deaths(blob_tracks)  # 9
+        self._correct(at, found, states, blob_boxes)  # 6
+        self._refresh_models(at, features)  # 7
+        self._births(features, fg)  # 8
+        self._deaths()  # 9
+        self._frame += 1
         return self._output()
+
+    def _detect(self, frame_bgr: np.ndarray, at: "_Frame") -> tuple[FrameFeatures, np.ndarray, np.ndarray]:
+        """Step 3: the FES channels of the frame (births, model refresh), the blob detector's
+        foreground mask (H, W) bool and its blob boxes (B, 4) px."""
+        features = frame_features(frame_bgr, self.params.fes)
+        det = self.detector(frame_bgr, None, at.boxes if len(at.boxes) else None)
+        return features, det.mask > 0, px_box_from_index(det.bbox_px).reshape(-1, 4)
 
     def _predict(self) -> None:
         """Step 1: x⁻ = F x;  P⁻ = F P Fᵀ + Q for every track."""
@@ -204,24 +220,7 @@ class KCMK3D(Method):
         vis = at.visible & np.array([v.has_q for v in self.vehicles])
         return justify(average_similarity(simi, vis), at.n_v, self.params.occlusion)
 
-    def _link_blobs(self, at: _Frame, blob_tracks: list[Track]) -> None:
-        """Step 3 (end): each vehicle keeps the blob track it is linked to while that track lives,
-        else links to the free blob track whose box best overlaps its predicted model's box."""
-        ids = {t.id: np.array(t.bbox) for t in blob_tracks}
-        taken = {v.blob_id for v in self.vehicles if v.blob_id in ids}
-        for i, v in enumerate(self.vehicles):
-            if v.blob_id not in ids:
-                v.blob_id = 0
-                free = [t for t in ids if t not in taken]
-                if free:
-                    iou = box_iou(at.boxes[i], np.array([ids[t] for t in free]))[0]
-                    j = int(np.argmax(iou))
-                    if iou[j] >= self.params.blob_min_iou:
-                        v.blob_id = free[j]
-                        taken.add(free[j])
-            v.unsupported = 0 if v.blob_id else v.unsupported + 1
-
-    def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: dict) -> None:
+    def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray) -> None:
         """Step 6: Kalman update by occlusion state — the kernels' pose (normal; partial with
         inflated noise; a total occlusion coasts), the blob of a vehicle that no other model
         touches (measurement selection), the velocity heading.  The reference histograms are
@@ -246,13 +245,16 @@ class KCMK3D(Method):
             if blob:  # the silhouette confirms the pose: the kernels' references are renewed there
                 self._renew_references(v, at.visible[i] & ~at.occluded[i])
 
-    def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: dict) -> bool:
-        """Measurement selection: the box of the vehicle's blob track, when no other live track's
-        model touches it and the image border does not cut it, places the model (its shape, the
-        filter's yaw) — a position measurement."""
-        if v.blob_id not in blob_boxes:
+    def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
+        """Measurement selection: the blob that best overlaps the model's predicted box, when no
+        other live track's model touches it and the image border does not cut it, places the
+        model (its shape, the filter's yaw) — a position measurement.  A vehicle with such a
+        blob, or any blob overlapping its model, is supported."""
+        iou = box_iou(at.boxes[i], blob_boxes)[0] if len(blob_boxes) else np.zeros(0)
+        v.unsupported = 0 if (iou > 0.1).any() else v.unsupported + 1
+        if not len(iou) or iou.max() < self.params.blob_min_iou:
             return False
-        b = blob_boxes[v.blob_id]
+        b = blob_boxes[int(np.argmax(iou))]
         others = (np.arange(len(self.vehicles)) != i) & np.array([u.lost == 0 for u in self.vehicles])
         W, H = self.camera.width, self.camera.height
         if (others.any() and box_iou(b, at.boxes[others]).max() > 0) or b[0] <= 1 or b[1] <= 1 \
@@ -280,82 +282,59 @@ class KCMK3D(Method):
         v.q[new] = p[new]
         v.has_q |= has
 
-    def _refresh_models(self, at: _Frame, states: np.ndarray, blob_tracks: list[Track]) -> None:
-        """Step 7: a model whose fit degraded (normal state but avg.simi < refit_simi, or lost)
-        while nothing occludes it is re-placed on the blob track it overlaps most."""
-        if not blob_tracks or not self.vehicles:
-            return
-        bb = np.array([t.bbox for t in blob_tracks])
+    def _refresh_models(self, at: _Frame, features: FrameFeatures) -> None:
+        """Step 7: the model is refitted from the tracking result while nothing occludes the
+        vehicle (no hidden vertex, no hidden kernel, not totally occluded): when the fit degraded
+        (avg.simi < ``refit_simi``) EMNA_global refines the pose on the FES; and the fitting side's
+        type choice over the first frames and EMNA shape fit over frames along the track
+        (:class:`.lifecycle.TrackModel`); a refined pose restarts the position, the references
+        are renewed there."""
         for i, v in enumerate(self.vehicles):
-            degraded = v.avg_simi < self.params.refit_simi or v.lost > 0
-            if not degraded or at.n_v[i] > 0 or at.occluded[i].any():
+            if at.n_v[i] > 0 or at.occluded[i].any() or v.state == TOTAL or v.lost > 0:
                 continue
-            iou = box_iou(at.boxes[i], bb)[0]
-            j = int(np.argmax(iou))
-            if iou[j] < 0.3 or self._claimed(bb[j], i, at):
-                continue
-            self._replace(v, blob_tracks[j])
-
-    def _claimed(self, box: np.ndarray, i: int, at: _Frame) -> bool:
-        """Another track's model covers most of ``box``."""
-        others = [j for j in range(len(self.vehicles)) if j != i]
-        return bool(others) and float(box_overlap_fraction(box, at.boxes[others]).max()) > 0.6
-
-    def _replace(self, v: Vehicle, blob: Track) -> None:
-        """Fit the model to the blob track and restart the filter there (keeping the id and the shape)."""
-        fit = initial_models(self.camera, np.array([blob.bbox]), np.array([blob.ground_xy_m]),
-                             np.array([blob.velocity_mps]), shapes=np.array([v.shape]))
-        if fit[0] is None:
-            return
-        pose, _, _ = fit[0]
-        v.kf = make_pose_filter(pose, v.kf.R, self.dt, self.params.motion, velocity_mps=np.array(blob.velocity_mps))
-        v.lost = 0
-        v.has_q[:] = False
-        v.layout = None
-        self._renew_references(v, self._visible_now(v))
+            box = at.boxes[i]
+            if v.avg_simi < self.params.refit_simi:  # the fit degraded: EMNA_global on the pose (FES)
+                fit = fit_pose(features, self.camera, v.shape, v.pose, EMNASettings(), self.rng)
+                v.kf.x[:2, 0] = fit.x[:2]
+                v.kf.x[2, 0] = wrap_angle(fit.x[2])
+            refined = v.model.observe(features, v.pose, box, self.rng)
+            v.shape = np.asarray(v.model.shape, dtype=float)
+            v.vtype = v.model.vehicle_type
+            if refined is not None:
+                v.kf.x[:3, 0] = refined
+                v.kf.x[2, 0] = wrap_angle(refined[2])
+                v.layout = None
+                v.has_q[:] = False
+                self._renew_references(v, self._visible_now(v))
 
     def _visible_now(self, v: Vehicle) -> np.ndarray:
         uv, _ = project_models(self.camera, v.shape, v.pose)
         return face_visibility(self.camera, v.shape, v.pose)[0] & in_image(uv, self.camera.width, self.camera.height)[0]
 
-    def _births(self, at: _Frame, blob_tracks: list[Track]) -> None:
-        """Step 8: a confirmed blob track that has travelled ``birth_min_travel_m`` (its heading is
-        then known) and that no model explains is placed a model; a lost track near the birth with
-        a similar shape takes it back (re-identification)."""
-        P = self.params
-        cand, heading = [], []
-        linked = {v.blob_id for v in self.vehicles}
-        for t in blob_tracks:
-            if t.ground_xy_m is None or t.velocity_mps is None or t.id in linked:
-                continue
-            start = self._blob_start.setdefault(t.id, np.array(t.ground_xy_m))
-            d = np.array(t.ground_xy_m) - start
-            if np.hypot(*d) >= P.birth_min_travel_m and math.hypot(*t.velocity_mps) >= P.min_heading_speed_mps:
-                cand.append(t)
-                heading.append(d / np.hypot(*d) * math.hypot(*t.velocity_mps))
-        if at.boxes.size and cand:
-            live = np.array([v.lost == 0 for v in self.vehicles])
-            if live.any():
-                cover = box_overlap_fraction(np.array([t.bbox for t in cand]), at.boxes[live]).max(axis=1)
-                cand = [t for t, c in zip(cand, cover) if c < 0.4]
-                heading = [h for h, c in zip(heading, cover) if c < 0.4]
-        if not cand:
-            return
-        fits = initial_models(self.camera, np.array([t.bbox for t in cand]), np.array([t.ground_xy_m for t in cand]),
-                              np.array(heading))
-        for t, vel, fit in zip(cand, heading, fits):
-            if fit is None:
-                continue
-            pose, shape, vtype = fit
-            v = self._reidentify(pose, shape)
+    def _births(self, features: FrameFeatures, fg: np.ndarray) -> None:
+        """Step 8: births from the foreground the tracked models leave unexplained, fitted by the
+        fitting side (:class:`.lifecycle.ModelBirths`: moved, explains edges, covers the blob);
+        a lost track near the birth with a similar shape takes it back (re-identification)."""
+        live = [v for v in self.vehicles if v.lost == 0]
+        if live:
+            shapes, poses = np.stack([v.shape for v in live]), np.stack([v.pose for v in live])
+            tracked = silhouette_mask(self.camera, shapes, poses)
+            uv, _ = project_models(self.camera, shapes, poses)
+            boxes = _boxes(uv, self.camera.width, self.camera.height)
+        else:
+            tracked = np.zeros((self.camera.height, self.camera.width), bool)
+            boxes = np.zeros((0, 4))
+        for birth in self.births.step(self._frame, features, fg, tracked, boxes):
+            model = TrackModel(self.camera, birth, self.params.births, EMNASettings())
+            vel = birth.speed_mps * np.array([math.cos(birth.pose[2]), math.sin(birth.pose[2])])
+            v = self._reidentify(birth.pose, np.asarray(model.shape, float))
             if v is not None:
-                v.blob_id = t.id
-                v.kf = make_pose_filter(pose, v.kf.R, self.dt, P.motion, velocity_mps=vel)
-                v.lost, v.state = 0, NORMAL
+                v.kf = make_pose_filter(birth.pose, v.kf.R, self.dt, self.params.motion, velocity_mps=vel)
+                v.lost, v.state, v.unsupported = 0, NORMAL, 0
                 v.layout = None
                 self._renew_references(v, self._visible_now(v) & ~v.has_q)
                 continue
-            self._add(pose, shape, vtype, vel, t.id)
+            self._add(birth, model, vel)
 
     def _reidentify(self, pose: np.ndarray, shape: np.ndarray) -> Vehicle | None:
         """The lost track whose motion prediction is within ``reid_gate_m`` of ``pose`` and whose
@@ -370,19 +349,20 @@ class KCMK3D(Method):
                 best, best_d = v, d
         return best
 
-    def _add(self, pose: np.ndarray, shape: np.ndarray, vtype: str, velocity: np.ndarray, blob_id: int) -> None:
+    def _add(self, birth: Birth, model: TrackModel, velocity: np.ndarray) -> None:
         P = self.params
-        m_per_px, _ = image_scale(self.camera, shape, pose)
+        shape = np.asarray(model.shape, dtype=float)
+        m_per_px, _ = image_scale(self.camera, shape, birth.pose)
         sxy = P.pixel_std_px * m_per_px
         R = np.diag([sxy ** 2, sxy ** 2, P.yaw_std_rad ** 2])
-        v = Vehicle(id=self.ids.next(), kf=make_pose_filter(pose, R, self.dt, P.motion, velocity_mps=velocity),
-                    shape=shape, vtype=vtype, blob_id=blob_id)
+        v = Vehicle(id=self.ids.next(), kf=make_pose_filter(birth.pose, R, self.dt, P.motion, velocity_mps=velocity),
+                    shape=shape, vtype=model.vehicle_type, model=model)
         n = P.kernels.n_cells
         v.q = np.full((11, n), 1.0 / n)
         self._renew_references(v, self._visible_now(v))
         self.vehicles.append(v)
 
-    def _deaths(self, blob_tracks: list[Track]) -> None:
+    def _deaths(self) -> None:
         """Step 9: delete tracks whose model left the image, or lost (total occlusion) or without a
         blob track longer than ``max_lost_s``."""
         W, H = self.camera.width, self.camera.height
@@ -408,7 +388,7 @@ class KCMK3D(Method):
             out.append(Track(id=v.id, bbox=tuple(b.tolist()), ground_xy_m=tuple(v.pose[:2].tolist()),
                              velocity_mps=(float(v.kf.x[3, 0]), float(v.kf.x[4, 0])),
                              pose=v.pose_value(), shape=VehicleShape.from_array(v.shape), vertices_world=V,
-                             occlusion=OCCLUSION_STATES[v.state]))
+                             occlusion=OCCLUSION_STATES[v.state], type=v.vtype))
         return out
 
 

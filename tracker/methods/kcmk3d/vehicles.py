@@ -1,10 +1,8 @@
-"""The per-track record of ``kcmk3d`` and the placement of a model on a blob track.
+"""The per-track record of ``kcmk3d`` and the placement of a model on a blob box.
 
-:func:`initial_models` is the tracker's own minimal model placement: the vehicle's heading
-from the blob track's velocity, then a vectorised search over the eight type presets
-and a grid of ground positions for the projected model whose box best overlaps the
-blob's (IoU).  The fitting side's EMNA_global fit (:mod:`.emna`, :mod:`.lifecycle`)
-fits shape and pose to the image instead, where it is available.
+:func:`place_on_box` is the measurement selection of a vehicle whose blob no other model
+touches: a vectorised search over a grid of ground positions around the prediction for the
+projected model (the track's shape and yaw) whose box best overlaps the blob's (IoU).
 """
 from __future__ import annotations
 
@@ -14,17 +12,14 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 
 from synth.camera import Camera
-from synth.vehicle import VEHICLE_TYPES, Pose, preset
+from synth.vehicle import Pose
 
 from ...boxes import box_iou
 from .constrained import KernelLayout
 from .geometry import project_models
 from .kalman3d import wrap_angle
 
-__all__ = ["Vehicle", "initial_models", "place_on_box", "shape_distance", "PRESETS"]
-
-#: (8, 12) the type presets, in the order of :data:`synth.vehicle.VEHICLE_TYPES`.
-PRESETS = np.array([preset(t).as_array() for t in VEHICLE_TYPES])
+__all__ = ["Vehicle", "place_on_box", "shape_distance"]
 _N_CELLS = 24  # 3 × 8 (the default kernels.KernelParams); the method sets q to its own size
 
 
@@ -36,7 +31,7 @@ class Vehicle:
     vtype : the vehicle type;  q : (11, n) reference histograms, has_q : (11,) which are set;
     layout : the 2-D form's eq. 3 constants;  state : occlusion state of this frame (eq. 5);
     lost : frames in a row without a measurement (total occlusion);  avg_simi : eq. 4 this frame;
-    blob_id : the blob track it is linked to (0: none);  unsupported : frames in a row without one
+    unsupported : frames in a row without a blob under the model;  model : type and shape refinement
     """
 
     id: int
@@ -49,8 +44,8 @@ class Vehicle:
     state: int = 0
     lost: int = 0
     avg_simi: float = 1.0
-    blob_id: int = 0
     unsupported: int = 0
+    model: object = None  # its .lifecycle.TrackModel (type and shape)
 
     @property
     def pose(self) -> np.ndarray:
@@ -94,29 +89,6 @@ def _best_placement(camera: Camera, box: np.ndarray, centre: np.ndarray, yaw: fl
     iou[~np.all(np.isfinite(boxes), axis=1) | ~np.all(depth > 0, axis=1)] = -1.0
     k = int(np.argmax(iou))
     return float(iou[k]), k // G, origins[k % G]
-
-
-def initial_models(camera: Camera, boxes: np.ndarray, ground_xy: np.ndarray, velocity: np.ndarray,
-                   shapes: np.ndarray | None = None, min_iou: float = 0.4) -> list:
-    """Place a model on each blob track: ``boxes`` (N, 4) px, its ground point ``ground_xy``
-    (N, 2) and velocity (N, 2).  Yaw = atan2(v_y, v_x); the type preset (or the given
-    ``shapes`` (N, 12), one each) and the origin from a coarse (0.5 m) then a fine (0.1 m) grid
-    around the ground point.  Returns per blob ``(pose (3,), shape (12,), type)`` or None when
-    no placement reaches ``min_iou``."""
-    out = []
-    for i in range(len(boxes)):
-        yaw = float(np.arctan2(velocity[i][1], velocity[i][0]))
-        cand = PRESETS if shapes is None else np.asarray(shapes[i], float)[None]
-        iou, k, origin = _best_placement(camera, boxes[i], np.asarray(ground_xy[i], float), yaw, cand,
-                                         _grid(0.5, 7.0), _grid(0.5, 2.0))
-        iou, _, origin = _best_placement(camera, boxes[i], origin, yaw, cand[k:k + 1], _grid(0.1, 0.5),
-                                         _grid(0.1, 0.5))
-        if iou < min_iou:
-            out.append(None)
-            continue
-        vtype = VEHICLE_TYPES[k] if shapes is None else "unknown"
-        out.append((np.array([origin[0], origin[1], yaw]), cand[k].copy(), vtype))
-    return out
 
 
 def place_on_box(camera: Camera, box: np.ndarray, shape: np.ndarray, pose: np.ndarray, half_m: float = 1.0,
