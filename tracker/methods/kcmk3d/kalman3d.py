@@ -32,7 +32,7 @@ class PoseMotionParams:
     """
 
     accel_std_mps2: float = 3.0
-    yaw_accel_std_radps2: float = 1.0
+    yaw_accel_std_radps2: float = 0.3
     init_speed_std_mps: float = 8.0
     init_yaw_rate_std_radps: float = 0.3
 

@@ -87,7 +87,7 @@ class KCMK3DParams:
     births: BirthParams = field(default_factory=BirthParams)
     seed: int = 0
     pixel_std_px: float = 3.0
-    yaw_std_rad: float = 0.2
+    yaw_std_rad: float = 0.5
     partial_noise_factor: float = 3.0
     reference_rate: float = 0.3
     min_heading_speed_mps: float = 2.0
