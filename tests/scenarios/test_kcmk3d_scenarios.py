@@ -23,25 +23,27 @@ MIN_FRAMES = 10
 # Measured failures (fix the method, then drop the mark); raises=AssertionError: a failed render still fails.
 IDS_NOT_MET = {
     "partial_occlusion": (
-        "the van and the sedan start in frame 0, so both leave ghosts in the background model; the blob tracks "
-        "that births come from include the ghosts, the models placed on them are misplaced, and the van is "
-        "tracked by several short tracks (measured at 320x240: ids per vehicle {1: several}, HOTA 0.11)"),
+        "the van keeps one id, but the sedan it overtakes is split over three tracks: both start in frame 0 and "
+        "leave ghosts in the background model, the sedan's first model is born from its blob merged with its ghost "
+        "(wrong heading) and is lost behind the van (measured at 320x240: sedan ids {2: 13, 4: 4, 7: 2}, IDSW 2, "
+        "HOTA 0.339)"),
     "turning": (
-        "the SUV entering at the left border: its first blob track is cut by the border and the model placed "
-        "on it is lost; a second track takes the vehicle (measured at 320x240: vehicle 2 gets two ids)"),
+        "births come late or not at all for vehicles entering at the image border: the hatchback (vehicle 3, "
+        "visible 73 frames) is never born, the sedan only after its stop at the junction (measured at 320x240: "
+        "{1: one id, 53 of 242 frames; 2: one id, 109 of 157; 3: never tracked}, HOTA 0.350)"),
     "highway_multi": (
-        "a dozen vehicles in three lanes each way merge into few blobs far down the road; births from the "
-        "merged blob tracks are missed or misplaced (measured at 320x240: several vehicles never tracked "
-        "or with two ids)"),
+        "a dozen vehicles in three lanes each way merge into few blobs far down the road; the models born on "
+        "merged blobs take two vehicles or none (measured at 320x240: IDSW 11, recall 0.415, HOTA 0.342)"),
 }
 EQ6_NOT_MET = {
-    "passing": (
-        "the tracker's own model placement picks a type preset by box overlap and gets the oncoming pickup's "
-        "type and depth wrong (measured at 320x240: eq. 6 per vehicle SUV 10.8 m, pickup 34.1 m)"),
-    "partial_occlusion": "the van is not tracked as one vehicle (see the id test); the sedan's eq. 6 is ~25 m",
-    "turning": ("model placement from box overlap: the turning vehicles' types and headings are off "
-                "(measured at 320x240: 10–27 m per vehicle)"),
-    "highway_multi": "vehicles never tracked have no eq. 6 (see the id test); the tracked ones are 10–40 m",
+    "passing": ("the oncoming pickup is far and small (≤ 25 px long) for most of the clip: its type and depth "
+                "are off (measured at 320x240: eq. 6 per vehicle SUV 11.8 m, pickup 24.5 m)"),
+    "partial_occlusion": ("the van is within the bound (7.6 m), the sedan is not: its tracks are born on its ghost-"
+                          "merged blob (measured at 320x240: 43.9 m)"),
+    "turning": ("the hatchback is never tracked (see the id test); the sedan that turns is 18.1 m, the SUV 9.7 m "
+                "(measured at 320x240)"),
+    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the tracked ones are 3–157 m "
+                      "(measured at 320x240)"),
 }
 
 

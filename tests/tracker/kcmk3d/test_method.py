@@ -14,9 +14,9 @@ from tracker.methods.kcmk3d.kalman3d import make_pose_filter, measure, measure_h
 from tracker.methods.kcmk3d.method import KCMK3D, KCMK3DParams
 from tracker.track import OCCLUSION_STATES
 
-#: eq. 6 (Σ over 16 vertices, metres) per vehicle on the synthetic runs, measured 14–19 m with the
-#: tracker's own model placement (type presets by box overlap; docs/kcmk3d-tracking.md)
-EQ6_BOUND_M = 25.0
+#: eq. 6 (Σ over 16 vertices, metres) per vehicle on the synthetic overtaking run: a regression bound
+#: (measured ~11 m with the fitting side's births and type; docs/kcmk3d-tracking.md, "Measured")
+EQ6_BOUND_M = 20.0
 
 
 def _run(run_dir, form):
