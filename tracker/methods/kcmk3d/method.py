@@ -6,18 +6,20 @@ Per frame (:meth:`KCMK3D.update`, one function per step of the paper's Figure 3)
 1. Kalman prediction of every track's ground-plane pose (:mod:`.kalman3d`, filterpy);
 2. the models at the prediction: projected faces, the completely visible kernels, and the
    vertices and kernels that other tracked vehicles' models hide (:mod:`.occlusion`);
-3. background subtraction and blob tracks (the source of births and of the support of a track);
+3. the frame's FES channels and the background subtraction's foreground and blobs;
 4. constrained multiple-kernel tracking (eq. 1–3) of the unhidden visible kernels from the
    prediction (:mod:`.measure`, either form of :mod:`.constrained`);
 5. occlusion justification (eq. 4–5) from avg.simi and N_v;
-6. correction by state: normal — Kalman update, reference histograms renewed; partial — update
-   from the non-occluded kernels with inflated noise, their references renewed; total — the
-   track coasts on the motion model;
-7. model refresh: the model is re-placed on the vehicle's blob when the fit degrades and
-   nothing occludes the vehicle;
-8. births from blob tracks that no model explains, each first offered to re-identification
-   of the lost (totally occluded) tracks: shape similarity and the motion prediction;
-9. deaths: tracks gone from the image, lost too long, or without support.
+6. correction by state: normal — Kalman update from the kernels; partial — from the
+   non-occluded kernels with inflated noise; total — the track coasts on the motion model;
+   then measurement selection: a blob no other model touches places the model; the
+   velocity heading measures the yaw;
+7. model refresh while nothing occludes the vehicle: EMNA_global refits the pose when the
+   fit degrades, the fitting side refines type and shape along the track (:mod:`.lifecycle`);
+8. births from the foreground no model explains (:mod:`.lifecycle`), each first offered to
+   re-identification of the lost (totally occluded) tracks: shape similarity and the motion
+   prediction (the plate matcher plugs in at :meth:`KCMK3D._reidentify`);
+9. deaths: tracks gone from the image, lost too long, or without a blob under their model.
 """
 from __future__ import annotations
 
@@ -67,7 +69,7 @@ class KCMK3DParams:
     yaw_std_rad : σ of the yaw measured by the kernels (pose3d)
     partial_noise_factor : measurement σ multiplier in partial occlusion
     reference_rate : λ, q ← (1 − λ) q + λ p on the kernels renewed this frame
-    min_heading_speed_mps : the velocity heading measures the yaw above this speed; slower blob tracks bear no birth
+    min_heading_speed_mps : the velocity heading measures the yaw above this speed
     max_lost_s : a track in total occlusion (or without support) coasts this long, then dies
     reid_gate_m : a birth this near a lost track's prediction may be that track
     tau_shape : … if its shape distance (mean relative difference of the 12 parameters) is below this
@@ -364,7 +366,7 @@ class KCMK3D(Method):
 
     def _deaths(self) -> None:
         """Step 9: delete tracks whose model left the image, or lost (total occlusion) or without a
-        blob track longer than ``max_lost_s``."""
+        blob under the model longer than ``max_lost_s``."""
         W, H = self.camera.width, self.camera.height
         keep = []
         for v in self.vehicles:
