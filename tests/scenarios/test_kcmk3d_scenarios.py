@@ -33,7 +33,8 @@ IDS_NOT_MET = {
         "{1: one id, 53 of 242 frames; 2: one id, 109 of 157; 3: never tracked}, HOTA 0.350)"),
     "highway_multi": (
         "a dozen vehicles in three lanes each way merge into few blobs far down the road; the models born on "
-        "merged blobs take two vehicles or none (measured at 320x240: IDSW 11, recall 0.415, HOTA 0.342)"),
+        "merged blobs take two vehicles or none (measured at 320x240: of 29 vehicles 18 keep one id, 8 get "
+        "several, 3 are never tracked; IDSW 19, recall 0.408, HOTA 0.345)"),
 }
 EQ6_NOT_MET = {
     "passing": ("the oncoming pickup is far and small (≤ 25 px long) for most of the clip: its type and depth "
@@ -42,8 +43,8 @@ EQ6_NOT_MET = {
                           "merged blob (measured at 320x240: 43.9 m)"),
     "turning": ("the hatchback is never tracked (see the id test); the sedan that turns is 18.1 m, the SUV 9.7 m "
                 "(measured at 320x240)"),
-    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the tracked ones are 3–157 m "
-                      "(measured at 320x240)"),
+    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 26 tracked ones are "
+                      "3.1–119.5 m, median 25.8 m (measured at 320x240)"),
 }
 
 
