@@ -8,7 +8,7 @@ Per frame (:meth:`KCMK3D.update`, one function per step of the paper's Figure 3)
    vertices and kernels that other tracked vehicles' models hide (:mod:`.occlusion`);
 3. the frame's FES channels and the background subtraction's foreground and blobs;
 4. constrained multiple-kernel tracking (eq. 1–3) of the unhidden visible kernels from the
-   prediction (:mod:`.measure`, either form of :mod:`.constrained`);
+   prediction (:mod:`.kernel_pose`, either form of :mod:`.constrained`);
 5. occlusion justification (eq. 4–5) from avg.simi and N_v;
 6. correction by state: normal — Kalman update from the kernels; partial — from the
    non-occluded kernels with inflated noise; total — the track coasts on the motion model;
@@ -44,7 +44,7 @@ from .lifecycle import Birth, BirthParams, ModelBirths, TrackModel, silhouette_m
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, wrap_angle
 from .kernels import KernelParams, hsv_bin_image
-from .measure import in_image, image_scale, measure_pose, reference_histograms, similarities
+from .kernel_pose import in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify
 from .vehicles import Vehicle, place_on_box, shape_distance
 
