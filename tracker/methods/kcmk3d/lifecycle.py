@@ -8,12 +8,13 @@ Shared by ``kcmk3d`` and ``pf3d`` on top of the shared blob detector
    vehicle — a blob wholly explained by tracks leaves nothing; a merged blob that
    holds a tracked vehicle and a new one leaves the new one (the merged blob is
    split by the fitted models);
-2. *candidates*: residual blobs associated frame to frame by the nearest
-   ground-contact point (the blob's back-projected bottom centre) within ``gate_m``;
-3. *births*: a candidate seen in ``n_init`` frames that moved ``min_motion_m``
-   (heading = its direction of motion) is fitted: the position is moved until the
-   preset's projected bottom centre meets the blob's, then each type's pose is
-   refined (:func:`.emna.fit_type`); it is born when the best model explains edges
+2. *candidates*: residual blobs clear of the image border (a cut blob's foot slides
+   along the border) associated frame to frame by the nearest ground-contact point
+   (the blob's back-projected bottom centre) within ``gate_m``;
+3. *births*: a candidate seen in ``n_init`` frames that has moved ``min_motion_m``
+   over its last ``max_history`` frames (heading = its direction of motion) is
+   fitted: the position is moved until the preset's projected bottom centre meets
+   the blob's, then each type's pose is refined (:func:`.emna.fit_type`); it is born when the best model explains edges
    (mean FES support per rectangle ≥ ``min_support``) and covers the blob (box IoU ≥
    ``min_iou``).  A ghost (a hole left in the background model) neither moves nor
    shows a vehicle's edges.
@@ -48,7 +49,10 @@ class BirthParams:
     ----------
     n_init : frames a candidate blob is seen before it may be born
     gate_m : candidate association gate between frames (ground metres)
-    min_motion_m : a candidate must have moved this far (its heading comes from it)
+    min_motion_m : a candidate must have moved this far over its kept frames (its
+        heading and speed come from that motion)
+    max_history : frames a candidate keeps (its motion is measured over them)
+    min_size_px : a blob whose box's longer side is shorter is too small to fit a model
     min_support : least mean FES per rectangle of the fitted model (0: its rectangles
         see edges of g_ref − g_floor on average; measured: 1.0–1.4 on clear vehicles,
         about −1 for a preset fitted to bare road)
@@ -57,6 +61,7 @@ class BirthParams:
     min_area_m2 : a residual blob smaller than this much road is dropped
     open_px : opening of the residual mask (slivers along a tracked model's outline)
     type_frames : frames whose type scores are summed before the type is fixed
+    type_every : frames between two of them
     shape_frames : frames kept for the shape fit (spaced ``shape_every`` frames)
     shape_every : frames between two shape observations
     max_types : presets fitted at birth (those whose projected box fits the blob best)
@@ -65,18 +70,21 @@ class BirthParams:
     n_init: int = 3
     gate_m: float = 3.0
     min_motion_m: float = 0.8
+    max_history: int = 15
+    min_size_px: float = 24.0
     min_support: float = -0.2
     min_iou: float = 0.4
     max_iou_tracked: float = 0.3
     min_area_m2: float = 1.5
     open_px: int = 5
-    type_frames: int = 3
+    type_frames: int = 5
+    type_every: int = 3
     shape_frames: int = 6
     shape_every: int = 5
     max_types: int = 4
 
     def __post_init__(self) -> None:
-        for name in ("n_init", "type_frames", "shape_frames", "shape_every", "max_types", "open_px"):
+        for name in ("n_init", "type_frames", "type_every", "shape_frames", "shape_every", "max_types", "open_px", "max_history"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"BirthParams.{name}: expected an int ≥ 1, found {v!r}")
@@ -182,8 +190,10 @@ class ModelBirths:
                 out[i] = len(self._candidates) - 1
         for i, f in enumerate(feet):
             if out[i] >= 0:
-                self._candidates[out[i]].feet_m.append(f)
-                self._candidates[out[i]].frames.append(frame)
+                c = self._candidates[out[i]]
+                c.feet_m.append(f)
+                c.frames.append(frame)
+                del c.feet_m[:-self.params.max_history], c.frames[:-self.params.max_history]
         return out
 
     def place(self, shape_params: np.ndarray, foot_m: np.ndarray, yaw: float, blob_box: np.ndarray) -> np.ndarray:
@@ -211,6 +221,13 @@ class ModelBirths:
         tracked_boxes = np.zeros((0, 4)) if tracked_boxes is None else np.asarray(tracked_boxes).reshape(-1, 4)
         P = self.params
         boxes = self.residual_blobs(foreground, tracked)
+        # a blob cut by the image border has a wrong foot (it slides along the border):
+        # candidates are made of whole blobs only
+        W, H = self.camera.width, self.camera.height
+        whole = (boxes[:, 0] >= 2) & (boxes[:, 1] >= 2) & (boxes[:, 2] <= W - 2) & (boxes[:, 3] <= H - 2)
+        # and large enough for a 3-D fit (a few rectangles an edge)
+        big = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1]) >= P.min_size_px
+        boxes = boxes[whole & big]
         feet = self.ground.point(np.stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]], axis=1)) \
             if len(boxes) else np.zeros((0, 2))
         owner = self._associate(feet, frame)
@@ -220,12 +237,14 @@ class ModelBirths:
             c = self._candidates[j] if j >= 0 else None
             if c is None or len(c.frames) < P.n_init:
                 continue
-            move = c.feet_m[-1] - c.feet_m[-P.n_init]
+            # heading and speed from the motion over the candidate's kept frames (up to
+            # max_history): it waits until it has moved min_motion_m
+            move = c.feet_m[-1] - c.feet_m[0]
             dist = float(np.linalg.norm(move))
             if dist < P.min_motion_m:
                 continue
             birth = self._fit(features, boxes[i], c.feet_m[-1], float(np.arctan2(move[1], move[0])),
-                              dist / ((c.frames[-1] - c.frames[-P.n_init]) * self.dt))
+                              dist / ((c.frames[-1] - c.frames[0]) * self.dt))
             if birth is not None:
                 box = model_boxes(self.camera, preset(birth.vehicle_type).as_array(), birth.pose[None])[0]
                 if any(_iou(box, b) >= P.max_iou_tracked for b in tracked_boxes) or \
@@ -242,9 +261,13 @@ class ModelBirths:
         """Fit the presets to one candidate blob; the birth if the best explains it."""
         P = self.params
         starts = {t: self.place(preset(t).as_array(), foot_m, yaw, box) for t in VEHICLE_TYPES}
-        # the presets whose projected box fits the blob's best
+        # the silhouette cue: only presets whose projected box fits the blob's (box IoU ≥
+        # min_iou), the best max_types of them — the FES alone favours long models lying
+        # along the road's lines (a bus scores above the true sedan on lane markings)
         iou = {t: _iou(model_boxes(self.camera, preset(t).as_array(), X[None])[0], box) for t, X in starts.items()}
-        types = sorted(iou, key=lambda t: -iou[t])[: P.max_types]
+        types = [t for t in sorted(iou, key=lambda t: -iou[t]) if iou[t] >= P.min_iou][: P.max_types]
+        if not types:
+            return None
         best, scores, poses = fit_type([(features, None)], self.camera, self.settings, self.rng, types,
                                        starts={t: [starts[t]] for t in types})
         X = poses[best][0]
@@ -259,18 +282,20 @@ class ModelBirths:
 class TrackModel:
     """A track's vehicle type and shape, refined as the track goes on.
 
-    The type is the preset of the best summed pose-fit score over the track's first
-    ``type_frames`` frames (births included); the shape starts at that preset and is
-    fitted over ``shape_frames`` frames ``shape_every`` apart
-    (:class:`.emna.ShapeAccumulator`), once they are in, and again after each full
-    turnover of them.
+    The type is the preset of the best summed pose-fit score over ``type_frames``
+    frames ``type_every`` apart in which the model lies wholly inside the image (a
+    blob cut by the border fits any preset; the birth's scores count only if its blob
+    was inside); the shape starts at that preset and is fitted over ``shape_frames``
+    frames ``shape_every`` apart (:class:`.emna.ShapeAccumulator`), once they are in,
+    and again after each full turnover of them.
     """
 
     def __init__(self, camera: Camera, birth: Birth, params: BirthParams = BirthParams(),
                  settings: EMNASettings = EMNASettings(), shape_settings: EMNASettings | None = None):
         self.camera, self.params, self.settings = camera, params, settings
-        self.type_scores = dict(birth.type_scores)
-        self.type_frames = 1
+        inside = self.inside(birth.blob_box_px)
+        self.type_scores = {t: (s if inside else 0.0) for t, s in birth.type_scores.items()}
+        self.type_frames = int(inside)
         self.vehicle_type = birth.vehicle_type
         self.shape = preset(self.vehicle_type).as_array()
         self.shape_settings = shape_settings or EMNASettings(n_drawn=300, n_kept=30)
@@ -278,12 +303,24 @@ class TrackModel:
         self._since = 0
         self._added = 0
 
+    def inside(self, box_px: np.ndarray, margin_px: float = 2.0) -> bool:
+        """The box lies wholly inside the image, ``margin_px`` from its borders."""
+        x1, y1, x2, y2 = box_px
+        return bool(x1 >= margin_px and y1 >= margin_px and x2 <= self.camera.width - margin_px
+                    and y2 <= self.camera.height - margin_px)
+
     def observe(self, features: FrameFeatures, pose: np.ndarray, box_px: np.ndarray,
                 rng: np.random.Generator) -> np.ndarray | None:
-        """One frame of the track at ``pose``; returns a refined pose when the type or the
-        shape changed it (else None)."""
+        """One frame of the track at ``pose`` (its model's box ``box_px``); returns a
+        refined pose when the type or the shape changed it (else None)."""
         P = self.params
+        if not self.inside(box_px):
+            return None
+        self._since += 1
         if self.type_frames < P.type_frames:
+            if self.type_frames > 0 and self._since < P.type_every:
+                return None
+            self._since = 0
             types = sorted(self.type_scores, key=lambda t: -self.type_scores[t])[:P.max_types]
             _, scores, poses = fit_type([(features, pose)], self.camera, self.settings, rng, types)
             for t in types:
@@ -298,7 +335,6 @@ class TrackModel:
         if self.accumulator is None:
             self.accumulator = ShapeAccumulator(self.camera, self.shape, self.shape_settings,
                                                 max_frames=P.shape_frames)
-        self._since += 1
         if self._since < P.shape_every:
             return None
         self._since = 0
