@@ -23,14 +23,12 @@ MIN_FRAMES = 10
 # Measured failures (fix the method, then drop the mark); raises=AssertionError: a failed render still fails.
 IDS_NOT_MET = {
     "partial_occlusion": (
-        "the van keeps one id, but the sedan it overtakes is split over three tracks: both start in frame 0 and "
-        "leave ghosts in the background model, the sedan's first model is born from its blob merged with its ghost "
-        "(wrong heading) and is lost behind the van (measured at 320x240: sedan ids {2: 13, 4: 4, 7: 2}, IDSW 2, "
-        "HOTA 0.339)"),
+        "the van keeps one id, but the sedan it overtakes is almost never tracked: both start in frame 0 and leave "
+        "ghosts in the background model, no model is born on the sedan before the van hides it, and its few "
+        "matches go to the van's track (measured at 320x240: van {1: 80 frames}, sedan {1: 2}; HOTA 0.235)"),
     "turning": (
-        "births come late or not at all for vehicles entering at the image border: the hatchback (vehicle 3, "
-        "visible 73 frames) is never born, the sedan only after its stop at the junction (measured at 320x240: "
-        "{1: one id, 53 of 242 frames; 2: one id, 109 of 157; 3: never tracked}, HOTA 0.350)"),
+        "the sedan that stops at the junction gets a second id when it drives on (measured at 320x240: "
+        "sedan {1: 83, 4: 25}, SUV {2: 111}, hatchback {3: 47}; IDSW 1, HOTA 0.466)"),
     "highway_multi": (
         "a dozen vehicles in three lanes each way merge into few blobs far down the road; the models born on "
         "merged blobs take two vehicles or none (measured at 320x240: of 29 vehicles 18 keep one id, 8 get "
@@ -38,11 +36,10 @@ IDS_NOT_MET = {
 }
 EQ6_NOT_MET = {
     "passing": ("the oncoming pickup is far and small (≤ 25 px long) for most of the clip: its type and depth "
-                "are off (measured at 320x240: eq. 6 per vehicle SUV 11.8 m, pickup 24.5 m)"),
-    "partial_occlusion": ("the van is within the bound (7.6 m), the sedan is not: its tracks are born on its ghost-"
-                          "merged blob (measured at 320x240: 43.9 m)"),
-    "turning": ("the hatchback is never tracked (see the id test); the sedan that turns is 18.1 m, the SUV 9.7 m "
-                "(measured at 320x240)"),
+                "are off (measured at 320x240: eq. 6 per vehicle SUV 12.2 m, pickup 21.2 m)"),
+    "partial_occlusion": ("the van is 16.6 m; the sedan (see the id test) 97.9 m over its 2 matched frames "
+                          "(measured at 320x240)"),
+    "turning": "the sedan 29.0 m, the SUV 9.9 m, the hatchback 6.5 m (measured at 320x240)",
     "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 26 tracked ones are "
                       "3.1–119.5 m, median 25.8 m (measured at 320x240)"),
 }
