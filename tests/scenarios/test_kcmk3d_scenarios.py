@@ -30,9 +30,8 @@ IDS_NOT_MET = {
         "the sedan that stops at the junction gets a second id when it drives on (measured at 320x240: "
         "sedan {1: 83, 4: 25}, SUV {2: 111}, hatchback {3: 47}; IDSW 1, HOTA 0.466)"),
     "highway_multi": (
-        "a dozen vehicles in three lanes each way merge into few blobs far down the road; the models born on "
-        "merged blobs take two vehicles or none (measured at 320x240: of 29 vehicles 18 keep one id, 8 get "
-        "several, 3 are never tracked; IDSW 19, recall 0.408, HOTA 0.345)"),
+        "a dozen vehicles in three lanes each way, the far ones under 24 px: those are never born (measured at "
+        "320x240: of 29 vehicles 20 keep one id, 9 are never tracked; IDSW 0, recall 0.233, HOTA 0.283)"),
 }
 EQ6_NOT_MET = {
     "passing": ("the oncoming pickup is far and small (≤ 25 px long) for most of the clip: its type and depth "
@@ -40,8 +39,8 @@ EQ6_NOT_MET = {
     "partial_occlusion": ("the van is 16.6 m; the sedan (see the id test) 97.9 m over its 2 matched frames "
                           "(measured at 320x240)"),
     "turning": "the sedan 29.0 m, the SUV 9.9 m, the hatchback 6.5 m (measured at 320x240)",
-    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 26 tracked ones are "
-                      "3.1–119.5 m, median 25.8 m (measured at 320x240)"),
+    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 20 tracked ones are "
+                      "3.5–48.0 m, median 14.1 m (measured at 320x240)"),
 }
 
 
