@@ -22,10 +22,6 @@ AERIAL_PASSING = ("aerial_passing: the cars are ~20x8 px (measured on the render
                   "and aerial_sign's); with the camera passing over at 5 m/s, their change regions give boxes that rarely "
                   "reach IoU 0.5 and their points are lost within a second (measured: vehicle 1 never matched, nor "
                   "vehicle 2; vehicles 3 and 4 under ids {4: 14} and {2: 4})")
-AERIAL_TURNING = ("aerial_turning: the sedan (vehicle 1) now keeps one id through its 1.5 s stop (its points go on by SSD "
-                  "while it shows no change), but its box, from the change region of a flat-shaded car moving along its "
-                  "length (~12x14 px against its 12x26 px), rarely reaches IoU 0.5 (measured: ids {6: 17}, 17 matched "
-                  "frames of 135)")
 
 
 def matched_ids(runs, scenario, vid, frames=None):
@@ -45,9 +41,12 @@ def matched_ids(runs, scenario, vid, frames=None):
     return out, seen
 
 
-@pytest.mark.parametrize("scenario", ["turning", pytest.param("aerial_turning", marks=pytest.mark.xfail(
-    strict=True, raises=AssertionError, reason=AERIAL_TURNING))])
+@pytest.mark.parametrize("scenario", ["turning", "aerial_turning"])
 def test_the_turning_vehicle_keeps_one_id_through_the_turn(scenario_runs, scenario):
+    """The turning vehicle keeps one id through its turn.  On aerial_turning (a moving camera) the
+    sedan also stops for 1.5 s before turning: its points go on by SSD while it shows no change, and its
+    box needs colour change detection (its red is the road's grey level) and a box that does not take a
+    region merged with something behind it (measured: ids {4: 108} of 135 visible frames)."""
     gt = read_ground_truth(scenario_runs.run_dir(scenario))
     turn = turn_window(gt)
     assert turn is not None, f"{scenario}: vehicle {TURNING_VEHICLE} does not turn in the render"

@@ -41,12 +41,17 @@ RULES = ("and", "or")
 
 def three_frame_change(g_prev2: np.ndarray, g_prev: np.ndarray, g_cur: np.ndarray, tau_d: float,
                        rule: str = "and") -> np.ndarray:
-    """D_{t−1} of the three registered grey frames (each (h, w)); (h, w) bool.  ``rule``:
-    ``"and"`` (both differences, the classic three-frame rule) or ``"or"`` (either)."""
+    """D_{t−1} of the three registered frames (each (h, w) grey or (h, w, c) colour); (h, w) bool.
+    ``rule``: ``"and"`` (both differences, the classic three-frame rule) or ``"or"`` (either).
+    Colour frames differ where any channel does: |ΔI| = max_c |ΔI_c| (a red car whose grey
+    level is the road's still differs in its red channel)."""
     if rule not in RULES:
         raise ValueError(f"change rule: expected 'and' or 'or', found {rule!r}")
     a, b, c = (np.asarray(g, dtype=np.float32) for g in (g_prev2, g_prev, g_cur))
-    d_back, d_fwd = np.abs(b - a) > tau_d, np.abs(c - b) > tau_d
+    d_back, d_fwd = np.abs(b - a), np.abs(c - b)
+    if d_back.ndim == 3:  # |ΔI| = max_c |ΔI_c|
+        d_back, d_fwd = d_back.max(axis=2), d_fwd.max(axis=2)
+    d_back, d_fwd = d_back > tau_d, d_fwd > tau_d
     # D = [|I_{t−1} − I_{t−2}| > τ_d] ∧ (or ∨) [|I_t − I_{t−1}| > τ_d]
     return (d_back & d_fwd) if rule == "and" else (d_back | d_fwd)
 

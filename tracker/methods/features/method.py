@@ -71,6 +71,9 @@ class FeaturesParams:
         moving one, whose registered frames differ more)
     change_rule : ``"or"`` (either difference: flat-shaded vehicles) or ``"and"`` (both: the
         classic rule, for textured ones); :mod:`.change` says why
+    change_colour : compare colour frames (a pixel changes where any channel does) rather than grey:
+        aerial_turning's red sedan is 65 grey levels on a road of 78 (below ``tau_d_moving``) but
+        differs in its red channel, so in grey only its dark windows changed (a box ~12×14 px of its 12×26)
     blur_px : σ of the Gaussian smoothing of the frames change detection compares when the camera
         moves (pixels; 0: none): a moving camera's sub-pixel shifts re-alias thin lines (lane marks), which no
         registration undoes; measured on aerial_turning, frame 41, |ΔI| > 15 after registration
@@ -114,6 +117,7 @@ class FeaturesParams:
     tau_ssd: float = 40000.0  # ≈ 49 · 28.6²: an RMS difference of 28.6 grey levels over the 7×7 window
     tau_d: float = 8.0
     change_rule: str = "or"
+    change_colour: bool = True
     blur_px: float = 1.0
     tau_d_moving: float = 15.0
     vehicle_size_m: float = 4.5
@@ -175,6 +179,8 @@ class Features(Method):
         self._frame = 0
         self._seen: list[np.ndarray] = []  # the same two frames as compared (smoothed when moving)
         self._seen_smoothed = False
+        self._colour: list[np.ndarray] = []  # the same two frames in colour (change detection; [] if grey)
+        self._raw_colour: list[np.ndarray] = []  # … unsmoothed (re-smoothed when the camera is found moving)
         self._selected_once = False
         self.regions: ChangeRegions | None = None  # frame t−1's regions (for inspection)
         self.dropped: Counter = Counter()  # points dropped, by reason (for inspection)
@@ -194,11 +200,13 @@ class Features(Method):
         H = self.registration.update(grey.astype(np.uint8))  # 1: H_{t ← t−1} (None: no motion)
         self._H_now = H
         seen = self._smooth(grey)
+        colour = self._smooth(frame_bgr.astype(np.float32)) if self.params.change_colour else None
         if self._seen and (self.registration.moving is True) != self._seen_smoothed:
             self._seen = [self._smooth(g) for g in self._grey]  # the camera was just found moving
+            self._colour = [self._smooth(c) for c in self._raw_colour] if colour is not None else []
         self._seen_smoothed = self.registration.moving is True
         if len(self._grey) == 2:
-            regions = self._regions(seen, H)  # 2
+            regions = self._regions(colour if colour is not None and self.registration.moving is True else seen, H)  # 2
             self.regions = regions
             rows = self.tracks.rows_of(self.points.owner)
             labels = self.points.labels_under(regions.labels)
@@ -225,12 +233,17 @@ class Features(Method):
         self._H_prev = H
         self._grey = (self._grey + [grey])[-2:]
         self._seen = (self._seen + [seen])[-2:]
+        if colour is not None:
+            self._colour = (self._colour + [colour])[-2:]
+            self._raw_colour = (self._raw_colour + [frame_bgr.astype(np.float32)])[-2:]
         self._frame += 1
         return self._output()
 
     def _regions(self, grey: np.ndarray, H: np.ndarray | None) -> ChangeRegions:
-        """Step 2: D_{t−1} from I_{t−2}, I_{t−1}, I_t, the outer two registered to I_{t−1}."""
-        g2, g1 = self._seen
+        """Step 2: D_{t−1} from I_{t−2}, I_{t−1}, I_t, the outer two registered to I_{t−1}
+        (colour frames with ``change_colour``)."""
+        use_c = self.params.change_colour and self.registration.moving is True
+        g2, g1 = self._colour if use_c else self._seen
         size = (self.camera.width, self.camera.height)
         a = warp_to(g2, self._H_prev, size)  # I_{t−2} → t−1:  H_{t−1←t−2}
         c = warp_to(grey, None if H is None else np.linalg.inv(H), size)  # I_t → t−1:  H_{t←t−1}⁻¹
@@ -381,6 +394,8 @@ class Features(Method):
         ws, wr = pred[2:] - pred[:2], region[2:] - region[:2]
         if np.any(wr < self.params.min_region_fraction * ws):
             return pred
+        if np.any(wr * self.params.min_region_fraction > ws):  # merged with something unseen: stay inside it
+            return push_inside(pred, region)[0]
         size = np.where(wr >= ws, wr, ws + self.params.shrink_rate * (wr - ws))
         c = 0.5 * (region[:2] + region[2:])
         return np.r_[c - size / 2, c + size / 2]
