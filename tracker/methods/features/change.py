@@ -89,6 +89,7 @@ class ChangeMask:
         finite = np.isfinite(ppm) & (ppm > 0)
         self._ppm_row = np.where(finite, ppm, float(ppm[finite].min()) if finite.any() else 1.0)
         self.min_area_m2 = float(min_area_m2)
+        self.ppm_row = self._ppm_row  # (h,) pixels per metre of road at each row
         edges = np.linspace(0, H, int(n_bands) + 1).round().astype(int)
         self._bands = []
         for a, b in zip(edges[:-1], edges[1:]):

@@ -118,6 +118,8 @@ class FeaturesParams:
     tau_d: float = 8.0
     change_rule: str = "or"
     change_colour: bool = True
+    split_area_fraction: float = 2.0
+    point_pad_fraction: float = 0.5
     blur_px: float = 1.0
     tau_d_moving: float = 15.0
     vehicle_size_m: float = 4.5
@@ -223,6 +225,8 @@ class Features(Method):
             rows, labels = rows[keep], labels[keep]
             owns = ownership(rows, labels, len(self.tracks), len(regions), self.params.min_points,
                              self.params.own_fraction)  # 3
+            if self.params.split_area_fraction > 0:
+                owns = self._split(rows, labels, owns, regions)
             owns = self._reselect(regions, owns)  # 4
             self._track_points(seen, H)  # 5
             vel = self._motion()  # 6
@@ -254,6 +258,36 @@ class Features(Method):
         """The frame change detection and SSD compare: a moving camera's Gaussian-smoothed by ``blur_px``."""
         s = self.params.blur_px
         return cv2.GaussianBlur(grey, (0, 0), s) if s > 0 and self.registration.moving else grey
+
+    def _split(self, rows: np.ndarray, labels: np.ndarray, owns: np.ndarray, regions: ChangeRegions) -> np.ndarray:
+        """A vehicle owning several regions whose union covers more than ``split_area_fraction`` · L²
+        of road holds two vehicles (born together from one merged region: two cars entering side by
+        side): it keeps the region with most of its points and lets go of its points in the others,
+        which are then free to be born as their own vehicles.  (A near vehicle whose change region
+        falls in two pieces, front and back, covers less and is left whole.)"""
+        many = np.nonzero(owns.sum(axis=1) > 1)[0]
+        if not many.size:
+            return owns
+        rb = regions.bbox_px
+        # the union box of each vehicle's regions, in metres² of road at its foot row
+        x1 = np.where(owns[many], rb[None, :, 0], np.inf).min(axis=1); x2 = np.where(owns[many], rb[None, :, 2], -np.inf).max(axis=1)
+        y1 = np.where(owns[many], rb[None, :, 1], np.inf).min(axis=1); y2 = np.where(owns[many], rb[None, :, 3], -np.inf).max(axis=1)
+        ppm = self.change.ppm_row[np.clip(y2.astype(int) - 1, 0, self.camera.height - 1)]
+        L = self.params.vehicle_size_m
+        many = many[(x2 - x1) * (y2 - y1) / ppm ** 2 > self.params.split_area_fraction * L * L]
+        if not many.size:
+            return owns
+        counts = np.zeros((owns.shape[0], owns.shape[1] + 1), np.int64)  # n(v, c), label 0: off the mask
+        np.add.at(counts, (rows, labels), 1)
+        best = np.argmax(np.where(owns, counts[:, 1:], -1), axis=1)  # (V,) each vehicle's main region
+        # a point of a multi-region vehicle on the mask outside its vehicle's main region lets go
+        drop = np.isin(rows, many) & (labels > 0) & (labels - 1 != best[rows])
+        self.dropped["split"] += int(np.count_nonzero(drop))
+        self.points.keep(~drop)
+        owns = owns.copy()
+        owns[many] = False
+        owns[many, best[many]] = True
+        return owns
 
     def _reselect(self, regions: ChangeRegions, owns: np.ndarray) -> np.ndarray:
         """Step 4: on the first frame with a mask and every ``reselect_every`` frames: recover lost
@@ -384,7 +418,32 @@ class Features(Method):
             union += shift[r]
             shared = mine[n_owners[mine] >= 2]
             tr.box[r] = push_inside(pred[r], union)[0] if shared.size else self._settled(pred[r], union)
-        return self.points.count(tr.key) >= self.params.min_points
+        hit = self.points.count(tr.key) >= self.params.min_points
+        if self.params.point_pad_fraction > 0:
+            self._hug_points(hit)
+        return hit
+
+    def _hug_points(self, hit: np.ndarray) -> None:
+        """A box reaches at most ``point_pad_fraction`` of a vehicle length (``vehicle_size_m`` in
+        pixels at the box's foot) past its vehicle's points on each side: a box grown over a
+        neighbour or a trail of false change (a moving camera's lane marks) comes back to its vehicle.
+            b = b ∩ [min p − pad, max p + pad],  pad = f · L · ppm(y₂)"""
+        tr, pts = self.tracks, self.points
+        rows = tr.rows_of(pts.owner)
+        n = len(tr)
+        lo = np.full((n, 2), np.inf); hi = np.full((n, 2), -np.inf)
+        np.minimum.at(lo, rows, pts.xy.astype(np.float64)); np.maximum.at(hi, rows, pts.xy.astype(np.float64))
+        ok = hit & np.isfinite(lo[:, 0])
+        if not ok.any():
+            return
+        b = tr.box[ok]
+        foot = np.clip(b[:, 3].astype(int) - 1, 0, self.camera.height - 1)
+        pad = (self.params.point_pad_fraction * self.params.vehicle_size_m * self.change.ppm_row[foot])[:, None]
+        lo, hi = lo[ok] - pad, hi[ok] + 1 + pad
+        new = np.c_[np.maximum(b[:, :2], lo), np.minimum(b[:, 2:], hi)]
+        empty = np.any(new[:, 2:] <= new[:, :2], axis=1)  # the box had left its points: take their extent
+        new[empty] = np.c_[lo, hi][empty]
+        tr.box[ok] = new
 
     def _settled(self, pred: np.ndarray, region: np.ndarray) -> np.ndarray:
         """A vehicle's box from its own region ``region`` and its box moved by its points
