@@ -48,9 +48,9 @@ def three_frame_change(g_prev2: np.ndarray, g_prev: np.ndarray, g_cur: np.ndarra
     if rule not in RULES:
         raise ValueError(f"change rule: expected 'and' or 'or', found {rule!r}")
     a, b, c = (np.asarray(g, dtype=np.float32) for g in (g_prev2, g_prev, g_cur))
-    d_back, d_fwd = np.abs(b - a), np.abs(c - b)
-    if d_back.ndim == 3:  # |ΔI| = max_c |ΔI_c|
-        d_back, d_fwd = d_back.max(axis=2), d_fwd.max(axis=2)
+    d_back, d_fwd = cv2.absdiff(b, a), cv2.absdiff(c, b)
+    if d_back.ndim == 3:  # |ΔI| = max_c |ΔI_c| (channel by channel: numpy's max over a short last axis is slow)
+        d_back, d_fwd = (np.maximum(np.maximum(d[..., 0], d[..., 1]), d[..., 2:].max(axis=2)) for d in (d_back, d_fwd))
     d_back, d_fwd = d_back > tau_d, d_fwd > tau_d
     # D = [|I_{t−1} − I_{t−2}| > τ_d] ∧ (or ∨) [|I_t − I_{t−1}| > τ_d]
     return (d_back & d_fwd) if rule == "and" else (d_back | d_fwd)

@@ -71,7 +71,7 @@ class FeaturesParams:
         moving one, whose registered frames differ more)
     change_rule : ``"or"`` (either difference: flat-shaded vehicles) or ``"and"`` (both: the
         classic rule, for textured ones); :mod:`.change` says why
-    change_colour : compare colour frames (a pixel changes where any channel does) rather than grey:
+    change_colour : when the camera moves, compare colour frames (a pixel changes where any channel does), not grey:
         aerial_turning's red sedan is 65 grey levels on a road of 78 (below ``tau_d_moving``) but
         differs in its red channel, so in grey only its dark windows changed (a box ~12×14 px of its 12×26)
     blur_px : σ of the Gaussian smoothing of the frames change detection compares when the camera
@@ -202,13 +202,14 @@ class Features(Method):
         H = self.registration.update(grey.astype(np.uint8))  # 1: H_{t ← t−1} (None: no motion)
         self._H_now = H
         seen = self._smooth(grey)
-        colour = self._smooth(frame_bgr.astype(np.float32)) if self.params.change_colour else None
+        use_colour = self.params.change_colour and self.registration.moving is True  # a moving camera's
+        colour = self._smooth(frame_bgr.astype(np.float32)) if use_colour else None
         if self._seen and (self.registration.moving is True) != self._seen_smoothed:
             self._seen = [self._smooth(g) for g in self._grey]  # the camera was just found moving
-            self._colour = [self._smooth(c) for c in self._raw_colour] if colour is not None else []
+            self._colour = [self._smooth(c.astype(np.float32)) for c in self._raw_colour] if use_colour else []
         self._seen_smoothed = self.registration.moving is True
         if len(self._grey) == 2:
-            regions = self._regions(colour if colour is not None and self.registration.moving is True else seen, H)  # 2
+            regions = self._regions(seen if colour is None else colour, H)  # 2
             self.regions = regions
             rows = self.tracks.rows_of(self.points.owner)
             labels = self.points.labels_under(regions.labels)
@@ -237,17 +238,16 @@ class Features(Method):
         self._H_prev = H
         self._grey = (self._grey + [grey])[-2:]
         self._seen = (self._seen + [seen])[-2:]
+        self._raw_colour = (self._raw_colour + [frame_bgr.copy()])[-2:]
         if colour is not None:
             self._colour = (self._colour + [colour])[-2:]
-            self._raw_colour = (self._raw_colour + [frame_bgr.astype(np.float32)])[-2:]
         self._frame += 1
         return self._output()
 
     def _regions(self, grey: np.ndarray, H: np.ndarray | None) -> ChangeRegions:
         """Step 2: D_{t−1} from I_{t−2}, I_{t−1}, I_t, the outer two registered to I_{t−1}
         (colour frames with ``change_colour``)."""
-        use_c = self.params.change_colour and self.registration.moving is True
-        g2, g1 = self._colour if use_c else self._seen
+        g2, g1 = self._seen if grey.ndim == 2 else self._colour
         size = (self.camera.width, self.camera.height)
         a = warp_to(g2, self._H_prev, size)  # I_{t−2} → t−1:  H_{t−1←t−2}
         c = warp_to(grey, None if H is None else np.linalg.inv(H), size)  # I_t → t−1:  H_{t←t−1}⁻¹
