@@ -1,8 +1,8 @@
 """``features``: the feature-point vehicle tracker of Roberts 2008 (docs/features.md).
 
 harris (feature selection, eq. 1–2), change (three-frame change detection), ssd (SSD
-tracking, eq. 3), grouping (points into vehicles) and method (the :class:`Features`
-method, registered as ``features``).
+tracking, eq. 3), grouping (points into vehicles), params (:class:`FeaturesParams`) and
+method (the :class:`Features` method, registered as ``features``).
 """
 from .change import ChangeMask, ChangeRegions, three_frame_change
 from .grouping import FeaturePoints, coherent_motion, ownership

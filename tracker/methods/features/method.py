@@ -29,16 +29,15 @@ while it has points (or coasts, up to ``life.max_age`` frames).
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
 from synth.camera import Camera
 
-from ...association import LifeCycleParams, assign
+from ...association import assign
 from ...boxes import box_centre, box_iou, clip_boxes, foot_of_box, px_box_from_index, push_inside
-from ...registration import FrameRegistration, RegistrationParams, warp_to
+from ...registration import FrameRegistration, warp_to
 from ...track import Track
 from ...tracktable import BoxTrackTable, HoldPolicy
 from .. import register
@@ -46,117 +45,10 @@ from ..base import Method
 from .change import ChangeMask, ChangeRegions, three_frame_change
 from .grouping import FeaturePoints, coherent_motion, ownership
 from .harris import harris_quality, select_features
+from .params import FeaturesParams
 from .ssd import ssd_search
 
 __all__ = ["Features", "FeaturesParams"]
-
-
-@dataclass(frozen=True)
-class FeaturesParams:
-    """Parameters of ``features`` (Roberts 2008 §3: the user's choices, set from vehicle size).
-
-    Attributes
-    ----------
-    registration : frame-to-frame registration (:class:`tracker.registration.RegistrationParams`)
-    life : confirmation (``n_init`` frames with points) and coasting (``max_age``) of a vehicle
-    harris_window_px, harris_k : the 5×5 window and k of eq. 1
-    tau_c : Harris quality threshold (intensities in [0, 1])
-    spacing_px : minimum distance between feature points
-    margin_px : the boundary left out of consideration
-    ssd_window_px : the SSD window (7×7)
-    search_first_px, search_px : search-area radius without motion history (the second frame)
-        and with it (centred on the constant-velocity prediction)
-    tau_ssd : the largest best SSD of a kept point (grey levels², summed over the window)
-    tau_d, tau_d_moving : grey-level change of three-frame change detection (a still camera; a
-        moving one, whose registered frames differ more)
-    change_rule : ``"or"`` (either difference: flat-shaded vehicles) or ``"and"`` (both: the
-        classic rule, for textured ones); :mod:`.change` says why
-    change_colour : when the camera moves, compare colour frames (a pixel changes where any channel does), not grey:
-        aerial_turning's red sedan is 65 grey levels on a road of 78 (below ``tau_d_moving``) but
-        differs in its red channel, so in grey only its dark windows changed (a box ~12×14 px of its 12×26)
-    blur_px : σ of the Gaussian smoothing of the frames change detection compares when the camera
-        moves (pixels; 0: none): a moving camera's sub-pixel shifts re-alias thin lines (lane marks), which no
-        registration undoes; measured on aerial_turning, frame 41, |ΔI| > 15 after registration
-        on 4.3 % of the pixels unsmoothed, 0.5 % with σ = 1
-    vehicle_size_m : the expected vehicle size (length, metres of road)
-    open_fraction, close_fraction : the morphology's opening and closing elements, as fractions
-        of ``vehicle_size_m``
-    min_area_fraction : smallest region, as a fraction of vehicle_size_m² of road
-    reselect_every : frames between feature reselections (0: only on the first frame with a mask)
-    refill : at a reselection, vehicles recover the points they lost (false: points are selected
-        once per vehicle, at its birth or re-acquisition — the paper's turning and passing runs)
-    max_points : points selected per vehicle (and recovered up to)
-    min_points : points a vehicle needs in a region to own it, and to be hit
-    own_fraction : … or this fraction of its points on the mask, whichever is larger
-    outlier_px : a point moving more than this (or half its vehicle's motion) unlike its vehicle is dropped
-    reacquire_iou : IoU of a coasting vehicle's predicted box with a new region to re-acquire it
-    output_coast : a confirmed vehicle without points is reported for up to this many frames
-    off_mask_s : a point off the change mask this long is dropped (it has slid onto the
-        background while the rest of its vehicle is seen moving)
-    stopped_hold_s : a vehicle with every point off the change mask has stopped (a stopped vehicle
-        shows no change): its points go on by SSD alone, for up to this long
-    min_region_fraction, shrink_rate : a vehicle's region narrower or lower than this fraction of
-        its box does not set the box (it is moved by its points); a smaller region shrinks the
-        box by this fraction of the difference a frame
-    max_accel_px : a point whose own motion changes by more than this (or half its speed) in a
-        frame has jumped onto another surface (a passing vehicle) and is dropped
-    min_confirm_motion_px : a vehicle is confirmed only once its box centre has moved this far
-        from where it was born (points on a static corner inside a region never move)
-    """
-
-    registration: RegistrationParams = field(default_factory=RegistrationParams)
-    life: LifeCycleParams = field(default_factory=lambda: LifeCycleParams(n_init=3, max_age=10))
-    harris_window_px: int = 5
-    harris_k: float = 0.04
-    tau_c: float = 1e-5
-    spacing_px: int = 3
-    margin_px: int = 6
-    ssd_window_px: int = 7
-    search_first_px: int = 10
-    search_px: int = 3
-    tau_ssd: float = 40000.0  # ≈ 49 · 28.6²: an RMS difference of 28.6 grey levels over the 7×7 window
-    tau_d: float = 8.0
-    change_rule: str = "or"
-    change_colour: bool = True
-    split_area_fraction: float = 2.0
-    point_pad_fraction: float = 0.5
-    blur_px: float = 1.0
-    tau_d_moving: float = 15.0
-    vehicle_size_m: float = 4.5
-    open_fraction: float = 0.0
-    close_fraction: float = 0.35
-    min_area_fraction: float = 0.05
-    reselect_every: int = 5
-    refill: bool = True
-    max_points: int = 30
-    min_points: int = 2
-    own_fraction: float = 0.2
-    outlier_px: float = 1.5
-    reacquire_iou: float = 0.1
-    output_coast: int = 3
-    off_mask_s: float = 2.0
-    stopped_hold_s: float = 6.0
-    min_region_fraction: float = 0.5
-    shrink_rate: float = 0.5
-    max_accel_px: float = 0.75
-    min_confirm_motion_px: float = 3.0
-
-    def __post_init__(self) -> None:
-        for name in ("harris_window_px", "ssd_window_px", "search_first_px", "search_px", "max_points",
-                     "min_points", "spacing_px"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"features {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
-        for name in ("harris_window_px", "ssd_window_px"):
-            if int(getattr(self, name)) % 2 == 0:
-                raise ValueError(f"features {name!r}: expected an odd window, found {getattr(self, name)!r}")
-        for name in ("tau_ssd", "tau_d", "vehicle_size_m", "close_fraction", "own_fraction", "outlier_px"):
-            if not float(getattr(self, name)) > 0:
-                raise ValueError(f"features {name!r}: expected > 0, found {getattr(self, name)!r}")
-        if self.change_rule not in ("and", "or"):
-            raise ValueError(f"features 'change_rule': expected 'and' or 'or', found {self.change_rule!r}")
-        for name in ("margin_px", "reselect_every"):
-            if int(getattr(self, name)) < 0:
-                raise ValueError(f"features {name!r}: expected ≥ 0, found {getattr(self, name)!r}")
 
 
 class Features(Method):
@@ -170,6 +62,8 @@ class Features(Method):
         L = P.vehicle_size_m
         self.registration = FrameRegistration(P.registration, camera.width, camera.height)
         self.change = ChangeMask(camera, P.open_fraction * L, P.close_fraction * L, P.min_area_fraction * L * L)
+        self.change_moving = ChangeMask(camera, P.open_fraction * L, P.close_fraction_moving * L,
+                                        P.min_area_fraction * L * L)
         self.tracks = BoxTrackTable(P.life, HoldPolicy(0.0, 0))
         self.points = FeaturePoints()
         self._off_mask_frames = int(round(P.off_mask_s * self.fps))
@@ -252,7 +146,8 @@ class Features(Method):
         a = warp_to(g2, self._H_prev, size)  # I_{t−2} → t−1:  H_{t−1←t−2}
         c = warp_to(grey, None if H is None else np.linalg.inv(H), size)  # I_t → t−1:  H_{t←t−1}⁻¹
         tau_d = self.params.tau_d_moving if self.registration.moving else self.params.tau_d
-        return self.change.clean(three_frame_change(a, g1, c, tau_d, self.params.change_rule))
+        clean = self.change_moving.clean if self.registration.moving else self.change.clean
+        return clean(three_frame_change(a, g1, c, tau_d, self.params.change_rule))
 
     def _smooth(self, grey: np.ndarray) -> np.ndarray:
         """The frame change detection and SSD compare: a moving camera's Gaussian-smoothed by ``blur_px``."""
