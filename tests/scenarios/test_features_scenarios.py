@@ -18,10 +18,6 @@ PASSING = ("passing at 320x240: the far pickup (vehicle 2) is 8x6 px when it ent
            "SSD window is mostly road, so they stick to the road and are dropped; the merged region of the pass "
            "(frames ~110-145) then gives the SUV's track to the pickup (measured: vehicle 1 ids {2: 94}, lost from "
            "frame 110; vehicle 2 ids {2: 34, 3: 29, 1: 28})")
-AERIAL_PASSING = ("aerial_passing: the cars are ~20x8 px (measured on the render's visible boxes, like aerial_turning's "
-                  "and aerial_sign's); with the camera passing over at 5 m/s, their change regions give boxes that rarely "
-                  "reach IoU 0.5 and their points are lost within a second (measured: vehicle 1 never matched, nor "
-                  "vehicle 2; vehicles 3 and 4 under ids {4: 14} and {2: 4})")
 
 
 def matched_ids(runs, scenario, vid, frames=None):
@@ -59,8 +55,13 @@ def test_the_turning_vehicle_keeps_one_id_through_the_turn(scenario_runs, scenar
 
 @pytest.mark.parametrize("scenario", [
     pytest.param("passing", marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=PASSING)),
-    pytest.param("aerial_passing", marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=AERIAL_PASSING))])
+    "aerial_passing"])
 def test_passing_vehicles_keep_their_ids(scenario_runs, scenario):
+    """Every vehicle keeps one id, matched in at least half the frames it is visible in, no two
+    sharing a track.  aerial_passing (cars ~20x8 px, a moving camera) needs colour change
+    detection, a closing that keeps cars in adjacent lanes apart, a vehicle born over two cars
+    split, and a van's two end pieces joined (measured: ids {1: 51}, {4: 36}, {2: 71}, {3: 46}
+    of 90, 67, 90 and 82 visible frames)."""
     gt = read_ground_truth(scenario_runs.run_dir(scenario))
     vehicles = sorted({int(i) for g in gt.frames for i in g.ids})
     owners = []

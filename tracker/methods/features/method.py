@@ -122,6 +122,8 @@ class Features(Method):
                              self.params.own_fraction)  # 3
             if self.params.split_area_fraction > 0:
                 owns = self._split(rows, labels, owns, regions)
+            if self.params.join_gap_fraction > 0:
+                owns = self._join(regions, owns)
             owns = self._reselect(regions, owns)  # 4
             self._track_points(seen, H)  # 5
             vel = self._motion()  # 6
@@ -182,6 +184,39 @@ class Features(Method):
         owns = owns.copy()
         owns[many] = False
         owns[many, best[many]] = True
+        return owns
+
+    def _join(self, regions: ChangeRegions, owns: np.ndarray) -> np.ndarray:
+        """A flat-shaded vehicle moving along its length changes only at its two ends: its change
+        region falls in two pieces, and its points hold one.  A region nobody owns within
+        ``join_gap_fraction`` · L of a vehicle's own regions joins them when together they cover at
+        most ``split_area_fraction`` · L² of road (a vehicle's size, not two): the per-vehicle closing
+        the mask's own (smaller on a moving camera) does not do."""
+        solo = np.nonzero(owns.any(axis=1))[0]
+        free = np.nonzero(~owns.any(axis=0))[0]
+        if not solo.size or not free.size:
+            return owns
+        rb = regions.bbox_px
+        o = owns[solo]
+        # each vehicle's union box u (S, 4) and every free region f (F, 4)
+        u = np.stack([np.where(o, rb[None, :, 0], np.inf).min(axis=1), np.where(o, rb[None, :, 1], np.inf).min(axis=1),
+                      np.where(o, rb[None, :, 2], -np.inf).max(axis=1), np.where(o, rb[None, :, 3], -np.inf).max(axis=1)], axis=1)
+        f = rb[free]
+        # the gap between boxes: max over axes of max(0, f₁ − u₂, u₁ − f₂)
+        gap = np.maximum(np.maximum(0, np.maximum(f[None, :, 0] - u[:, None, 2], u[:, None, 0] - f[None, :, 2])),
+                         np.maximum(0, np.maximum(f[None, :, 1] - u[:, None, 3], u[:, None, 1] - f[None, :, 3])))
+        merged = np.stack([np.minimum(u[:, None, 0], f[None, :, 0]), np.minimum(u[:, None, 1], f[None, :, 1]),
+                           np.maximum(u[:, None, 2], f[None, :, 2]), np.maximum(u[:, None, 3], f[None, :, 3])], axis=2)
+        L = self.params.vehicle_size_m
+        ppm = self.change.ppm_row[np.clip(merged[..., 3].astype(int) - 1, 0, self.camera.height - 1)]
+        area_m2 = (merged[..., 2] - merged[..., 0]) * (merged[..., 3] - merged[..., 1]) / ppm ** 2
+        ok = (gap <= self.params.join_gap_fraction * L * ppm) & (area_m2 <= self.params.split_area_fraction * L * L)
+        # each free region joins at most one vehicle (the nearest)
+        ok &= gap == np.where(ok, gap, np.inf).min(axis=0, keepdims=True)
+        ok &= np.cumsum(ok, axis=0) == 1
+        owns = owns.copy()
+        si, fi = np.nonzero(ok)
+        owns[solo[si], free[fi]] = True
         return owns
 
     def _reselect(self, regions: ChangeRegions, owns: np.ndarray) -> np.ndarray:
@@ -348,7 +383,9 @@ class Features(Method):
         ws, wr = pred[2:] - pred[:2], region[2:] - region[:2]
         if np.any(wr < self.params.min_region_fraction * ws):
             return pred
-        if np.any(wr * self.params.min_region_fraction > ws):  # merged with something unseen: stay inside it
+        ppm = self.change.ppm_row[int(np.clip(region[3] - 1, 0, self.camera.height - 1))]
+        L = self.params.vehicle_size_m
+        if np.prod(wr) / ppm ** 2 > self.params.split_area_fraction * L * L:  # more than a vehicle: stay inside it
             return push_inside(pred, region)[0]
         size = np.where(wr >= ws, wr, ws + self.params.shrink_rate * (wr - ws))
         c = 0.5 * (region[:2] + region[2:])

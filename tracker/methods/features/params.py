@@ -83,6 +83,7 @@ class FeaturesParams:
     change_rule: str = "or"
     change_colour: bool = True
     split_area_fraction: float = 2.0
+    join_gap_fraction: float = 0.35
     point_pad_fraction: float = 0.5
     blur_px: float = 1.0
     tau_d_moving: float = 15.0
