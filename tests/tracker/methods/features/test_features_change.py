@@ -36,6 +36,23 @@ def test_or_rule_marks_the_swept_region():
     assert xs.min() >= 20 and xs.max() < 40 and D[:, 20:24].any() and D[:, 36:40].any()
 
 
+def test_a_colour_change_at_the_roads_grey_level_is_seen_in_colour_only():
+    """A red car whose grey level is the road's (aerial_turning's: 65 against 78): grey frames show
+    no change, colour frames (any channel) show its swept ends (a flat body changes only there)."""
+    import cv2
+    road, red = (78, 78, 78), (20, 20, 190)  # BGR; grey 0.114 B + 0.587 G + 0.299 R ≈ 71 and 78
+    frames = []
+    for k in range(3):
+        img = np.full((60, 80, 3), road, np.float32)
+        img[20:28, 20 + 4 * k:36 + 4 * k] = red
+        frames.append(img)
+    grey = [cv2.cvtColor(f, cv2.COLOR_BGR2GRAY) for f in frames]
+    assert not three_frame_change(*grey, 10, "or").any()
+    D = three_frame_change(*frames, 10, "or")
+    ys, xs = np.nonzero(D)
+    assert (ys.min(), ys.max() + 1, xs.min(), xs.max() + 1) == (20, 28, 20, 44)
+
+
 def test_a_still_scene_has_no_change():
     f = frames_with_a_moving_textured_square()[0]
     assert not three_frame_change(f, f, f, 1).any()
