@@ -16,14 +16,19 @@ pytestmark = [pytest.mark.gl, pytest.mark.slow]
 PASSING = ("passing at 320x240: the far pickup (vehicle 2) is 8x6 px when it enters and the SUV (vehicle 1) "
            "shrinks to ~20x12 px as it drives away; their few Harris points sit on their silhouettes, where the 7x7 "
            "SSD window is mostly road, so they stick to the road and are dropped; the merged region of the pass "
-           "(frames ~110-145) then gives the SUV's track to the pickup (measured: vehicle 1 ids {2: 94}, lost from "
-           "frame 110; vehicle 2 ids {2: 34, 3: 29, 1: 28})")
+           "(frames ~110-145) then gives the SUV's track to the pickup (measured: vehicle 1 ids {2: 90}, lost from "
+           "frame 110; vehicle 2 ids {2: 34, 3: 22, 1: 21}); at the scenario's own 640x480 it passes (below)")
+#: passing is a 640x480 scenario: at the test resolution its far pickup is 8x6 px, too few pixels for the
+#: paper's 5x5 Harris and 7x7 SSD windows (PASSING); the paper's clips are not that small, so the claim is
+#: also tested at the scenario's own resolution, where it holds
+NATIVE = "640x480"
 
 
-def matched_ids(runs, scenario, vid, frames=None):
-    """Counter of the track ids matched (IoU ≥ 0.5) to vehicle ``vid`` over ``frames`` (default all)."""
-    gt = read_ground_truth(runs.run_dir(scenario))
-    tracks = runs.tracks(scenario, "features")
+def matched_ids(runs, scenario, vid, frames=None, resolution=None):
+    """Counter of the track ids matched (IoU ≥ 0.5) to vehicle ``vid`` over ``frames`` (default all),
+    on the render at ``resolution`` (default the test resolution)."""
+    gt = read_ground_truth(runs.run_dir(scenario, resolution))
+    tracks = runs.tracks(scenario, "features", resolution)
     out, seen = Counter(), 0
     for g, tf, fm in zip(gt.frames, tracks, match_frames(gt.frames, tracks)):
         if frames is not None and not frames[0] <= g.frame <= frames[1]:
@@ -53,20 +58,21 @@ def test_the_turning_vehicle_keeps_one_id_through_the_turn(scenario_runs, scenar
     assert sum(during.values()) >= 0.9 * seen, f"{scenario}: matched {sum(during.values())} of {seen} turn frames"
 
 
-@pytest.mark.parametrize("scenario", [
-    pytest.param("passing", marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=PASSING)),
-    "aerial_passing"])
-def test_passing_vehicles_keep_their_ids(scenario_runs, scenario):
+@pytest.mark.parametrize("scenario, resolution", [
+    pytest.param("passing", None, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=PASSING)),
+    ("passing", NATIVE), ("aerial_passing", None)])
+def test_passing_vehicles_keep_their_ids(scenario_runs, scenario, resolution):
     """Every vehicle keeps one id, matched in at least half the frames it is visible in, no two
     sharing a track.  aerial_passing (cars ~20x8 px, a moving camera) needs colour change
     detection, a closing that keeps cars in adjacent lanes apart, a vehicle born over two cars
     split, and a van's two end pieces joined (measured: ids {1: 51}, {4: 36}, {2: 71}, {3: 46}
-    of 90, 67, 90 and 82 visible frames)."""
-    gt = read_ground_truth(scenario_runs.run_dir(scenario))
+    of 90, 67, 90 and 82 visible frames).  passing at its own 640x480 (NATIVE): ids {2: 139} and {1: 151}
+    of 170 and 180."""
+    gt = read_ground_truth(scenario_runs.run_dir(scenario, resolution))
     vehicles = sorted({int(i) for g in gt.frames for i in g.ids})
     owners = []
     for vid in vehicles:
-        ids, seen = matched_ids(scenario_runs, scenario, vid)
+        ids, seen = matched_ids(scenario_runs, scenario, vid, resolution=resolution)
         assert ids, f"{scenario}: vehicle {vid} was never tracked"
         assert len(ids) == 1, f"{scenario}: vehicle {vid} got ids {dict(ids)}"
         assert sum(ids.values()) >= 0.5 * seen, f"{scenario}: vehicle {vid} matched {sum(ids.values())} of {seen}"

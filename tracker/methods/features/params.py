@@ -63,7 +63,10 @@ class FeaturesParams:
         its box does not set the box (it is moved by its points); a smaller region shrinks the
         box by this fraction of the difference a frame
     max_accel_px : a point whose own motion changes by more than this (or half its speed) in a
-        frame has jumped onto another surface (a passing vehicle) and is dropped
+        frame has jumped onto another surface (a passing vehicle) and is dropped; 1.5 px (was 0.75):
+        on passing at its own 640×480 the approaching pickup's points accelerate in the image by
+        more than 0.75 px a frame and were dropped before the pass (at 320×240 and on turning,
+        aerial_turning, aerial_sign and aerial_passing 1.5 changes nothing or helps)
     min_confirm_motion_px : a vehicle is confirmed only once its box centre has moved this far
         from where it was born (points on a static corner inside a region never move)
     """
@@ -104,7 +107,7 @@ class FeaturesParams:
     stopped_hold_s: float = 6.0
     min_region_fraction: float = 0.5
     shrink_rate: float = 0.5
-    max_accel_px: float = 0.75
+    max_accel_px: float = 1.5
     min_confirm_motion_px: float = 3.0
 
     def __post_init__(self) -> None:
