@@ -165,13 +165,9 @@ class Features(Method):
         many = np.nonzero(owns.sum(axis=1) > 1)[0]
         if not many.size:
             return owns
-        rb = regions.bbox_px
         # the union box of each vehicle's regions, in metres² of road at its foot row
-        x1 = np.where(owns[many], rb[None, :, 0], np.inf).min(axis=1); x2 = np.where(owns[many], rb[None, :, 2], -np.inf).max(axis=1)
-        y1 = np.where(owns[many], rb[None, :, 1], np.inf).min(axis=1); y2 = np.where(owns[many], rb[None, :, 3], -np.inf).max(axis=1)
-        ppm = self.change.ppm_row[np.clip(y2.astype(int) - 1, 0, self.camera.height - 1)]
         L = self.params.vehicle_size_m
-        many = many[(x2 - x1) * (y2 - y1) / ppm ** 2 > self.params.split_area_fraction * L * L]
+        many = many[self._area_m2(owned_union(owns[many], regions.bbox_px)) > self.params.split_area_fraction * L * L]
         if not many.size:
             return owns
         counts = np.zeros((owns.shape[0], owns.shape[1] + 1), np.int64)  # n(v, c), label 0: off the mask
@@ -199,8 +195,7 @@ class Features(Method):
         rb = regions.bbox_px
         o = owns[solo]
         # each vehicle's union box u (S, 4) and every free region f (F, 4)
-        u = np.stack([np.where(o, rb[None, :, 0], np.inf).min(axis=1), np.where(o, rb[None, :, 1], np.inf).min(axis=1),
-                      np.where(o, rb[None, :, 2], -np.inf).max(axis=1), np.where(o, rb[None, :, 3], -np.inf).max(axis=1)], axis=1)
+        u = owned_union(o, rb)
         f = rb[free]
         # the gap between boxes: max over axes of max(0, f₁ − u₂, u₁ − f₂)
         gap = np.maximum(np.maximum(0, np.maximum(f[None, :, 0] - u[:, None, 2], u[:, None, 0] - f[None, :, 2])),
@@ -208,9 +203,8 @@ class Features(Method):
         merged = np.stack([np.minimum(u[:, None, 0], f[None, :, 0]), np.minimum(u[:, None, 1], f[None, :, 1]),
                            np.maximum(u[:, None, 2], f[None, :, 2]), np.maximum(u[:, None, 3], f[None, :, 3])], axis=2)
         L = self.params.vehicle_size_m
-        ppm = self.change.ppm_row[np.clip(merged[..., 3].astype(int) - 1, 0, self.camera.height - 1)]
-        area_m2 = (merged[..., 2] - merged[..., 0]) * (merged[..., 3] - merged[..., 1]) / ppm ** 2
-        ok = (gap <= self.params.join_gap_fraction * L * ppm) & (area_m2 <= self.params.split_area_fraction * L * L)
+        ppm = self._ppm_at(merged[..., 3])
+        ok = (gap <= self.params.join_gap_fraction * L * ppm) & (self._area_m2(merged) <= self.params.split_area_fraction * L * L)
         # each free region joins at most one vehicle (the nearest)
         ok &= gap == np.where(ok, gap, np.inf).min(axis=0, keepdims=True)
         ok &= np.cumsum(ok, axis=0) == 1
@@ -218,6 +212,14 @@ class Features(Method):
         si, fi = np.nonzero(ok)
         owns[solo[si], free[fi]] = True
         return owns
+
+    def _ppm_at(self, y2: np.ndarray) -> np.ndarray:
+        """Pixels per metre of road at the rows above the exclusive bottoms ``y2`` (a box's foot)."""
+        return self.change.ppm_row[np.clip(np.asarray(y2).astype(int) - 1, 0, self.camera.height - 1)]
+
+    def _area_m2(self, boxes: np.ndarray) -> np.ndarray:
+        """(…,) the road area of boxes (…, 4) in metres², at each box's foot row: w h / ppm²."""
+        return (boxes[..., 2] - boxes[..., 0]) * (boxes[..., 3] - boxes[..., 1]) / self._ppm_at(boxes[..., 3]) ** 2
 
     def _reselect(self, regions: ChangeRegions, owns: np.ndarray) -> np.ndarray:
         """Step 4: on the first frame with a mask and every ``reselect_every`` frames: recover lost
@@ -367,8 +369,7 @@ class Features(Method):
         if not ok.any():
             return
         b = tr.box[ok]
-        foot = np.clip(b[:, 3].astype(int) - 1, 0, self.camera.height - 1)
-        pad = (self.params.point_pad_fraction * self.params.vehicle_size_m * self.change.ppm_row[foot])[:, None]
+        pad = (self.params.point_pad_fraction * self.params.vehicle_size_m * self._ppm_at(b[:, 3]))[:, None]
         lo, hi = lo[ok] - pad, hi[ok] + 1 + pad
         new = np.c_[np.maximum(b[:, :2], lo), np.minimum(b[:, 2:], hi)]
         empty = np.any(new[:, 2:] <= new[:, :2], axis=1)  # the box had left its points: take their extent
@@ -383,9 +384,8 @@ class Features(Method):
         ws, wr = pred[2:] - pred[:2], region[2:] - region[:2]
         if np.any(wr < self.params.min_region_fraction * ws):
             return pred
-        ppm = self.change.ppm_row[int(np.clip(region[3] - 1, 0, self.camera.height - 1))]
         L = self.params.vehicle_size_m
-        if np.prod(wr) / ppm ** 2 > self.params.split_area_fraction * L * L:  # more than a vehicle: stay inside it
+        if self._area_m2(region) > self.params.split_area_fraction * L * L:  # more than a vehicle: stay inside it
             return push_inside(pred, region)[0]
         size = np.where(wr >= ws, wr, ws + self.params.shrink_rate * (wr - ws))
         c = 0.5 * (region[:2] + region[2:])
@@ -420,6 +420,13 @@ class Features(Method):
         return [Track(id=tr.life[r].id, bbox=tuple(px_box_from_index(b).tolist()),
                       ground_xy_m=tuple(g) if np.all(np.isfinite(g)) else None)
                 for r, b, g in zip(rows.tolist(), boxes, ground)]
+
+
+def owned_union(owns: np.ndarray, bbox: np.ndarray) -> np.ndarray:
+    """(V, 4) the union box of the regions each vehicle owns (``owns`` (V, N), ``bbox`` (N, 4))."""
+    lo = np.where(owns[..., None], bbox[None, :, :2], np.inf).min(axis=1)
+    hi = np.where(owns[..., None], bbox[None, :, 2:], -np.inf).max(axis=1)
+    return np.concatenate([lo, hi], axis=1)
 
 
 register(Features)

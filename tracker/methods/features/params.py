@@ -39,12 +39,18 @@ class FeaturesParams:
         registration undoes; measured on aerial_turning, frame 41, |ΔI| > 15 after registration
         on 4.3 % of the pixels unsmoothed, 0.5 % with σ = 1
     vehicle_size_m : the expected vehicle size (length, metres of road)
-    close_fraction_moving : the closing on a moving camera's colour change masks, where the whole
-        body of a flat-shaded car changes (its colour): smaller than the gap between cars in
+    close_fraction_moving : the closing on a moving camera's colour change masks, where more of a
+        flat-shaded car changes than in grey: smaller than the gap between cars in
         adjacent lanes (3.5 m − 1.8 m, less the smoothing), which 0.35 · L = 1.6 m bridged
         (aerial_passing's two eastbound cars were one region)
     open_fraction, close_fraction : the morphology's opening and closing elements, as fractions
         of ``vehicle_size_m``
+    split_area_fraction : a vehicle whose regions together cover more than this · vehicle_size_m² of
+        road holds two (born over two cars side by side): it keeps the region with most of its points;
+        a region this large is no vehicle's box (it is only pushed inside it); 0: off
+    join_gap_fraction : an unowned region within this · vehicle_size_m of a vehicle's own joins them
+        (a flat body's two end pieces) while together they cover ≤ split_area_fraction · L²; 0: off
+    point_pad_fraction : a box reaches at most this · vehicle_size_m past its vehicle's points; 0: off
     min_area_fraction : smallest region, as a fraction of vehicle_size_m² of road
     reselect_every : frames between feature reselections (0: only on the first frame with a mask)
     refill : at a reselection, vehicles recover the points they lost (false: points are selected
@@ -118,7 +124,8 @@ class FeaturesParams:
         for name in ("harris_window_px", "ssd_window_px"):
             if int(getattr(self, name)) % 2 == 0:
                 raise ValueError(f"features {name!r}: expected an odd window, found {getattr(self, name)!r}")
-        for name in ("tau_ssd", "tau_d", "vehicle_size_m", "close_fraction", "close_fraction_moving", "own_fraction", "outlier_px"):
+        for name in ("tau_ssd", "tau_d", "vehicle_size_m", "close_fraction", "close_fraction_moving", "own_fraction",
+                     "outlier_px"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"features {name!r}: expected > 0, found {getattr(self, name)!r}")
         if self.change_rule not in ("and", "or"):
@@ -126,3 +133,6 @@ class FeaturesParams:
         for name in ("margin_px", "reselect_every"):
             if int(getattr(self, name)) < 0:
                 raise ValueError(f"features {name!r}: expected ≥ 0, found {getattr(self, name)!r}")
+        for name in ("split_area_fraction", "join_gap_fraction", "point_pad_fraction"):
+            if not float(getattr(self, name)) >= 0:
+                raise ValueError(f"features {name!r}: expected ≥ 0 (0: off), found {getattr(self, name)!r}")

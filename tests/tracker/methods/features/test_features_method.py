@@ -28,6 +28,8 @@ def test_every_frame_is_answered_ids_unique_and_vehicles_tracked(passing_run):
     ({"ssd_window_px": "6"}, "odd window"),
     ({"tau_ssd": "0"}, "tau_ssd"),
     ({"change_rule": "xor"}, "'and' or 'or'"),
+    ({"join_gap_fraction": "-1"}, "join_gap_fraction"),
+    ({"close_fraction_moving": "0"}, "close_fraction_moving"),
     ({"registration.mode": "maybe"}, "registration 'mode'"),
     ({"nope": "1"}, "unknown parameter 'nope'"),
 ])
