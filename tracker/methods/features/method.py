@@ -29,16 +29,15 @@ while it has points (or coasts, up to ``life.max_age`` frames).
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
 from synth.camera import Camera
 
-from ...association import LifeCycleParams, assign
+from ...association import assign
 from ...boxes import box_centre, box_iou, clip_boxes, foot_of_box, px_box_from_index, push_inside
-from ...registration import FrameRegistration, RegistrationParams, warp_to
+from ...registration import FrameRegistration, warp_to
 from ...track import Track
 from ...tracktable import BoxTrackTable, HoldPolicy
 from .. import register
@@ -46,111 +45,10 @@ from ..base import Method
 from .change import ChangeMask, ChangeRegions, three_frame_change
 from .grouping import FeaturePoints, coherent_motion, ownership
 from .harris import harris_quality, select_features
+from .params import FeaturesParams
 from .ssd import ssd_search
 
 __all__ = ["Features", "FeaturesParams"]
-
-
-@dataclass(frozen=True)
-class FeaturesParams:
-    """Parameters of ``features`` (Roberts 2008 §3: the user's choices, set from vehicle size).
-
-    Attributes
-    ----------
-    registration : frame-to-frame registration (:class:`tracker.registration.RegistrationParams`)
-    life : confirmation (``n_init`` frames with points) and coasting (``max_age``) of a vehicle
-    harris_window_px, harris_k : the 5×5 window and k of eq. 1
-    tau_c : Harris quality threshold (intensities in [0, 1])
-    spacing_px : minimum distance between feature points
-    margin_px : the boundary left out of consideration
-    ssd_window_px : the SSD window (7×7)
-    search_first_px, search_px : search-area radius without motion history (the second frame)
-        and with it (centred on the constant-velocity prediction)
-    tau_ssd : the largest best SSD of a kept point (grey levels², summed over the window)
-    tau_d, tau_d_moving : grey-level change of three-frame change detection (a still camera; a
-        moving one, whose registered frames differ more)
-    change_rule : ``"or"`` (either difference: flat-shaded vehicles) or ``"and"`` (both: the
-        classic rule, for textured ones); :mod:`.change` says why
-    blur_px : σ of the Gaussian smoothing of the frames change detection compares when the camera
-        moves (pixels; 0: none): a moving camera's sub-pixel shifts re-alias thin lines (lane marks), which no
-        registration undoes; measured on aerial_turning, frame 41, |ΔI| > 15 after registration
-        on 4.3 % of the pixels unsmoothed, 0.5 % with σ = 1
-    vehicle_size_m : the expected vehicle size (length, metres of road)
-    open_fraction, close_fraction : the morphology's opening and closing elements, as fractions
-        of ``vehicle_size_m``
-    min_area_fraction : smallest region, as a fraction of vehicle_size_m² of road
-    reselect_every : frames between feature reselections (0: only on the first frame with a mask)
-    refill : at a reselection, vehicles recover the points they lost (false: points are selected
-        once per vehicle, at its birth or re-acquisition — the paper's turning and passing runs)
-    max_points : points selected per vehicle (and recovered up to)
-    min_points : points a vehicle needs in a region to own it, and to be hit
-    own_fraction : … or this fraction of its points on the mask, whichever is larger
-    outlier_px : a point moving more than this (or half its vehicle's motion) unlike its vehicle is dropped
-    reacquire_iou : IoU of a coasting vehicle's predicted box with a new region to re-acquire it
-    output_coast : a confirmed vehicle without points is reported for up to this many frames
-    off_mask_s : a point off the change mask this long is dropped (it has slid onto the
-        background while the rest of its vehicle is seen moving)
-    stopped_hold_s : a vehicle with every point off the change mask has stopped (a stopped vehicle
-        shows no change): its points go on by SSD alone, for up to this long
-    min_region_fraction, shrink_rate : a vehicle's region narrower or lower than this fraction of
-        its box does not set the box (it is moved by its points); a smaller region shrinks the
-        box by this fraction of the difference a frame
-    max_accel_px : a point whose own motion changes by more than this (or half its speed) in a
-        frame has jumped onto another surface (a passing vehicle) and is dropped
-    min_confirm_motion_px : a vehicle is confirmed only once its box centre has moved this far
-        from where it was born (points on a static corner inside a region never move)
-    """
-
-    registration: RegistrationParams = field(default_factory=RegistrationParams)
-    life: LifeCycleParams = field(default_factory=lambda: LifeCycleParams(n_init=3, max_age=10))
-    harris_window_px: int = 5
-    harris_k: float = 0.04
-    tau_c: float = 1e-5
-    spacing_px: int = 3
-    margin_px: int = 6
-    ssd_window_px: int = 7
-    search_first_px: int = 10
-    search_px: int = 3
-    tau_ssd: float = 40000.0  # ≈ 49 · 28.6²: an RMS difference of 28.6 grey levels over the 7×7 window
-    tau_d: float = 8.0
-    change_rule: str = "or"
-    blur_px: float = 1.0
-    tau_d_moving: float = 15.0
-    vehicle_size_m: float = 4.5
-    open_fraction: float = 0.0
-    close_fraction: float = 0.35
-    min_area_fraction: float = 0.05
-    reselect_every: int = 5
-    refill: bool = True
-    max_points: int = 30
-    min_points: int = 2
-    own_fraction: float = 0.2
-    outlier_px: float = 1.5
-    reacquire_iou: float = 0.1
-    output_coast: int = 3
-    off_mask_s: float = 2.0
-    stopped_hold_s: float = 6.0
-    min_region_fraction: float = 0.5
-    shrink_rate: float = 0.5
-    max_accel_px: float = 0.75
-    min_confirm_motion_px: float = 3.0
-
-    def __post_init__(self) -> None:
-        for name in ("harris_window_px", "ssd_window_px", "search_first_px", "search_px", "max_points",
-                     "min_points", "spacing_px"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"features {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
-        for name in ("harris_window_px", "ssd_window_px"):
-            if int(getattr(self, name)) % 2 == 0:
-                raise ValueError(f"features {name!r}: expected an odd window, found {getattr(self, name)!r}")
-        for name in ("tau_ssd", "tau_d", "vehicle_size_m", "close_fraction", "own_fraction", "outlier_px"):
-            if not float(getattr(self, name)) > 0:
-                raise ValueError(f"features {name!r}: expected > 0, found {getattr(self, name)!r}")
-        if self.change_rule not in ("and", "or"):
-            raise ValueError(f"features 'change_rule': expected 'and' or 'or', found {self.change_rule!r}")
-        for name in ("margin_px", "reselect_every"):
-            if int(getattr(self, name)) < 0:
-                raise ValueError(f"features {name!r}: expected ≥ 0, found {getattr(self, name)!r}")
 
 
 class Features(Method):
@@ -164,6 +62,8 @@ class Features(Method):
         L = P.vehicle_size_m
         self.registration = FrameRegistration(P.registration, camera.width, camera.height)
         self.change = ChangeMask(camera, P.open_fraction * L, P.close_fraction * L, P.min_area_fraction * L * L)
+        self.change_moving = ChangeMask(camera, P.open_fraction * L, P.close_fraction_moving * L,
+                                        P.min_area_fraction * L * L)
         self.tracks = BoxTrackTable(P.life, HoldPolicy(0.0, 0))
         self.points = FeaturePoints()
         self._off_mask_frames = int(round(P.off_mask_s * self.fps))
@@ -175,6 +75,8 @@ class Features(Method):
         self._frame = 0
         self._seen: list[np.ndarray] = []  # the same two frames as compared (smoothed when moving)
         self._seen_smoothed = False
+        self._colour: list[np.ndarray] = []  # the same two frames in colour (change detection; [] if grey)
+        self._raw_colour: list[np.ndarray] = []  # … unsmoothed (re-smoothed when the camera is found moving)
         self._selected_once = False
         self.regions: ChangeRegions | None = None  # frame t−1's regions (for inspection)
         self.dropped: Counter = Counter()  # points dropped, by reason (for inspection)
@@ -194,11 +96,14 @@ class Features(Method):
         H = self.registration.update(grey.astype(np.uint8))  # 1: H_{t ← t−1} (None: no motion)
         self._H_now = H
         seen = self._smooth(grey)
+        use_colour = self.params.change_colour and self.registration.moving is True  # a moving camera's
+        colour = self._smooth(frame_bgr.astype(np.float32)) if use_colour else None
         if self._seen and (self.registration.moving is True) != self._seen_smoothed:
             self._seen = [self._smooth(g) for g in self._grey]  # the camera was just found moving
+            self._colour = [self._smooth(c.astype(np.float32)) for c in self._raw_colour] if use_colour else []
         self._seen_smoothed = self.registration.moving is True
         if len(self._grey) == 2:
-            regions = self._regions(seen, H)  # 2
+            regions = self._regions(seen if colour is None else colour, H)  # 2
             self.regions = regions
             rows = self.tracks.rows_of(self.points.owner)
             labels = self.points.labels_under(regions.labels)
@@ -215,6 +120,10 @@ class Features(Method):
             rows, labels = rows[keep], labels[keep]
             owns = ownership(rows, labels, len(self.tracks), len(regions), self.params.min_points,
                              self.params.own_fraction)  # 3
+            if self.params.split_area_fraction > 0:
+                owns = self._split(rows, labels, owns, regions)
+            if self.params.join_gap_fraction > 0:
+                owns = self._join(regions, owns)
             owns = self._reselect(regions, owns)  # 4
             self._track_points(seen, H)  # 5
             vel = self._motion()  # 6
@@ -225,22 +134,92 @@ class Features(Method):
         self._H_prev = H
         self._grey = (self._grey + [grey])[-2:]
         self._seen = (self._seen + [seen])[-2:]
+        self._raw_colour = (self._raw_colour + [frame_bgr.copy()])[-2:]
+        if colour is not None:
+            self._colour = (self._colour + [colour])[-2:]
         self._frame += 1
         return self._output()
 
     def _regions(self, grey: np.ndarray, H: np.ndarray | None) -> ChangeRegions:
-        """Step 2: D_{t−1} from I_{t−2}, I_{t−1}, I_t, the outer two registered to I_{t−1}."""
-        g2, g1 = self._seen
+        """Step 2: D_{t−1} from I_{t−2}, I_{t−1}, I_t, the outer two registered to I_{t−1}
+        (colour frames with ``change_colour``)."""
+        g2, g1 = self._seen if grey.ndim == 2 else self._colour
         size = (self.camera.width, self.camera.height)
         a = warp_to(g2, self._H_prev, size)  # I_{t−2} → t−1:  H_{t−1←t−2}
         c = warp_to(grey, None if H is None else np.linalg.inv(H), size)  # I_t → t−1:  H_{t←t−1}⁻¹
         tau_d = self.params.tau_d_moving if self.registration.moving else self.params.tau_d
-        return self.change.clean(three_frame_change(a, g1, c, tau_d, self.params.change_rule))
+        clean = self.change_moving.clean if self.registration.moving else self.change.clean
+        return clean(three_frame_change(a, g1, c, tau_d, self.params.change_rule))
 
     def _smooth(self, grey: np.ndarray) -> np.ndarray:
         """The frame change detection and SSD compare: a moving camera's Gaussian-smoothed by ``blur_px``."""
         s = self.params.blur_px
         return cv2.GaussianBlur(grey, (0, 0), s) if s > 0 and self.registration.moving else grey
+
+    def _split(self, rows: np.ndarray, labels: np.ndarray, owns: np.ndarray, regions: ChangeRegions) -> np.ndarray:
+        """A vehicle owning several regions whose union covers more than ``split_area_fraction`` · L²
+        of road holds two vehicles (born together from one merged region: two cars entering side by
+        side): it keeps the region with most of its points and lets go of its points in the others,
+        which are then free to be born as their own vehicles.  (A near vehicle whose change region
+        falls in two pieces, front and back, covers less and is left whole.)"""
+        many = np.nonzero(owns.sum(axis=1) > 1)[0]
+        if not many.size:
+            return owns
+        # the union box of each vehicle's regions, in metres² of road at its foot row
+        L = self.params.vehicle_size_m
+        many = many[self._area_m2(owned_union(owns[many], regions.bbox_px)) > self.params.split_area_fraction * L * L]
+        if not many.size:
+            return owns
+        counts = np.zeros((owns.shape[0], owns.shape[1] + 1), np.int64)  # n(v, c), label 0: off the mask
+        np.add.at(counts, (rows, labels), 1)
+        best = np.argmax(np.where(owns, counts[:, 1:], -1), axis=1)  # (V,) each vehicle's main region
+        # a point of a multi-region vehicle on the mask outside its vehicle's main region lets go
+        drop = np.isin(rows, many) & (labels > 0) & (labels - 1 != best[rows])
+        self.dropped["split"] += int(np.count_nonzero(drop))
+        self.points.keep(~drop)
+        owns = owns.copy()
+        owns[many] = False
+        owns[many, best[many]] = True
+        return owns
+
+    def _join(self, regions: ChangeRegions, owns: np.ndarray) -> np.ndarray:
+        """A flat-shaded vehicle moving along its length changes only at its two ends: its change
+        region falls in two pieces, and its points hold one.  A region nobody owns within
+        ``join_gap_fraction`` · L of a vehicle's own regions joins them when together they cover at
+        most ``split_area_fraction`` · L² of road (a vehicle's size, not two): the per-vehicle closing
+        the mask's own (smaller on a moving camera) does not do."""
+        solo = np.nonzero(owns.any(axis=1))[0]
+        free = np.nonzero(~owns.any(axis=0))[0]
+        if not solo.size or not free.size:
+            return owns
+        rb = regions.bbox_px
+        o = owns[solo]
+        # each vehicle's union box u (S, 4) and every free region f (F, 4)
+        u = owned_union(o, rb)
+        f = rb[free]
+        # the gap between boxes: max over axes of max(0, f₁ − u₂, u₁ − f₂)
+        gap = np.maximum(np.maximum(0, np.maximum(f[None, :, 0] - u[:, None, 2], u[:, None, 0] - f[None, :, 2])),
+                         np.maximum(0, np.maximum(f[None, :, 1] - u[:, None, 3], u[:, None, 1] - f[None, :, 3])))
+        merged = np.stack([np.minimum(u[:, None, 0], f[None, :, 0]), np.minimum(u[:, None, 1], f[None, :, 1]),
+                           np.maximum(u[:, None, 2], f[None, :, 2]), np.maximum(u[:, None, 3], f[None, :, 3])], axis=2)
+        L = self.params.vehicle_size_m
+        ppm = self._ppm_at(merged[..., 3])
+        ok = (gap <= self.params.join_gap_fraction * L * ppm) & (self._area_m2(merged) <= self.params.split_area_fraction * L * L)
+        # each free region joins at most one vehicle (the nearest)
+        ok &= gap == np.where(ok, gap, np.inf).min(axis=0, keepdims=True)
+        ok &= np.cumsum(ok, axis=0) == 1
+        owns = owns.copy()
+        si, fi = np.nonzero(ok)
+        owns[solo[si], free[fi]] = True
+        return owns
+
+    def _ppm_at(self, y2: np.ndarray) -> np.ndarray:
+        """Pixels per metre of road at the rows above the exclusive bottoms ``y2`` (a box's foot)."""
+        return self.change.ppm_row[np.clip(np.asarray(y2).astype(int) - 1, 0, self.camera.height - 1)]
+
+    def _area_m2(self, boxes: np.ndarray) -> np.ndarray:
+        """(…,) the road area of boxes (…, 4) in metres², at each box's foot row: w h / ppm²."""
+        return (boxes[..., 2] - boxes[..., 0]) * (boxes[..., 3] - boxes[..., 1]) / self._ppm_at(boxes[..., 3]) ** 2
 
     def _reselect(self, regions: ChangeRegions, owns: np.ndarray) -> np.ndarray:
         """Step 4: on the first frame with a mask and every ``reselect_every`` frames: recover lost
@@ -371,7 +350,31 @@ class Features(Method):
             union += shift[r]
             shared = mine[n_owners[mine] >= 2]
             tr.box[r] = push_inside(pred[r], union)[0] if shared.size else self._settled(pred[r], union)
-        return self.points.count(tr.key) >= self.params.min_points
+        hit = self.points.count(tr.key) >= self.params.min_points
+        if self.params.point_pad_fraction > 0:
+            self._hug_points(hit)
+        return hit
+
+    def _hug_points(self, hit: np.ndarray) -> None:
+        """A box reaches at most ``point_pad_fraction`` of a vehicle length (``vehicle_size_m`` in
+        pixels at the box's foot) past its vehicle's points on each side: a box grown over a
+        neighbour or a trail of false change (a moving camera's lane marks) comes back to its vehicle.
+            b = b ∩ [min p − pad, max p + pad],  pad = f · L · ppm(y₂)"""
+        tr, pts = self.tracks, self.points
+        rows = tr.rows_of(pts.owner)
+        n = len(tr)
+        lo = np.full((n, 2), np.inf); hi = np.full((n, 2), -np.inf)
+        np.minimum.at(lo, rows, pts.xy.astype(np.float64)); np.maximum.at(hi, rows, pts.xy.astype(np.float64))
+        ok = hit & np.isfinite(lo[:, 0])
+        if not ok.any():
+            return
+        b = tr.box[ok]
+        pad = (self.params.point_pad_fraction * self.params.vehicle_size_m * self._ppm_at(b[:, 3]))[:, None]
+        lo, hi = lo[ok] - pad, hi[ok] + 1 + pad
+        new = np.c_[np.maximum(b[:, :2], lo), np.minimum(b[:, 2:], hi)]
+        empty = np.any(new[:, 2:] <= new[:, :2], axis=1)  # the box had left its points: take their extent
+        new[empty] = np.c_[lo, hi][empty]
+        tr.box[ok] = new
 
     def _settled(self, pred: np.ndarray, region: np.ndarray) -> np.ndarray:
         """A vehicle's box from its own region ``region`` and its box moved by its points
@@ -381,6 +384,9 @@ class Features(Method):
         ws, wr = pred[2:] - pred[:2], region[2:] - region[:2]
         if np.any(wr < self.params.min_region_fraction * ws):
             return pred
+        L = self.params.vehicle_size_m
+        if self._area_m2(region) > self.params.split_area_fraction * L * L:  # more than a vehicle: stay inside it
+            return push_inside(pred, region)[0]
         size = np.where(wr >= ws, wr, ws + self.params.shrink_rate * (wr - ws))
         c = 0.5 * (region[:2] + region[2:])
         return np.r_[c - size / 2, c + size / 2]
@@ -414,6 +420,13 @@ class Features(Method):
         return [Track(id=tr.life[r].id, bbox=tuple(px_box_from_index(b).tolist()),
                       ground_xy_m=tuple(g) if np.all(np.isfinite(g)) else None)
                 for r, b, g in zip(rows.tolist(), boxes, ground)]
+
+
+def owned_union(owns: np.ndarray, bbox: np.ndarray) -> np.ndarray:
+    """(V, 4) the union box of the regions each vehicle owns (``owns`` (V, N), ``bbox`` (N, 4))."""
+    lo = np.where(owns[..., None], bbox[None, :, :2], np.inf).min(axis=1)
+    hi = np.where(owns[..., None], bbox[None, :, 2:], -np.inf).max(axis=1)
+    return np.concatenate([lo, hi], axis=1)
 
 
 register(Features)
