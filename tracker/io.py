@@ -130,10 +130,12 @@ def _load_camera(path: Path) -> tuple[Camera, float | None]:
 # -------------------------------------------------------------------------- output
 @dataclass(frozen=True)
 class TrackFrame:
-    """The tracks of one frame: ``frame`` is the 0-based video frame."""
+    """The tracks of one frame: ``frame`` is the 0-based video frame; ``reid``: the
+    re-identification records decided in it (docs/tracks-format.md), written only when any."""
 
     frame: int
     tracks: tuple[Track, ...]
+    reid: tuple[dict[str, Any], ...] = ()
 
 
 def write_tracks(out_dir: Path, frames: SequenceT[TrackFrame], run_info: dict[str, Any]) -> None:
@@ -142,7 +144,8 @@ def write_tracks(out_dir: Path, frames: SequenceT[TrackFrame], run_info: dict[st
     out_dir = Path(out_dir)
     with JsonlWriter(out_dir / TRACKS_JSONL) as fj, open(out_dir / TRACKS_MOT, "w") as fm:
         for tf in frames:
-            fj.write({"frame": tf.frame, "tracks": [t.to_json_dict() for t in tf.tracks]})
+            fj.write({"frame": tf.frame, "tracks": [t.to_json_dict() for t in tf.tracks],
+                      **({"reid": list(tf.reid)} if tf.reid else {})})
             # MOTChallenge rows in the ground truth's pixel convention (synth.run.boxes)
             fm.writelines(r + "\n" for r in track_rows(tf.frame, tf.tracks))
     write_json(out_dir / RUN_JSON, run_info)
@@ -223,7 +226,10 @@ def read_tracks(path: str | os.PathLike[str]) -> list[TrackFrame]:
         ids = [t.id for t in tracks]
         if len(set(ids)) != len(ids):
             raise InputError(f"{where}: a track id occurs twice in frame {k}: {sorted(ids)}")
-        frames.append(TrackFrame(k, tracks))
+        reid = obj.get("reid", [])  # optional (older files have none)
+        if not isinstance(reid, list) or not all(isinstance(r, dict) for r in reid):
+            raise InputError(f"{where}: 'reid': expected a list of objects (re-identification records)")
+        frames.append(TrackFrame(k, tracks, tuple(reid)))
     if not frames:
         raise InputError(f"{path}: no frames")
     return frames

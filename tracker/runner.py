@@ -84,7 +84,7 @@ def track_sequence(run_dir: str | os.PathLike[str], method: str, out_dir: str | 
         t1 = time.perf_counter()
         tracks = tracker.update(frame) if dets is None else tracker.update(frame, dets.frames[k])
         t_update += time.perf_counter() - t1
-        frames.append(TrackFrame(k, tuple(tracks)))
+        frames.append(TrackFrame(k, tuple(tracks), tracker.take_reid_records()))
     t_total = time.perf_counter() - t0
     n = len(frames)
     fps = n / t_update if t_update > 0 else float("inf")

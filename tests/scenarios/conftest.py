@@ -38,11 +38,12 @@ def _key(scenario: Path, args: list[str]) -> str:
     return h.hexdigest()[:16]
 
 
-def render(name: str, duration_s: float | None = None) -> Path:
+def render(name: str, duration_s: float | None = None, resolution: str | None = None) -> Path:
+    """The cached render of scenario ``name`` (``resolution`` "WxH": default RESOLUTION)."""
     scenario = SCENARIOS / f"{name}.yaml"
     if not scenario.is_file():
         pytest.skip(f"{scenario} does not exist yet")
-    args = ["--resolution", RESOLUTION] + (["--duration", str(duration_s)] if duration_s else [])
+    args = ["--resolution", resolution or RESOLUTION] + (["--duration", str(duration_s)] if duration_s else [])
     out = CACHE / f"{name}-{_key(scenario, args)}"
     if (out / "video.mp4").is_file() and (out / "ground_truth.jsonl").is_file():
         return out
@@ -66,20 +67,23 @@ class ScenarioRuns:
     """Renders and tracker outputs of the scenarios, each made once per session."""
 
     def __init__(self) -> None:
-        self._runs: dict[str, Path] = {}
-        self._tracks: dict[tuple[str, str], list[TrackFrame]] = {}
+        self._runs: dict[tuple[str, str | None], Path] = {}
+        self._tracks: dict[tuple, list[TrackFrame]] = {}
 
-    def run_dir(self, name: str) -> Path:
-        if name not in self._runs:
-            self._runs[name] = render(name)
-        return self._runs[name]
+    def run_dir(self, name: str, resolution: str | None = None) -> Path:
+        if (name, resolution) not in self._runs:
+            self._runs[name, resolution] = render(name, resolution=resolution)
+        return self._runs[name, resolution]
 
-    def tracks(self, name: str, method: str) -> list[TrackFrame]:
-        key = (name, method)
+    def tracks(self, name: str, method: str, overrides: dict | None = None,
+               resolution: str | None = None) -> list[TrackFrame]:
+        """The method's tracks of the render (``overrides``: its parameters, as ``tracker run -p``);
+        each frame's ``reid`` records kept where the method makes them."""
+        key = (name, method, tuple(sorted((overrides or {}).items())), resolution)
         if key not in self._tracks:
-            seq = Sequence(self.run_dir(name))
-            m = create_method(method, seq.camera, seq.fps)
-            self._tracks[key] = [TrackFrame(k, tuple(m.update(f))) for k, f in seq]
+            seq = Sequence(self.run_dir(name, resolution))
+            m = create_method(method, seq.camera, seq.fps, overrides)
+            self._tracks[key] = [TrackFrame(k, tuple(m.update(f)), m.take_reid_records()) for k, f in seq]
         return self._tracks[key]
 
     def ids_per_vehicle(self, name: str, method: str) -> dict[int, Counter]:

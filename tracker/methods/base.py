@@ -91,6 +91,11 @@ class Method(abc.ABC):
         track's life.  Tentative tracks are never returned.
         """
 
+    def take_reid_records(self) -> tuple[dict[str, Any], ...]:
+        """The ``reid`` records (docs/tracks-format.md) of the frame just updated, once each;
+        () for a method that does not re-identify."""
+        return ()
+
 
 def params_as_dict(params: Any) -> dict[str, Any]:
     """A parameters dataclass as nested plain data (for run.json)."""

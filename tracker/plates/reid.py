@@ -161,6 +161,11 @@ class ReidMatcher:
             self._fields[sig.track_id] = plate_field(sig.plate, self.params.plate)
         self._remember_plate(sig)
 
+    def forget(self, track_id: int) -> bool:
+        """Drop a stored signature (its track was found again by the tracker itself); True if one was stored."""
+        self._fields.pop(track_id, None)
+        return self._stored.pop(track_id, None) is not None
+
     def expire(self, time_s: float) -> list[int]:
         """Forget signatures lost longer than the time-out; returns their ids."""
         old = [k for k, s in self._stored.items() if time_s - s.time_s > self.params.timeout_s]

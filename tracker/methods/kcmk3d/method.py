@@ -46,6 +46,7 @@ from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_headi
 from .kernels import KernelParams, hsv_bin_image
 from .kernel_pose import in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify
+from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, place_on_box, shape_distance
 
 __all__ = ["KCMK3D", "KCMK3DParams"]
@@ -78,6 +79,7 @@ class KCMK3DParams:
     blob_std_px : σ of the position from a blob box (pixels at the vehicle)
     blob_min_iou : a blob box overlapping the predicted model box at least this much measures it
     seed : of every random draw (the EMNA fits)
+    reid : re-identification with the plate matcher (:mod:`.reid`; ``reid.plates``: plate evidence on/off)
     """
 
     kernels: KernelParams = field(default_factory=KernelParams)
@@ -87,6 +89,7 @@ class KCMK3DParams:
     detector: DetectorParams = field(default_factory=DetectorParams)
     fes: FESParams = field(default_factory=FESParams)
     births: BirthParams = field(default_factory=BirthParams)
+    reid: ReidSettings = field(default_factory=ReidSettings)
     seed: int = 0
     pixel_std_px: float = 3.0
     yaw_std_rad: float = 0.5
@@ -141,6 +144,7 @@ class KCMK3D(Method):
         self.ids = IdCounter()
         self._bins: np.ndarray | None = None
         self._frame = 0
+        self.reid = Reidentifier(camera, self.fps, P.reid)
 
     # -- the loop ---------------------------------------------------------------
     def update(self, frame_bgr: np.ndarray, detections=None) -> list[Track]:
@@ -157,6 +161,7 @@ class KCMK3D(Method):
         self._refresh_models(at, features)  # 7
         self._births(features, fg)  # 8
         self._deaths()  # 9
+        self.vehicles = self.reid.step(self.vehicles, self._frame, frame_bgr)  # lost / born: the plate matcher
         self._frame += 1
         return self._output()
 
@@ -342,6 +347,8 @@ class KCMK3D(Method):
         """The lost track whose motion prediction is within ``reid_gate_m`` of ``pose`` and whose
         shape is within ``tau_shape`` (the nearest such); None when there is none.  The plate
         matcher (``plates``) adds its s_ssd test here."""
+        if self.reid.active:  # the plate matcher decides, after the births (.reid)
+            return None
         best, best_d = None, self.params.reid_gate_m
         for v in self.vehicles:
             if v.lost == 0:
@@ -350,6 +357,9 @@ class KCMK3D(Method):
             if d < best_d and shape_distance(v.shape, shape) < self.params.tau_shape:
                 best, best_d = v, d
         return best
+
+    def take_reid_records(self) -> tuple[dict, ...]:
+        return self.reid.take_records()
 
     def _add(self, birth: Birth, model: TrackModel, velocity: np.ndarray) -> None:
         P = self.params
@@ -382,6 +392,8 @@ class KCMK3D(Method):
         W, H = self.camera.width, self.camera.height
         out = []
         for v in self.vehicles:
+            if self.reid.hides(v):  # a candidate the matcher deferred: tentative
+                continue
             uv, _ = project_models(self.camera, v.shape, v.pose)
             b = _boxes(uv, W, H)[0]
             if not (np.all(np.isfinite(b)) and b[2] > b[0] and b[3] > b[1]):
