@@ -35,6 +35,7 @@ from .eval.groundtruth import read_ground_truth
 from .eval.page import html_page, result_files
 from .eval.paper_tables import table2, table2_markdown
 from .eval.report import markdown_table, overlay_video, plot_per_frame
+from .plates.report import BENCH_SCENARIO, bench_section
 from synth import interrupts
 from synth.outputs import OutputDir
 
@@ -135,7 +136,7 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
     plots: list[tuple[str, str]] = []
     output = OutputDir(out_dir, "tracker-bench", overwrite=overwrite,
                        planned=("index.md", "index.html", "bench.json", "tracks/", "plots/", "overlays/",
-                                "detections/", "features_comparison.md"))
+                                "detections/", "features_comparison.md", "plates/"))
     n_runs = len(scenarios) * len(pairs)
     with output as tmp, _progress_bar(n_runs, progress) as bar:
         for dname in ("tracks", "plots", "overlays"):
@@ -160,6 +161,7 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
         meta["wall_s"] = round(time.perf_counter() - t0, 1)
         _write_page(tmp, results, files, scenarios, meta, runs, None, plots)
         comparison = _features_comparison(Path(runs_dir), scenarios, methods, results, tmp, bar)
+        comparison += _plates_table(Path(runs_dir), scenarios, results, files, tmp, bar)
         (tmp / "index.md").write_text(_markdown(results, files, scenarios, meta, plots) + comparison)
         (tmp / "bench.json").write_text(json.dumps(_jsonable(_bench_json(results, files, meta, runs)), indent=1)
                                         + "\n")
@@ -205,6 +207,17 @@ def _bench_scenario(scen: str, sources, pairs, runs_dir: Path, scenario_dir: Pat
             bar.update(1)
     plot_per_frame(tmp / "plots" / f"{scen}.png", scen, results)
     return results, files
+
+
+def _plates_table(runs_dir: Path, scenarios, results, files, tmp: Path, bar) -> str:
+    """Table I (tracker.plates.report.bench_section) into plates/ when plates_10 is benched: ground-truth
+    mode, and tracker mode on kcmk3d's own tracks when it ran; '' otherwise."""
+    if BENCH_SCENARIO not in scenarios:
+        return ""
+    bar.set_postfix_str(f"{BENCH_SCENARIO}: Table I")
+    own = [f["tracks_dir"] for r, f in zip(results, files) if r["scenario"] == BENCH_SCENARIO
+           and r.get("method") == "kcmk3d" and r.get("detections_source") == "own"]
+    return bench_section(runs_dir / BENCH_SCENARIO, tmp / "plates", tmp / own[0] if own else None)
 
 
 def _features_comparison(runs_dir: Path, scenarios, methods, results, tmp: Path, bar) -> str:

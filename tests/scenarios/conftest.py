@@ -86,10 +86,11 @@ class ScenarioRuns:
             self._tracks[key] = [TrackFrame(k, tuple(m.update(f)), m.take_reid_records()) for k, f in seq]
         return self._tracks[key]
 
-    def ids_per_vehicle(self, name: str, method: str) -> dict[int, Counter]:
+    def ids_per_vehicle(self, name: str, method: str, overrides: dict | None = None,
+                        resolution: str | None = None) -> dict[int, Counter]:
         """GT vehicle id → Counter of the track ids matched to it (IoU ≥ 0.5, per frame)."""
-        gt = read_ground_truth(self.run_dir(name))
-        frames = self.tracks(name, method)
+        gt = read_ground_truth(self.run_dir(name, resolution))
+        frames = self.tracks(name, method, overrides, resolution)
         out: dict[int, Counter] = {}
         for g, tf, fm in zip(gt.frames, frames, match_frames(gt.frames, frames)):
             for row, ti in fm.pairs.items():

@@ -117,3 +117,28 @@ def plates_report(run_dir: str | os.PathLike[str], out_dir: str | os.PathLike[st
         (tmp / "plates.md").write_text("\n".join(md + [""] + sections), encoding="utf-8")
         cv2.imwrite(str(tmp / "plates.png"), _montage(montage))
     return report
+
+
+#: The scenario whose plates the bench tabulates (Table I).
+BENCH_SCENARIO = "plates_10"
+
+
+def bench_section(run_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str], tracks_dir=None,
+                  link: str = "plates/plates.md") -> str:
+    """Table I of a bench's ``plates_10`` run into ``out_dir`` (ground-truth mode, and tracker
+    mode on ``tracks_dir`` — a 3-D method's tracks — when given); the Markdown section of the
+    bench's index.md.  Tracker mode that cannot be computed (too few vehicles with two plate
+    views in the tracks) is left out and the section says why."""
+    note = ""
+    try:
+        rep = plates_report(run_dir, out_dir, tracks_dir)
+    except InputError as exc:
+        if tracks_dir is None:
+            raise
+        rep, note = plates_report(run_dir, out_dir, None), f"Tracker mode left out: {exc}"
+    lines = ["", f"## Table I (licence plates, {Path(run_dir).name})", "",
+             f"Self-similarity of each plate's two views ([{link}]({link}); docs/plates.md §5)"
+             + (f", tracker mode on `{tracks_dir}`" if tracks_dir is not None and not note else "") + ".", "",
+             "| mode | method | rank-1 | worst margin |", "|---|---|---|---|"]
+    lines += [f"| {s['mode']} | {s['method']} | {s['rank1']:.0%} | {s['worst_margin']:+.3f} |" for s in rep.summary]
+    return "\n".join(lines + ([f"", note] if note else []) + [""])

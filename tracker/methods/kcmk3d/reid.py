@@ -8,8 +8,9 @@ Called once per frame at the end of :meth:`KCMK3D.update` (:meth:`Reidentifier.s
    plate — the model's plate (pose + fitted shape) located in the image
    (:func:`~tracker.plates.localise.locate_plate`), view-normalised, with its length and
    sharpness — kept when it is the largest of the last ``plate_memory_s`` seconds;
-2. *loss*: a track that has just lost its measurements (``Vehicle.lost`` = 1: total
-   occlusion, it coasts), or that ended inside the image (its kernels may have followed
+2. *loss*: a track that has lost its measurements (``Vehicle.lost`` ≥ 1: total
+   occlusion, it coasts) or is occluded with no blob under its model (``state`` not
+   normal, ``unsupported`` ≥ 1: its kernels hold on to the occluder), or that ended inside the image (its kernels may have followed
    the occluder until no blob supported it), leaves its signature with the matcher
    (:meth:`ReidMatcher.lost`: shape; frame, pose and velocity of its last clear view;
    colour; best plate); one that the tracker finds again by itself is forgotten there;
@@ -40,6 +41,9 @@ from .occlusion import NORMAL
 
 __all__ = ["ReidSettings", "Reidentifier"]
 
+#: A signature's colour is the median of this many last clear views' colours.
+COLOUR_VIEWS = 15
+
 
 @dataclass(frozen=True)
 class ReidSettings:
@@ -62,13 +66,19 @@ class ReidSettings:
 
 @dataclass
 class _Seen:
-    """What a track showed while unoccluded: its latest clear view (frame, pose, velocity,
-    colour) and its best recent plate."""
+    """What a track showed while unoccluded: its latest clear view (frame, pose, velocity),
+    the colours of its last ``COLOUR_VIEWS`` clear views and its best recent plate."""
+
+    @property
+    def colour_rgb(self) -> np.ndarray | None:
+        """The per-channel median of the kept colours (a view half behind an occluder the
+        tracker still calls clear does not move it)."""
+        return np.median(np.array(self.colours), axis=0) if self.colours else None
 
     frame: int = -1
     pose: np.ndarray | None = None
     velocity_mps: np.ndarray | None = None
-    colour_rgb: np.ndarray | None = None
+    colours: list = field(default_factory=list)  # the last clear views' colours (RGB in [0, 1])
     plate: np.ndarray | None = None
     plate_px: float = 0.0
     sharpness: float = 0.0
@@ -99,6 +109,7 @@ class Reidentifier:
         self._known: set[int] = set()
         self._pending: set[int] = set()
         self._records: list[dict[str, Any]] = []
+        self._lost: set[int] = set()  # ids handed to the matcher while their track lives on
         self._prev: dict[int, Any] = {}  # id → the track of the previous frame
         self._inside: set[int] = set()  # ids whose model lay wholly inside the image last frame
 
@@ -130,12 +141,14 @@ class Reidentifier:
         for k, v in self._prev.items():  # 2. losses: ended inside the image
             if k not in now and k in self._inside and k not in self._pending and k not in self.matcher.stored_ids:
                 self.matcher.lost(self._signature(v, frame, time_s, lost=True))
-        for v in vehicles:  # … lost their measurements; recoveries
+        for v in vehicles:  # … lost; recoveries
             if v.id in self._pending:
                 continue
-            if v.lost == 1:
+            if _is_lost(v) and v.id not in self._lost:
+                self._lost.add(v.id)
                 self.matcher.lost(self._signature(v, frame, time_s, lost=True))
-            elif v.lost == 0 and v.id in self.matcher.stored_ids:
+            elif not _is_lost(v) and v.state == NORMAL and v.id in self._lost:
+                self._lost.discard(v.id)
                 self.matcher.forget(v.id)
         for v in list(vehicles):  # 3. candidates: new tracks, and those deferred
             if v.id in self._known and v.id not in self._pending:
@@ -144,6 +157,7 @@ class Reidentifier:
             vehicles = self._candidate(v, vehicles, frame, time_s)
         alive = {v.id for v in vehicles}
         self._pending &= alive
+        self._lost &= alive
         self._prev = {v.id: v for v in vehicles}
         self._inside = {v.id for v in vehicles if self._wholly_inside(v)}
         for k in [k for k in self._seen if k not in alive and k not in self.matcher.stored_ids]:
@@ -195,8 +209,9 @@ class Reidentifier:
         seen.frame, seen.pose = frame, pose
         seen.velocity_mps = np.array([float(v.kf.x[3, 0]), float(v.kf.x[4, 0])])
         uv, depth = self.camera.project(vertices_world_batch(shape[None], pose[None])[0])
-        if np.all(np.isfinite(uv)) and np.all(depth > 0):
-            seen.colour_rgb = _hull_colour(frame_bgr, uv)
+        colour = _hull_colour(frame_bgr, uv) if np.all(np.isfinite(uv)) and np.all(depth > 0) else None
+        if colour is not None:
+            seen.colours = (seen.colours + [colour])[-COLOUR_VIEWS:]
         if grey is None:
             return
         view = plate_view(self.camera, VehicleShape.from_array(shape), Pose(float(pose[0]), float(pose[1]), float(pose[2])))
@@ -209,6 +224,11 @@ class Reidentifier:
         plate = warp_plate(grey, corners, self.canvas)
         seen.plate, seen.plate_px, seen.plate_frame = plate, view.length_px, frame
         seen.sharpness = plate_sharpness(plate, self.canvas)
+
+
+def _is_lost(v) -> bool:
+    """Coasting, or occluded without a blob under the model (kernels on the occluder)."""
+    return v.lost >= 1 or (v.state != NORMAL and v.unsupported >= 1)
 
 
 def _hull_colour(frame_bgr: np.ndarray, uv: np.ndarray) -> np.ndarray | None:
