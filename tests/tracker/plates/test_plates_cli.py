@@ -34,3 +34,27 @@ def test_table1_on_plates_10_identifies_every_plate_in_both_modes(plate_runs, tm
 def test_a_bad_view_rule_names_the_flag(tmp_path, capsys, flag, value):
     assert main(["plates", str(tmp_path), "-o", str(tmp_path / "out"), flag, value]) == 2
     assert flag in capsys.readouterr().err
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_the_bench_tabulates_plates_10_in_both_modes(plate_runs, tmp_path):
+    """tracker bench's hook: plates/ in the report, a Table I section for index.md; tracker mode on the
+    kcmk3d result's tracks (here gtnoise tracks stand in), ground-truth mode alone when there are none."""
+    from types import SimpleNamespace
+
+    from tracker.bench import _plates_table
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "plates_10").symlink_to(plate_runs("plates_10"))
+    report = tmp_path / "report"
+    assert gtnoise_main([str(runs / "plates_10"), "-o", str(report / "tracks" / "k")]) == 0
+    bar = SimpleNamespace(set_postfix_str=lambda s: None)
+    results = [{"scenario": "plates_10", "method": "kcmk3d", "detections_source": "own"}]
+    md = _plates_table(runs, ["passing", "plates_10"], results, [{"tracks_dir": "tracks/k"}], report, bar)
+    assert "## Table I" in md and "(plates/plates.md)" in md
+    assert "| ground-truth | lss | 100 % |" in md.replace("100%", "100 %") and "| tracker | lss |" in md
+    assert json.loads((report / "plates" / "plates.json").read_text())["tracks"] == str(report / "tracks" / "k")
+    assert _plates_table(runs, ["passing"], results, [{"tracks_dir": "tracks/k"}], report, bar) == ""
+    md = _plates_table(runs, ["plates_10"], [], [], tmp_path / "report2", bar)
+    assert "| ground-truth | lss |" in md and "| tracker |" not in md

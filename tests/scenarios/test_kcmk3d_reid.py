@@ -1,0 +1,59 @@
+"""kcmk3d with the plate matcher (tracker/methods/kcmk3d/reid.py, docs/plates.md §7) on the scenarios
+of total occlusion: the reappearing vehicle gets its id back; on lookalike, the look-alike with the
+other plate does not take it.  lookalike runs at 640×480 (its plates are 60–90 px there, half as long
+and unreadable at 320×240); the others at the scenario tests' resolution (conftest.RESOLUTION).
+
+The renders are deterministic: a claim that does not hold is a strict xfail with what was measured
+(raises=AssertionError: a failed render still fails).  What fails is kcmk3d's tracking before or after
+the occlusion (births), not the matcher: tests/tracker/plates/test_plates_kcmk3d.py shows kcmk3d
+getting an id back behind a wall, tests/tracker/plates/test_plates_scenarios.py the matcher on these
+three scenarios driven by tracks made from the ground truth.
+"""
+import pytest
+
+from tracker.eval import match_frames, read_ground_truth
+from tracker.eval.matching import reid_after_total_occlusion
+
+pytestmark = [pytest.mark.gl, pytest.mark.slow]
+
+RESOLUTION = {"total_occlusion": None, "sign_occlusion": None, "lookalike": "640x480"}
+NOT_REBORN = ("kcmk3d has no track of the hatchback after the occlusion: its track stays on the occluder's "
+              "side in 'partial'/'normal' (frames 107-162, drifting 2 m off its lane) and dies without a blob; the "
+              "hatchback comes out partly hidden (frames 188-239) and is never born again; the one birth after it "
+              "(frame 186) is the SUV of the other lane, which the matcher rejects (s_shape 0.02, motion error "
+              "18.9 m) (measured at 320x240, reid.plates on and off alike)")
+NEVER_BEFORE = ("kcmk3d never tracks the sedan before the sign hides it: it is at most 10x6 px there at 320x240 "
+                "(births fit no model to a blob under 24 px); the episode is 'never tracked before', 0 scored "
+                "(measured at 320x240)")
+CUT_BY_BORDER = ("kcmk3d never tracks car 1 before the bus hides it: at 640x480 its box touches the image's top "
+                 "and left border all the way in (kcmk3d births only from blobs clear of the border); it is born "
+                 "only after the bus (frame ~300) and car 2 (its box at the border, partly hidden) never; the episode "
+                 "is 'never tracked before', 0 scored (measured at 640x480)")
+XFAIL = {"total_occlusion": NOT_REBORN, "sign_occlusion": NEVER_BEFORE, "lookalike": CUT_BY_BORDER}
+
+
+def _reid(runs, scenario):
+    res = RESOLUTION[scenario]
+    gt = read_ground_truth(runs.run_dir(scenario, res))
+    frames = runs.tracks(scenario, "kcmk3d", resolution=res)
+    return reid_after_total_occlusion(gt.frames, frames, match_frames(gt.frames, frames))
+
+
+@pytest.mark.parametrize("scenario", [pytest.param(s, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                                               reason=XFAIL[s])) for s in RESOLUTION])
+def test_the_reappearing_vehicle_gets_its_id_back(scenario_runs, scenario):
+    r = _reid(scenario_runs, scenario)
+    assert r["scored"] >= 1, f"{scenario}: no scored total-occlusion episode: {r['details']}"
+    assert r["reidentified"] == r["scored"], r["details"]
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=CUT_BY_BORDER)
+def test_lookalike_the_other_plate_does_not_take_the_id(scenario_runs):
+    """Car 2 (same type, shape, colour and plate style; another plate) appears three frames before car 1
+    comes out from behind the bus: it must never carry the id car 1 had before."""
+    r = _reid(scenario_runs, "lookalike")
+    (episode,) = [e for e in r["details"] if e["vehicle"] == 1]
+    assert episode["id_before"] is not None, f"car 1 never tracked before the bus: {episode}"
+    ids = scenario_runs.ids_per_vehicle("lookalike", "kcmk3d", resolution=RESOLUTION["lookalike"])
+    assert 2 in ids, "car 2 was never tracked (nothing could take the id)"
+    assert episode["id_before"] not in ids[2], f"car 2 took car 1's id {episode['id_before']}: {dict(ids[2])}"
