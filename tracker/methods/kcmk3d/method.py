@@ -347,8 +347,6 @@ class KCMK3D(Method):
         """The lost track whose motion prediction is within ``reid_gate_m`` of ``pose`` and whose
         shape is within ``tau_shape`` (the nearest such); None when there is none.  The plate
         matcher (``plates``) adds its s_ssd test here."""
-        if self.reid.active:  # the plate matcher decides, after the births (.reid)
-            return None
         best, best_d = None, self.params.reid_gate_m
         for v in self.vehicles:
             if v.lost == 0:

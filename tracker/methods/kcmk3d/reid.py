@@ -9,12 +9,14 @@ Called once per frame at the end of :meth:`KCMK3D.update` (:meth:`Reidentifier.s
    (:func:`~tracker.plates.localise.locate_plate`), view-normalised, with its length and
    sharpness — kept when it is the largest of the last ``plate_memory_s`` seconds;
 2. *loss*: a track that has lost its measurements (``Vehicle.lost`` ≥ 1: total
-   occlusion, it coasts) or is occluded with no blob under its model (``state`` not
-   normal, ``unsupported`` ≥ 1: its kernels hold on to the occluder), or that ended inside the image (its kernels may have followed
-   the occluder until no blob supported it), leaves its signature with the matcher
+   occlusion, it coasts), or is occluded with no blob under its model (``state`` not
+   normal, ``unsupported`` ≥ 1: its kernels hold on to the occluder), or ended inside
+   the image, leaves its signature with the matcher
    (:meth:`ReidMatcher.lost`: shape; frame, pose and velocity of its last clear view;
    colour; best plate); one that the tracker finds again by itself is forgotten there;
-3. *birth*: every new track is a candidate: the matcher compares it with the stored
+3. *birth*: kcmk3d's own test comes first (``KCMK3D._reidentify``: a birth within
+   ``reid_gate_m`` of a *coasting* track's prediction, of a similar shape, revives that
+   track); every other new track is a candidate: the matcher compares it with the stored
    signatures (:meth:`ReidMatcher.match`); ``accept`` gives it the old id (a coasting track
    of that id is dropped: the new model replaces it), ``reject`` keeps the new id, ``defer``
    keeps it *tentative* — tracked but not output (:meth:`Reidentifier.hides`) — and asks
@@ -47,8 +49,8 @@ COLOUR_VIEWS = 15
 
 @dataclass(frozen=True)
 class ReidSettings:
-    """matcher : re-identify with :class:`~tracker.plates.reid.ReidMatcher` (false: kcmk3d's own
-        shape-and-motion test, ``KCMK3D._reidentify``)
+    """matcher : re-identify with :class:`~tracker.plates.reid.ReidMatcher` the births that
+        kcmk3d's own shape-and-motion test (``KCMK3D._reidentify``) did not take (false: that test only)
     plates : the plate evidence on (false: shape, colour and motion only)
     plate_memory_s : a signature carries the largest plate of this long before (seconds)
     matching : the matcher's thresholds (docs/plates.md §4)
