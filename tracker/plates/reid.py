@@ -22,9 +22,11 @@ plate; L₁ = 90 px), w_sharp = clip(sharpness / sharp_ref, 0, 1) of the blurrie
 Decision per stored signature, in order:
 1. Δt > timeout, or s_shape < τ_shape → not this one;
 2. w = 1 (both plates large and sharp): the plate decides: accept iff s_ssd ≥ τ_ssd;
-3. w < w_decide while the stored plate alone would weigh ≥ w_decide, and the
-   candidate has been waiting less than ``max_defer_s``: ``defer`` (call again
-   with a later view: its plate may come into view or grow);
+3. w < w_decide while the stored plate alone would weigh ≥ w_decide, the
+   candidate has been waiting less than ``max_defer_s`` and the evidence besides
+   the plate, (s_shape s_colour s_motion)^(1/3), would accept (≥ τ_fused):
+   ``defer`` (call again with a later view: its plate may come into view or grow;
+   a vehicle that shape, colour or motion already exclude is not kept waiting);
 4. else fuse: F = w · [s_ssd ≥ τ_ssd] + (1 − w) · (s_shape s_colour s_motion)^(1/3)
    (the geometric mean of the known terms: s_colour is left out where a
    colour is unknown); accept iff F ≥ τ_fused.
@@ -212,12 +214,14 @@ class ReidMatcher:
         plate_ok = ssd is not None and ssd >= p.tau_ssd
         if w >= 1.0:
             return ("accept", 1.0) if plate_ok else ("reject", 0.0)
-        waited = c.time_s - self._first_seen.get(c.track_id, c.time_s)
-        if w < p.w_decide and plate_weight(s, s, p) >= p.w_decide and waited < p.max_defer_s:
-            return "defer", 0.0
-        # F = w · [s_ssd ≥ τ_ssd] + (1 − w) · (s_shape · s_colour · s_motion)^(1/3) (known terms only)
+        # the evidence besides the plate: (s_shape · s_colour · s_motion)^(1/3) (known terms only)
         terms = [v for v in (ev["s_shape"], ev["s_colour"], ev["s_motion"]) if v is not None]
         other = float(np.prod(terms)) ** (1.0 / len(terms))
+        waited = c.time_s - self._first_seen.get(c.track_id, c.time_s)
+        if (w < p.w_decide and plate_weight(s, s, p) >= p.w_decide and waited < p.max_defer_s
+                and other >= p.tau_fused):  # only where the rest would accept: then the plate must decide
+            return "defer", 0.0
+        # F = w · [s_ssd ≥ τ_ssd] + (1 − w) · other
         F = w * float(plate_ok) + (1.0 - w) * other
         return ("accept" if F >= p.tau_fused else "reject"), float(F)
 
