@@ -26,8 +26,8 @@ NEVER_BEFORE = ("kcmk3d never tracks the sedan before the sign hides it: it is a
                 "(births fit no model to a blob under 24 px); the episode is 'never tracked before', 0 scored "
                 "(measured at 320x240)")
 CUT_BY_BORDER = ("kcmk3d never tracks car 1 before the bus hides it: at 640x480 its box touches the image's top "
-                 "and left border all the way in (kcmk3d births only from blobs clear of the border); it is born "
-                 "only after the bus (frame ~300) and car 2 (its box at the border, partly hidden) never; the episode "
+                 "border all the way in (kcmk3d births only from blobs clear of the border); it is born "
+                 "only after the bus (matched from frame 293) and car 2 (its box at the border, partly hidden) never; the episode "
                  "is 'never tracked before', 0 scored (measured at 640x480)")
 XFAIL = {"total_occlusion": NOT_REBORN, "sign_occlusion": NEVER_BEFORE, "lookalike": CUT_BY_BORDER}
 
