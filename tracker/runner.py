@@ -87,7 +87,7 @@ def track_sequence(run_dir: str | os.PathLike[str], method: str, out_dir: str | 
         except ParamError as exc:  # a method refusing this video (kalman2d: a moving camera): nothing is written
             raise ParamError(f"{seq.run_dir}: {exc}") from None
         t_update += time.perf_counter() - t1
-        frames.append(TrackFrame(k, tuple(tracks)))
+        frames.append(TrackFrame(k, tuple(tracks), tracker.take_reid_records()))
     t_total = time.perf_counter() - t0
     n = len(frames)
     fps = n / t_update if t_update > 0 else float("inf")

@@ -69,26 +69,29 @@ class ScenarioRuns:
 
     def __init__(self) -> None:
         self._runs: dict[tuple[str, str | None], Path] = {}
-        self._tracks: dict[tuple[str, str, str | None], list[TrackFrame]] = {}
+        self._tracks: dict[tuple, list[TrackFrame]] = {}
 
     def run_dir(self, name: str, resolution: str | None = None) -> Path:
-        """The render of ``name`` (at ``resolution``, default the test resolution: :func:`render`)."""
         if (name, resolution) not in self._runs:
             self._runs[name, resolution] = render(name, resolution=resolution)
         return self._runs[name, resolution]
 
-    def tracks(self, name: str, method: str, resolution: str | None = None) -> list[TrackFrame]:
-        key = (name, method, resolution)
+    def tracks(self, name: str, method: str, overrides: dict | None = None,
+               resolution: str | None = None) -> list[TrackFrame]:
+        """The method's tracks of the render (``overrides``: its parameters, as ``tracker run -p``);
+        each frame's ``reid`` records kept where the method makes them."""
+        key = (name, method, tuple(sorted((overrides or {}).items())), resolution)
         if key not in self._tracks:
             seq = Sequence(self.run_dir(name, resolution))
-            m = create_method(method, seq.camera, seq.fps)
-            self._tracks[key] = [TrackFrame(k, tuple(m.update(f))) for k, f in seq]
+            m = create_method(method, seq.camera, seq.fps, overrides)
+            self._tracks[key] = [TrackFrame(k, tuple(m.update(f)), m.take_reid_records()) for k, f in seq]
         return self._tracks[key]
 
-    def ids_per_vehicle(self, name: str, method: str) -> dict[int, Counter]:
+    def ids_per_vehicle(self, name: str, method: str, overrides: dict | None = None,
+                        resolution: str | None = None) -> dict[int, Counter]:
         """GT vehicle id → Counter of the track ids matched to it (IoU ≥ 0.5, per frame)."""
-        gt = read_ground_truth(self.run_dir(name))
-        frames = self.tracks(name, method)
+        gt = read_ground_truth(self.run_dir(name, resolution))
+        frames = self.tracks(name, method, overrides, resolution)
         out: dict[int, Counter] = {}
         for g, tf, fm in zip(gt.frames, frames, match_frames(gt.frames, frames)):
             for row, ti in fm.pairs.items():

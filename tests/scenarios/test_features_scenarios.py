@@ -28,7 +28,7 @@ def matched_ids(runs, scenario, vid, frames=None, resolution=None):
     """Counter of the track ids matched (IoU ≥ 0.5) to vehicle ``vid`` over ``frames`` (default all),
     on the render at ``resolution`` (default the test resolution)."""
     gt = read_ground_truth(runs.run_dir(scenario, resolution))
-    tracks = runs.tracks(scenario, "features", resolution)
+    tracks = runs.tracks(scenario, "features", resolution=resolution)
     out, seen = Counter(), 0
     for g, tf, fm in zip(gt.frames, tracks, match_frames(gt.frames, tracks)):
         if frames is not None and not frames[0] <= g.frame <= frames[1]:
