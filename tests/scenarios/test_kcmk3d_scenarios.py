@@ -3,8 +3,10 @@ renders of conftest.py: every vehicle keeps one id (no id switch), and its eq. 6
 error — Σ over the 16 vertices of ‖x_i − g_i‖, averaged over the frames it is matched — stays
 below :data:`EQ6_BOUND_M`.
 
-The renders are deterministic, so a target that is not met is a strict xfail with the
-figures measured at 320×240 (docs/kcmk3d-tracking.md, "Measured").
+A target that is not met is an xfail with the figures measured at 320×240
+(docs/kcmk3d-tracking.md, "Measured").  The renders are deterministic but kcmk3d is not
+bit-reproducible from run to run (the same run twice differs by one ulp in a pose from about
+frame 48 of passing, and such differences can grow; not yet traced), so the marks are not strict.
 """
 import numpy as np
 import pytest
@@ -45,7 +47,7 @@ EQ6_NOT_MET = {
 
 
 def _marked(table):
-    return [pytest.param(s, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=table[s]))
+    return [pytest.param(s, marks=pytest.mark.xfail(strict=False, raises=AssertionError, reason=table[s]))
             if s in table else s for s in ("partial_occlusion", "turning", "passing", "highway_multi")]
 
 

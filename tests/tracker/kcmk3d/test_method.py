@@ -27,7 +27,7 @@ def _run(run_dir, form):
 
 _RUNS: dict = {}
 #: measured since the fitting side's births wait for blobs clear of the image border (kfit b9a189e, 18bf13b):
-#: the paper's form loses the sedan behind the van once (strict: the runs are deterministic)
+#: the paper's form loses the sedan behind the van once (not strict: kcmk3d is not bit-reproducible run to run, docs/kcmk3d-tracking.md)
 KERNEL2D_IDS = ("kernel2d: two id switches on the overtaking run (measured IDSW 2, partial-state recall < 0.5; "
                 "pose3d keeps it); with the earlier births both forms kept it")
 KERNEL2D_CLASSES = ("kernel2d: 11 of 54 normal frames called partial and 3 total (eq. 5 on its similarities; "
@@ -35,7 +35,7 @@ KERNEL2D_CLASSES = ("kernel2d: 11 of 54 normal frames called partial and 3 total
 
 
 def _xfail(form, reason):
-    return pytest.param(form, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason))
+    return pytest.param(form, marks=pytest.mark.xfail(strict=False, raises=AssertionError, reason=reason))
 
 
 @pytest.fixture
