@@ -41,3 +41,30 @@ def test_turn_window_finds_a_right_angle_turn():
     assert 10 <= start <= 12 and 17 <= end <= 20
     straight = GroundTruth(Path("x"), tuple(frame(k, [[0, 0, 1, 1]], centres=[(k, 0.0)]) for k in range(20)))
     assert turn_window(straight) is None
+
+
+def test_counted_vehicles_are_in_view_and_have_moved(tmp_path):
+    """Counted: at most half of the projected model's box outside the image, and moving (≥ 0.5 m/s)
+    in this or an earlier frame — a parked car counts once it drives off, and still counts when it
+    stops again."""
+    import json
+
+    from tracker.eval.features_comparison import counted_vehicles
+
+    (tmp_path / "camera.json").write_text(json.dumps({"width": 100, "height": 80}))
+
+    def vehicle(vid, x1, speed):
+        uv = [[x1, 10.0], [x1 + 20.0, 10.0], [x1 + 20.0, 20.0], [x1, 20.0]]
+        return {"id": vid, "speed_mps": speed, "vertices_image": uv}
+
+    frames = [
+        [vehicle(1, 40, 0.0), vehicle(2, 40, 5.0), vehicle(3, -15, 5.0)],   # 1 parked; 3 is ¾ outside
+        [vehicle(1, 40, 0.4), vehicle(2, 40, 5.0), vehicle(3, -5, 5.0)],    # 1 creeps below 0.5 m/s; 3 ¼ outside
+        [vehicle(1, 41, 0.6), vehicle(2, 40, 0.0), vehicle(3, 5, 5.0)],     # 1 moves; 2 has stopped
+        [vehicle(1, 42, 0.0), vehicle(2, 40, 0.0), vehicle(3, 90, 5.0)],    # 1 stopped again; 3 half out (τ = ½)
+    ]
+    (tmp_path / "ground_truth.jsonl").write_text("".join(json.dumps({"frame": k, "vehicles": v}) + "\n"
+                                                         for k, v in enumerate(frames)))
+    gt = GroundTruth(tmp_path, tuple(frame(k, [[0, 0, 10, 10]] * 3) for k in range(4)))
+    flags = [f.tolist() for f in counted_vehicles(tmp_path, gt)]
+    assert flags == [[False, True, False], [False, True, True], [True, True, True], [True, True, False]]

@@ -46,9 +46,14 @@ from .change import ChangeMask, ChangeRegions, three_frame_change
 from .grouping import FeaturePoints, coherent_motion, ownership
 from .harris import harris_quality, select_features
 from .params import FeaturesParams
+from .slow import SlowChange
 from .ssd import ssd_search
 
 __all__ = ["Features", "FeaturesParams"]
+
+#: the slow movers' change stays this fraction of ``vehicle_size_m`` away from tracked vehicles' boxes
+#: (:mod:`.slow`): the place a car just left touches its box; a vehicle in the next lane is further
+OCCUPIED_PAD_FRACTION = 0.2
 
 
 class Features(Method):
@@ -64,6 +69,8 @@ class Features(Method):
         self.change = ChangeMask(camera, P.open_fraction * L, P.close_fraction * L, P.min_area_fraction * L * L)
         self.change_moving = ChangeMask(camera, P.open_fraction * L, P.close_fraction_moving * L,
                                         P.min_area_fraction * L * L)
+        self.slow = (SlowChange(P.slow_stride, self.change.ppm_row, P.split_area_fraction * L * L, P.slow_max_overlap)
+                     if P.slow_stride > 0 else None)
         self.tracks = BoxTrackTable(P.life, HoldPolicy(0.0, 0))
         self.points = FeaturePoints()
         self._off_mask_frames = int(round(P.off_mask_s * self.fps))
@@ -101,6 +108,8 @@ class Features(Method):
         if self._seen and (self.registration.moving is True) != self._seen_smoothed:
             self._seen = [self._smooth(g) for g in self._grey]  # the camera was just found moving
             self._colour = [self._smooth(c.astype(np.float32)) for c in self._raw_colour] if use_colour else []
+            if self.slow is not None:
+                self.slow.reset()
         self._seen_smoothed = self.registration.moving is True
         if len(self._grey) == 2:
             regions = self._regions(seen if colour is None else colour, H)  # 2
@@ -137,6 +146,8 @@ class Features(Method):
         self._raw_colour = (self._raw_colour + [frame_bgr.copy()])[-2:]
         if colour is not None:
             self._colour = (self._colour + [colour])[-2:]
+        if self.slow is not None:
+            self.slow.push(seen if colour is None else colour, H)
         self._frame += 1
         return self._output()
 
@@ -149,7 +160,26 @@ class Features(Method):
         c = warp_to(grey, None if H is None else np.linalg.inv(H), size)  # I_t → t−1:  H_{t←t−1}⁻¹
         tau_d = self.params.tau_d_moving if self.registration.moving else self.params.tau_d
         clean = self.change_moving.clean if self.registration.moving else self.change.clean
-        return clean(three_frame_change(a, g1, c, tau_d, self.params.change_rule))
+        one_frame = three_frame_change(a, g1, c, tau_d, self.params.change_rule)
+        regions = clean(one_frame)
+        if self.slow is None:
+            return regions
+        both = self.slow.add(one_frame, tau_d, clean, regions, self._occupied())  # the slow movers (:mod:`.slow`)
+        return regions if both is one_frame else clean(both)
+
+    def _occupied(self) -> np.ndarray:
+        """(h, w) bool: the vehicles' boxes at t−1, each grown by :data:`OCCUPIED_PAD_FRACTION` · L."""
+        W, H = self.camera.width, self.camera.height
+        out = np.zeros((H, W), bool)
+        b = self.tracks.box
+        if not len(b):
+            return out
+        pad = (OCCUPIED_PAD_FRACTION * self.params.vehicle_size_m * self._ppm_at(b[:, 3]))[:, None]
+        g = np.c_[np.floor(b[:, :2] - pad), np.ceil(b[:, 2:] + pad)]
+        g = np.clip(g, 0, [W, H, W, H]).astype(int)
+        for x1, y1, x2, y2 in g:  # one per vehicle
+            out[y1:y2, x1:x2] = True
+        return out
 
     def _smooth(self, grey: np.ndarray) -> np.ndarray:
         """The frame change detection and SSD compare: a moving camera's Gaussian-smoothed by ``blur_px``."""
@@ -222,12 +252,16 @@ class Features(Method):
         return (boxes[..., 2] - boxes[..., 0]) * (boxes[..., 3] - boxes[..., 1]) / self._ppm_at(boxes[..., 3]) ** 2
 
     def _reselect(self, regions: ChangeRegions, owns: np.ndarray) -> np.ndarray:
-        """Step 4: on the first frame with a mask and every ``reselect_every`` frames: recover lost
-        points in regions a vehicle owns alone; re-acquire or give birth from unowned regions.
+        """Step 4: on the first frame with a mask and every ``reselect_every`` frames, recover lost
+        points in regions a vehicle owns alone; then and every ``births_every`` frames, re-acquire
+        or give birth from unowned regions.
         Returns the ownership with the new owners (a row per vehicle born)."""
         P = self.params
-        due = not self._selected_once or (P.reselect_every > 0 and self._frame % P.reselect_every == 0)
-        if not due or not len(regions):
+        first = not self._selected_once
+        refill = first or (P.reselect_every > 0 and self._frame % P.reselect_every == 0)
+        births = refill or (P.births_every > 0 and self._frame % P.births_every == 0)
+        n_owners = owns.sum(axis=0)
+        if not len(regions) or not (refill or (births and not n_owners.all())):
             return owns
         self._selected_once = True
         C = harris_quality(self._grey[1].astype(np.uint8), P.harris_window_px, P.harris_k)
@@ -235,9 +269,8 @@ class Features(Method):
         cand = select_features(C, P.tau_c, P.spacing_px, P.margin_px, regions.labels > 0, self.points.xy)
         ij = cand.astype(np.int64)
         cand_label = regions.labels[ij[:, 1], ij[:, 0]] if len(cand) else np.zeros(0, np.int32)
-        n_owners = owns.sum(axis=0)
         keys = self.tracks.key
-        for r, c in zip(*np.nonzero(owns & (n_owners == 1)[None, :] & P.refill)):
+        for r, c in zip(*np.nonzero(owns & (n_owners == 1)[None, :] & (P.refill and refill))):
             self._select_into(cand[cand_label == c + 1], int(keys[r]))
         free = np.nonzero(n_owners == 0)[0]
         if free.size:

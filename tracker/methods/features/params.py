@@ -53,6 +53,9 @@ class FeaturesParams:
     point_pad_fraction : a box reaches at most this · vehicle_size_m past its vehicle's points; 0: off
     min_area_fraction : smallest region, as a fraction of vehicle_size_m² of road
     reselect_every : frames between feature reselections (0: only on the first frame with a mask)
+    births_every : frames between searches of the regions no vehicle owns for new (or re-acquired)
+        vehicles, between reselections too (0: only at reselections): a vehicle entering at 11 m/s
+        crosses 16 px of a 320×240 aerial view in the 5 frames between reselections
     refill : at a reselection, vehicles recover the points they lost (false: points are selected
         once per vehicle, at its birth or re-acquisition — the paper's turning and passing runs)
     max_points : points selected per vehicle (and recovered up to)
@@ -75,6 +78,10 @@ class FeaturesParams:
         aerial_turning, aerial_sign and aerial_passing 1.5 changes nothing or helps)
     min_confirm_motion_px : a vehicle is confirmed only once its box centre has moved this far
         from where it was born (points on a static corner inside a region never move)
+    slow_stride : frames k of the slow movers' change (:mod:`.slow`: the change of I_{t−1} against
+        I_{t−1−k}, added where the one-frame change covers less than ``slow_max_overlap`` of it;
+        the paper's dark, slow vehicles, §3.1); 0: off
+    slow_max_overlap : see ``slow_stride``
     """
 
     registration: RegistrationParams = field(default_factory=RegistrationParams)
@@ -102,6 +109,7 @@ class FeaturesParams:
     close_fraction_moving: float = 0.15
     min_area_fraction: float = 0.05
     reselect_every: int = 5
+    births_every: int = 1
     refill: bool = True
     max_points: int = 30
     min_points: int = 2
@@ -115,6 +123,8 @@ class FeaturesParams:
     shrink_rate: float = 0.5
     max_accel_px: float = 1.5
     min_confirm_motion_px: float = 3.0
+    slow_stride: int = 4
+    slow_max_overlap: float = 0.5
 
     def __post_init__(self) -> None:
         for name in ("harris_window_px", "ssd_window_px", "search_first_px", "search_px", "max_points",
@@ -130,7 +140,7 @@ class FeaturesParams:
                 raise ValueError(f"features {name!r}: expected > 0, found {getattr(self, name)!r}")
         if self.change_rule not in ("and", "or"):
             raise ValueError(f"features 'change_rule': expected 'and' or 'or', found {self.change_rule!r}")
-        for name in ("margin_px", "reselect_every"):
+        for name in ("margin_px", "reselect_every", "births_every", "slow_stride"):
             if int(getattr(self, name)) < 0:
                 raise ValueError(f"features {name!r}: expected ≥ 0, found {getattr(self, name)!r}")
         for name in ("split_area_fraction", "join_gap_fraction", "point_pad_fraction"):
