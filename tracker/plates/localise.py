@@ -33,8 +33,15 @@ __all__ = ["PlateCanvas", "PlateView", "plate_view", "refine_corners", "locate_p
            "plate_length_px"]
 
 #: How far the image search for a model's plate reaches, as a fraction of the plate's length
-#: (±0.13 m on the plate for a 0.52 m plate): farther model errors are not recovered.
-SEARCH_FRACTION = 0.25
+#: (±0.52 m on the plate for a 0.52 m plate): farther model errors are not recovered.  Measured on
+#: plates_10 (tracker mode on ground-truth tracks with pose noise, docs/plates.md): ±25 % recovers
+#: σ 5 cm / 1°, not σ 20 cm / 3° (rank-1 50 %); ±100 % does.
+SEARCH_FRACTION = 1.0
+#: the coarse search's steps on each side of the model's plate (then every pixel around the best)
+COARSE_STEPS = 16
+#: the fine search's reach around the coarse best, in coarse steps (the coarse stage's blur merges a
+#: border with a band beside it, e.g. an EU plate's blue band; 3 was measured worse on plates_10)
+FINE_REACH = 2
 
 #: Kernels holding the plates: K1 front (index 0), K7 rear (index 6).
 _FACE = {"front": 0, "rear": 6}
@@ -180,31 +187,78 @@ def refine_corners(grey: np.ndarray, corners_px: np.ndarray, search_px: float = 
 
 def locate_plate(grey: np.ndarray, corners_px: np.ndarray, search_px: float, step_px: float = 1.0,
                  n_samples: int = 16) -> np.ndarray:
-    """The model's plate quad translated (τ ∈ [−search, +search]², every ``step_px``)
-    to where its border's contrast is strongest, then :func:`refine_corners`.
+    """The model's plate quad translated (τ ∈ [−search, +search]²) to where it best looks
+    like a plate, then :func:`refine_corners`.
 
-    Coarse step: τ* = argmax_τ Σ_k |g_k(τ)| + 4 min_k |g_k(τ)|, g_k(τ) the mean
-    gradient across edge k of the translated quad: a border shows on all four
-    edges, a character's stroke on one or two.  Each edge's own polarity is free
-    (a plate's coloured band, e.g. the EU's blue one, turns its edge's step).
-    For a model pose a few centimetres off, which moves a near plate by
-    several pixels.
+    E(τ) = (Σ_k |g_k(τ)| + 4 min_k |g_k(τ)|) · t(τ) · p(τ), g_k(τ) the mean gradient across edge
+    k of the translated quad — a border shows on all four edges, a character's stroke on one
+    or two; each edge's own polarity is free (a plate's coloured band, e.g. the EU's blue one,
+    turns its edge's step) — t(τ) the mean gradient along the plate's long axis inside it (the
+    characters' strokes across the plate: a light plate on a light body has weak borders, and
+    a quad on the body's lower edge over the road strong ones but no strokes inside; a product,
+    not a sum: measured on plates_10 with σ 20 cm / 3° pose noise, rank-1 90 % as a sum with
+    weight 4, 100 % as the product), and p(τ) = exp(−½ ‖τ‖² / (search / 2)²) the prior that the
+    model's plate is nearer than far (the coarse stage only).  Coarse to fine: every
+    max(``step_px``, search / :data:`COARSE_STEPS`) pixels over the whole area, then every
+    ``step_px`` within :data:`FINE_REACH` coarse steps of the best.  For model poses a few tens of centimetres off, which move a
+    near plate by up to a plate's length.
     """
-    c = np.asarray(corners_px, dtype=np.float64)
-    gy, gx = np.gradient(cv2.GaussianBlur(grey.astype(np.float32), (0, 0), 1.0).astype(np.float64))
+    c_full = np.asarray(corners_px, dtype=np.float64)
+    coarse = max(step_px, search_px / COARSE_STEPS)
+    # work on the search area only: the quad's box ± search (+ room for the blur), image coordinates − o
+    pad = search_px + 4 * max(1.0, coarse / 2) + 2
+    x0, y0 = np.maximum(np.floor(c_full.min(axis=0) - pad), 0).astype(int)
+    x1, y1 = np.ceil(c_full.max(axis=0) + pad).astype(int) + 1
+    grey = np.asarray(grey)[y0:y1, x0:x1]
+    origin = np.array([x0, y0], np.float64)
+    if grey.shape[0] < 3 or grey.shape[1] < 3:
+        return c_full
+    c = c_full - origin
+    lo, hi = c.min(axis=0), c.max(axis=0)
+    inner = np.r_[lo + (hi - lo) / 6, hi - (hi - lo) / 6]  # the quad's inner box, a sixth in from each side
     d = np.roll(c, -1, axis=0) - c
     n = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.linalg.norm(d, axis=1, keepdims=True)
     t = np.linspace(0.1, 0.9, n_samples)
     edge = c[:, None] + t[None, :, None] * d[:, None]  # (4, S, 2)
-    o = np.arange(-search_px, search_px + 1e-9, step_px)
+
+    def scorer(sigma: float, with_prior: bool = True):
+        gy, gx = np.gradient(cv2.GaussianBlur(grey.astype(np.float32), (0, 0), sigma).astype(np.float64))
+        # ∫|∇I · û|, û along the plate's long edges: the characters' strokes across the plate (a body's
+        # or a wheel's edges run along it); the interior term from box sums
+        u = d[0] / np.linalg.norm(d[0])
+        integral = cv2.integral(np.abs(gx * u[0] + gy * u[1]))
+
+        def score(tau: np.ndarray) -> np.ndarray:
+            pts = edge[None] + tau[:, None, None]  # (T, 4, S, 2)
+            dn = (_sample(gx, pts) * n[None, :, None, 0] + _sample(gy, pts) * n[None, :, None, 1]).mean(axis=2)
+            mag = np.abs(dn)  # (T, 4)
+            # E(τ) = (Σ_k |∂I/∂n_k| + 4 min_k |∂I/∂n_k|) · t(τ), times the prior exp(−½ ‖τ‖² / σ_τ²), σ_τ = search / 2
+            e = (mag.sum(axis=1) + 4 * mag.min(axis=1)) * _box_mean(integral, inner[None] + np.c_[tau, tau])
+            return e * np.exp(-0.5 * (np.linalg.norm(tau, axis=1) / (0.5 * search_px)) ** 2) if with_prior else e
+        return score
+
+    # coarse: every `coarse` px on gradients blurred to that scale (a border's peak as wide as the step)
+    o = np.arange(-search_px, search_px + 1e-9, coarse)
     tau = np.stack(np.meshgrid(o, o, indexing="ij"), axis=-1).reshape(-1, 2)  # (T, 2)
-    pts = edge[None] + tau[:, None, None]  # (T, 4, S, 2)
-    dn = (_sample(gx, pts) * n[None, :, None, 0] + _sample(gy, pts) * n[None, :, None, 1]).mean(axis=2)  # (T, 4)
-    # E(τ) = Σ_k |∂I/∂n_k| + 4 min_k |∂I/∂n_k|: strong, and on all four edges (a border, not a stroke)
-    mag = np.abs(dn)
-    score = mag.sum(axis=1) + 4 * mag.min(axis=1)
-    best = tau[np.argmax(score)]
-    return refine_corners(grey, c + best, search_px=max(1.5, step_px * 1.5))
+    best = tau[np.argmax(scorer(max(1.0, coarse / 2))(tau))]
+    if coarse > step_px:  # fine: every step_px within FINE_REACH coarse steps of the best, the prior's pull left out
+        fine = scorer(1.0, with_prior=False)
+        f = np.arange(-FINE_REACH * coarse, FINE_REACH * coarse + 1e-9, step_px)
+        tau = best + np.stack(np.meshgrid(f, f, indexing="ij"), axis=-1).reshape(-1, 2)
+        best = tau[np.argmax(fine(tau))]
+    return refine_corners(grey, c + best, search_px=max(1.5, step_px * 1.5)) + origin
+
+
+def _box_mean(integral: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """(T,) mean of the image under each box (T, 4) x1 y1 x2 y2 (pixels, clipped), from its integral image."""
+    H, W = integral.shape[0] - 1, integral.shape[1] - 1
+    b = np.round(boxes).astype(int)
+    x1, x2 = np.clip(b[:, 0], 0, W), np.clip(b[:, 2], 0, W)
+    y1, y2 = np.clip(b[:, 1], 0, H), np.clip(b[:, 3], 0, H)
+    area = np.maximum((x2 - x1) * (y2 - y1), 1)
+    # Σ = S(y2, x2) − S(y1, x2) − S(y2, x1) + S(y1, x1)
+    total = integral[y2, x2] - integral[y1, x2] - integral[y2, x1] + integral[y1, x1]
+    return np.where((x2 > x1) & (y2 > y1), total / area, 0.0)
 
 
 def _intersect(l1: np.ndarray, l2: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@ import pytest
 from synth.camera import Camera
 from synth.plates import plate_texture
 from synth.vehicle import Pose, preset
-from tracker.plates.localise import PlateCanvas, locate_plate, plate_view, to_grey, warp_plate
+from tracker.plates.localise import SEARCH_FRACTION, PlateCanvas, locate_plate, plate_view, to_grey, warp_plate
 
 CANVAS = PlateCanvas()
 
@@ -66,6 +66,29 @@ def test_model_corners_off_by_pixels_are_found_again_in_the_image():
         err = np.linalg.norm(found - view.corners_px, axis=1)
         # from up to 6 px off (and ±0.4 px of shape error, which the edges' directions keep) to within 1.2 px on average
         assert err.mean() < 1.2 and err.max() < 2.0, err
+
+
+def test_a_light_plate_on_a_light_body_is_found_a_third_of_a_plate_off_not_the_body_edge_below_it():
+    """The model's plate a third of a plate's length off in x and up to 0.4 of it in y (a
+    tracker's pose some tens of centimetres out; beyond the former ±25 % search): the search
+    (±SEARCH_FRACTION of the length) finds a light US plate on a light body by its four edges
+    and its characters, not the strong straight edge of the body over the dark road just below
+    it (plates_10's vehicle 8, measured).  Measured limit: from 0.6 of a length off it can lock
+    on a neighbour (docs/plates.md)."""
+    cam, shape, pose = _scene()
+    view = plate_view(cam, shape, pose)
+    L = view.length_px
+    frame, _ = _render(view, plate_texture("AB-1234", "us"), background=0.75)
+    frame = frame.copy()
+    c = view.corners_px
+    y = int(c[:, 1].max() + L / 4.7)  # the body's lower edge a plate height below it, over a dark road
+    frame[y:, int(c[:, 0].min() - 1.5 * L):int(c[:, 0].max() + 1.5 * L)] = 0.05
+    for sx in (-0.3, 0.3):
+        for sy in (-0.4, -0.15, 0.15, 0.4):
+            found = locate_plate(frame, c + np.array([sx, sy]) * L, search_px=SEARCH_FRACTION * L)
+            err = np.linalg.norm(found - c, axis=1)
+            # to within 2 px on average, 3 px at worst
+            assert err.mean() < 2.0 and err.max() < 3.0, ((sx, sy), err)
 
 
 def test_to_grey_scales_uint8_to_unit_range():
