@@ -46,8 +46,11 @@ demo: venv
 	$(VENV)/bin/tracker eval runs/demo runs/demo/tracks/kalman2d
 	@echo "outputs: runs/demo (video.mp4, preview.mp4, ground_truth.jsonl, masks/, gt/gt.txt), runs/demo/tracks/kalman2d (tracks.jsonl, metrics.json)"
 
+# the suite on TEST_WORKERS processes (pytest-xdist; a test file stays on one worker, so the scenario
+# tests that share a method's run share its worker; renders are locked per cache entry)
+TEST_WORKERS ?= 2
 test: venv test-system-deps
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 # One mutmut run per module (the scenario: its seeded draws only); `mutmut results`
 # lists the survivors, `mutmut show NAME` shows one.  Working directory: mutants/.

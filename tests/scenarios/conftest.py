@@ -8,6 +8,7 @@ generator's message; any other render failure fails them.
 """
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
 import shutil
@@ -49,19 +50,24 @@ def render(name: str, duration_s: float | None = None, resolution: str | None = 
     if (out / "video.mp4").is_file() and (out / "ground_truth.jsonl").is_file():
         return out
     CACHE.mkdir(parents=True, exist_ok=True)
-    tmp = CACHE / f".{out.name}.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    cmd = synth_command() + ["render", str(scenario), "-o", str(tmp)] + args
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1200)
-    if proc.returncode != 0:
+    # one render of a cache entry at a time: `pytest -n` runs workers side by side (`make test`)
+    with open(CACHE / f".{out.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if (out / "video.mp4").is_file() and (out / "ground_truth.jsonl").is_file():
+            return out  # another worker made it meanwhile
+        tmp = CACHE / f".{out.name}.tmp"
         shutil.rmtree(tmp, ignore_errors=True)
-        msg = (proc.stderr or proc.stdout).strip()
-        last = msg.splitlines()[-1] if msg else f"exit {proc.returncode}"
-        if any(h in msg.lower() for h in NO_GL_HINTS) and "Traceback" not in msg:
-            pytest.skip(f"rendering is not available here: {last}")
-        pytest.fail(f"`{' '.join(cmd)}` failed (exit {proc.returncode}): {last}", pytrace=False)
-    os.replace(tmp, out)
-    return out
+        cmd = synth_command() + ["render", str(scenario), "-o", str(tmp)] + args
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1200)
+        if proc.returncode != 0:
+            shutil.rmtree(tmp, ignore_errors=True)
+            msg = (proc.stderr or proc.stdout).strip()
+            last = msg.splitlines()[-1] if msg else f"exit {proc.returncode}"
+            if any(h in msg.lower() for h in NO_GL_HINTS) and "Traceback" not in msg:
+                pytest.skip(f"rendering is not available here: {last}")
+            pytest.fail(f"`{' '.join(cmd)}` failed (exit {proc.returncode}): {last}", pytrace=False)
+        os.replace(tmp, out)
+        return out
 
 
 class ScenarioRuns:

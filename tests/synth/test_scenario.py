@@ -166,7 +166,8 @@ BAD_FIELDS = [
 ]
 
 
-@pytest.mark.parametrize("path, value, field", BAD_FIELDS, ids=[f"{p}={v!r}"[:60] for p, v, _ in BAD_FIELDS])
+@pytest.mark.parametrize("path, value, field", BAD_FIELDS,
+                         ids=[f"{p}={'<dropped>' if v is DROP else repr(v)}"[:60] for p, v, _ in BAD_FIELDS])
 def test_malformed_field_names_file_and_field(path, value, field):
     doc = base()
     _set(doc, path, value)
