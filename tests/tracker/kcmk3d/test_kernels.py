@@ -137,6 +137,27 @@ def test_rasterised_weights_agree_with_the_numpy_roof_profile():
     assert tv[0] < 0.05 and tv[1] < 0.1, tv
 
 
+def test_roof_weights_do_not_depend_on_where_the_heap_puts_them():
+    """The same polygons give bit-identical weights whatever the memory layout of the moment:
+    OpenCV's precise distance transform differs in the last bits with its output buffer's
+    alignment, which made kcmk3d's runs differ from one another (kernels._tile_weights writes
+    into a 64-byte-aligned buffer)."""
+    from tracker.methods.kcmk3d.kernels import _tile_weights
+    rng = np.random.default_rng(3)
+    # one candidate × 6 faces of jittered quads, tiles of 36 × 51 samples (a car at 640×480): a
+    # 48 kB transform, from the heap (not page-aligned mmap), so its alignment moves with the heap
+    base = np.array([[2.0, 3.0], [45.0, 5.0], [48.0, 30.0], [4.0, 33.0]])
+    polys = base[None, None] + rng.normal(0, 1.5, (1, 6, 4, 2)) + 100.0
+    active = np.ones((1, 6), bool)
+    outs, hold = set(), []
+    for k in range(64):
+        hold.append(np.empty(48_000 + 8 * int(rng.integers(0, 8)), np.uint8))  # move the allocator on
+        outs.add(_tile_weights(polys, active, np.array([100.0, 100.0]), 1, (36, 51)).tobytes())
+        if k % 3 == 0:
+            hold.pop(0)
+    assert len(outs) == 1
+
+
 def test_kl_similarity_is_one_for_equal_histograms_and_falls_with_the_distance():
     q = np.array([0.5, 0.5])
     p = np.array([0.9, 0.1])

@@ -144,6 +144,15 @@ def roof_profile(polys: np.ndarray, pts: np.ndarray) -> np.ndarray:
         return np.where(peak > 0, d / peak, 0.0)
 
 
+def _aligned_empty(shape: tuple[int, int], dtype, align: int = 64) -> np.ndarray:
+    """An uninitialised C-contiguous array whose first element sits on an ``align``-byte boundary."""
+    dtype = np.dtype(dtype)
+    n = int(np.prod(shape)) * dtype.itemsize
+    raw = np.empty(n + align, np.uint8)
+    start = (-raw.ctypes.data) % align
+    return raw[start:start + n].view(dtype).reshape(shape)
+
+
 def _tile_weights(polys: np.ndarray, active: np.ndarray, origin: np.ndarray, stride: int,
                   tile_hw: tuple[int, int]) -> np.ndarray:
     """(B, F, th, tw) roof weights of every polygon on the sample grid ``origin + stride·(j, i)``:
@@ -161,7 +170,11 @@ def _tile_weights(polys: np.ndarray, active: np.ndarray, origin: np.ndarray, str
     good = np.all(np.isfinite(P), axis=(1, 2))
     if good.any():
         cv2.fillPoly(mosaic, list(np.round(P[good] * 256).astype(np.int32)), 1, lineType=cv2.LINE_8, shift=8)
-    dist = cv2.distanceTransform(mosaic, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    # into a 64-byte-aligned buffer: OpenCV's precise distance transform gives results that differ in
+    # the last bits with the alignment of its output (measured: 6 different outputs over 16 offsets),
+    # which made kcmk3d's runs differ from one another (docs/kcmk3d-tracking.md, "Reproducibility")
+    dist = _aligned_empty(mosaic.shape, np.float32)
+    cv2.distanceTransform(mosaic, cv2.DIST_L2, cv2.DIST_MASK_PRECISE, dst=dist)
     tiles = dist.reshape(rows, th + 2, cols, tw + 2)[:, 1:-1, :, 1:-1].transpose(0, 2, 1, 3)  # (B, F, th, tw)
     tiles = tiles * active[..., None, None]
     peak = tiles.max(axis=(-2, -1), keepdims=True)
