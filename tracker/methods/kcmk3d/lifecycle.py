@@ -37,6 +37,7 @@ from ...ground import GroundPlane
 from .emna import EMNASettings, ShapeAccumulator, fit_type
 from .fes import FrameFeatures, fes_scores
 from .geometry import FACE_INDEX, project_models
+from .vehicles import footprint_overlap, footprints, place_types_on_box
 
 __all__ = ["BirthParams", "Birth", "ModelBirths", "TrackModel", "model_boxes", "silhouette_mask"]
 
@@ -52,12 +53,20 @@ class BirthParams:
     min_motion_m : a candidate must have moved this far over its kept frames (its
         heading and speed come from that motion)
     max_history : frames a candidate keeps (its motion is measured over them)
-    min_size_px : a blob whose box's longer side is shorter is too small to fit a model
+    min_size_px : a blob whose box's longer side is shorter is too small to fit a model: a
+        preset is placed on its box instead (:func:`.vehicles.place_types_on_box`, the type whose
+        projected box overlaps it best, IoU ≥ ``min_placed_iou``) and refined as it grows
+    min_box_px : a blob whose box's longer side is shorter is no candidate at all
+    small_clear_px : a blob too small for a fit is born only clear of every tracked model's box by
+        this margin (a sliver a lagging model leaves uncovered touches it)
     min_support : least mean FES per rectangle of the fitted model (0: its rectangles
         see edges of g_ref − g_floor on average; measured: 1.0–1.4 on clear vehicles,
         about −1 for a preset fitted to bare road)
     min_iou : box IoU of the fitted model's projection and the blob
     max_iou_tracked : a fitted model overlapping a tracked one by this box IoU is not born
+    max_footprint_overlap : nor one whose ground footprint shares this fraction of the smaller
+        footprint with a tracked model's (two vehicles cannot stand on the same road: it is the
+        tracked vehicle, its model lagging or misfitted, seen again)
     min_area_m2 : a residual blob smaller than this much road is dropped
     open_px : opening of the residual mask (slivers along a tracked model's outline)
     type_frames : frames whose type scores are summed before the type is fixed
@@ -72,9 +81,13 @@ class BirthParams:
     min_motion_m: float = 0.8
     max_history: int = 15
     min_size_px: float = 24.0
+    min_box_px: float = 10.0
+    min_placed_iou: float = 0.5
+    small_clear_px: float = 2.0
     min_support: float = -0.2
     min_iou: float = 0.4
     max_iou_tracked: float = 0.3
+    max_footprint_overlap: float = 0.25
     min_area_m2: float = 1.5
     open_px: int = 5
     type_frames: int = 5
@@ -91,14 +104,16 @@ class BirthParams:
         for name in ("gate_m", "min_area_m2"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"BirthParams.{name}: expected > 0, found {getattr(self, name)!r}")
-        for name in ("min_iou", "max_iou_tracked"):
+        for name in ("min_iou", "max_iou_tracked", "max_footprint_overlap", "min_placed_iou"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"BirthParams.{name}: expected a fraction in [0, 1], found {getattr(self, name)!r}")
 
 
 @dataclass(frozen=True)
 class Birth:
-    """A new track: its pose, speed (from the candidate's motion), type and the support."""
+    """A new track: its pose, speed (from the candidate's motion), type and the support;
+    ``fitted`` false: a preset placed on a small blob's box (its type scores are box IoUs,
+    not fit scores)."""
 
     pose: np.ndarray
     speed_mps: float
@@ -106,6 +121,7 @@ class Birth:
     type_scores: dict[str, float]
     support: float
     blob_box_px: np.ndarray
+    fitted: bool = True
 
 
 def model_boxes(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> np.ndarray:
@@ -135,6 +151,15 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
     h = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
     union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - w * h
     return float(w * h / union) if union > 0 else 0.0
+
+
+def _touches(box: np.ndarray, others: np.ndarray, margin_px: float) -> bool:
+    """``box`` (4,) comes within ``margin_px`` of any of ``others`` (M, 4)."""
+    if not len(others):
+        return False
+    o = np.asarray(others, float)
+    return bool(np.any((box[0] <= o[:, 2] + margin_px) & (box[2] >= o[:, 0] - margin_px)
+                       & (box[1] <= o[:, 3] + margin_px) & (box[3] >= o[:, 1] - margin_px)))
 
 
 @dataclass
@@ -210,23 +235,26 @@ class ModelBirths:
         return X
 
     def step(self, frame: int, features: FrameFeatures, foreground: np.ndarray, tracked: np.ndarray,
-             tracked_boxes: np.ndarray | None = None) -> list[Birth]:
+             tracked_boxes: np.ndarray | None = None, tracked_feet: np.ndarray | None = None) -> list[Birth]:
         """One frame: update the candidates from the residual blobs; return the births.
 
         ``foreground`` (H, W) bool — the blob detector's cleaned mask; ``tracked`` (H, W)
         bool — the silhouettes of the models already tracked (:func:`silhouette_mask`);
         ``tracked_boxes`` (M, 4) their boxes (:func:`model_boxes`): a fitted model whose box
-        overlaps one of them by IoU ≥ ``max_iou_tracked`` is that vehicle again, not a birth.
+        overlaps one of them by IoU ≥ ``max_iou_tracked`` is that vehicle again, not a birth;
+        ``tracked_feet`` (M, 4, 2) their ground footprints (:func:`.vehicles.footprints`): nor is
+        a model whose footprint overlaps one of them by ``max_footprint_overlap``.
         """
         tracked_boxes = np.zeros((0, 4)) if tracked_boxes is None else np.asarray(tracked_boxes).reshape(-1, 4)
+        feet_taken = np.zeros((0, 4, 2)) if tracked_feet is None else np.asarray(tracked_feet).reshape(-1, 4, 2)
         P = self.params
         boxes = self.residual_blobs(foreground, tracked)
         # a blob cut by the image border has a wrong foot (it slides along the border):
         # candidates are made of whole blobs only
         W, H = self.camera.width, self.camera.height
         whole = (boxes[:, 0] >= 2) & (boxes[:, 1] >= 2) & (boxes[:, 2] <= W - 2) & (boxes[:, 3] <= H - 2)
-        # and large enough for a 3-D fit (a few rectangles an edge)
-        big = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1]) >= P.min_size_px
+        # and large enough for a vehicle (a 3-D fit from min_size_px, a model placed on the box below)
+        big = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1]) >= P.min_box_px
         boxes = boxes[whole & big]
         feet = self.ground.point(np.stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]], axis=1)) \
             if len(boxes) else np.zeros((0, 2))
@@ -243,14 +271,22 @@ class ModelBirths:
             dist = float(np.linalg.norm(move))
             if dist < P.min_motion_m:
                 continue
-            birth = self._fit(features, boxes[i], c.feet_m[-1], float(np.arctan2(move[1], move[0])),
-                              dist / ((c.frames[-1] - c.frames[0]) * self.dt))
+            small = max(boxes[i, 2] - boxes[i, 0], boxes[i, 3] - boxes[i, 1]) < P.min_size_px
+            if small and _touches(boxes[i], tracked_boxes, P.small_clear_px):
+                continue
+            fit = self._place_small if small else self._fit
+            birth = fit(features, boxes[i], c.feet_m[-1], float(np.arctan2(move[1], move[0])),
+                        dist / ((c.frames[-1] - c.frames[0]) * self.dt))
             if birth is not None:
-                box = model_boxes(self.camera, preset(birth.vehicle_type).as_array(), birth.pose[None])[0]
+                shape = preset(birth.vehicle_type).as_array()
+                box = model_boxes(self.camera, shape, birth.pose[None])[0]
+                foot = footprints(shape, birth.pose)
                 if any(_iou(box, b) >= P.max_iou_tracked for b in tracked_boxes) or \
-                        any(_iou(box, b.blob_box_px) >= P.max_iou_tracked for b in births):
+                        any(_iou(box, b.blob_box_px) >= P.max_iou_tracked for b in births) or \
+                        (len(feet_taken) and footprint_overlap(foot, feet_taken).max() >= P.max_footprint_overlap):
                     continue
                 tracked_boxes = np.vstack([tracked_boxes, box])
+                feet_taken = np.concatenate([feet_taken, foot])
                 births.append(birth)
                 born.add(j)
         self._candidates = [c for k, c in enumerate(self._candidates) if k not in born]
@@ -278,6 +314,28 @@ class ModelBirths:
             return None
         return Birth(X, float(speed_mps), best, scores, support, box.copy())
 
+    def _place_small(self, features: FrameFeatures, box: np.ndarray, foot_m: np.ndarray, yaw: float,
+                     speed_mps: float) -> Birth | None:
+        """A blob too small for a 3-D fit: each preset, heading along the candidate's motion, put
+        with its bottom centre on the blob's (:meth:`place`) and then where its projected box
+        overlaps the blob's best (:func:`.vehicles.place_types_on_box`); the best type is born if
+        that IoU ≥ ``min_placed_iou`` (its type and shape are fitted later, as it grows)."""
+        P = self.params
+        placed = {}
+        for t in VEHICLE_TYPES:  # the 8 presets; each placement is one vectorised grid
+            shape = preset(t).as_array()
+            placed[t] = place_types_on_box(self.camera, box, shape, self.place(shape, foot_m, yaw, box)[:2], yaw)
+        order = sorted(placed, key=lambda t: -placed[t][0])
+        best = order[0]
+        iou, _, X = placed[best]
+        if iou < P.min_placed_iou:
+            return None
+        s, n = fes_scores(features, self.camera, preset(best).as_array(), X, with_count=True)
+        support = float(s[0] / n[0]) if n[0] > 0 else -np.inf
+        # the type is still open: the candidates in order of box fit, none scored yet
+        scores = {t: 0.0 for t in order[: P.max_types]}
+        return Birth(X, float(speed_mps), best, scores, support, box.copy(), fitted=False)
+
 
 class TrackModel:
     """A track's vehicle type and shape, refined as the track goes on.
@@ -293,7 +351,7 @@ class TrackModel:
     def __init__(self, camera: Camera, birth: Birth, params: BirthParams = BirthParams(),
                  settings: EMNASettings = EMNASettings(), shape_settings: EMNASettings | None = None):
         self.camera, self.params, self.settings = camera, params, settings
-        inside = self.inside(birth.blob_box_px)
+        inside = self.inside(birth.blob_box_px) and birth.fitted
         self.type_scores = {t: (s if inside else 0.0) for t, s in birth.type_scores.items()}
         self.type_frames = int(inside)
         self.vehicle_type = birth.vehicle_type

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from synth.camera import Camera
@@ -47,7 +48,7 @@ from .kernels import KernelParams, hsv_bin_image
 from .kernel_pose import in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify
 from .reid import Reidentifier, ReidSettings
-from .vehicles import Vehicle, place_on_box, shape_distance
+from .vehicles import Vehicle, footprints, misplaced_track, place_on_box, shape_distance
 
 __all__ = ["KCMK3D", "KCMK3DParams"]
 
@@ -78,6 +79,12 @@ class KCMK3DParams:
     heading_std_rad : σ of the velocity heading as a pseudo-measurement of the yaw
     blob_std_px : σ of the position from a blob box (pixels at the vehicle)
     blob_min_iou : a blob box overlapping the predicted model box at least this much measures it
+    replace_min_iou : a birth touching a live track is that vehicle when the track's shape placed on
+        the birth's detector blob overlaps it by this IoU (:func:`.vehicles.misplaced_track`)
+    min_fg_cover : a model box at least this fraction foreground has a blob under it
+    hold_simi, hold_speed_mps : a stopped vehicle shows no foreground (the background model takes
+        it in): a track slower than ``hold_speed_mps`` whose kernels still match (normal state,
+        avg.simi ≥ ``hold_simi``) is held at its model, not counted as without a blob
     seed : of every random draw (the EMNA fits)
     reid : re-identification with the plate matcher (:mod:`.reid`; ``reid.plates``: plate evidence on/off)
     """
@@ -103,13 +110,17 @@ class KCMK3DParams:
     heading_std_rad: float = 0.1
     blob_std_px: float = 1.5
     blob_min_iou: float = 0.3
+    hold_simi: float = 0.7
+    min_fg_cover: float = 0.3
+    replace_min_iou: float = 0.5
+    hold_speed_mps: float = 3.0
 
     def __post_init__(self) -> None:
         for name in ("pixel_std_px", "yaw_std_rad", "partial_noise_factor", "min_heading_speed_mps", "max_lost_s",
-                     "reid_gate_m", "tau_shape", "heading_std_rad", "blob_std_px", "blob_min_iou"):
+                     "reid_gate_m", "tau_shape", "heading_std_rad", "blob_std_px", "blob_min_iou", "hold_speed_mps"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"kcmk3d {name!r}: expected > 0, found {getattr(self, name)!r}")
-        for name in ("reference_rate", "refit_simi"):
+        for name in ("reference_rate", "refit_simi", "hold_simi", "min_fg_cover", "replace_min_iou"):
             if not 0 <= float(getattr(self, name)) <= 1:
                 raise ValueError(f"kcmk3d {name!r}: expected a number in [0, 1], found {getattr(self, name)!r}")
 
@@ -159,8 +170,8 @@ class KCMK3D(Method):
         states = self._justify(at, found)  # 5
         self._correct(at, found, states, blob_boxes)  # 6
         self._refresh_models(at, features)  # 7
-        self._births(features, fg)  # 8
-        self._deaths()  # 9
+        self._births(features, fg, blob_boxes)  # 8
+        self._deaths(fg)  # 9
         self.vehicles = self.reid.step(self.vehicles, self._frame, frame_bgr)  # lost / born: the plate matcher
         self._frame += 1
         return self._output()
@@ -318,10 +329,12 @@ class KCMK3D(Method):
         uv, _ = project_models(self.camera, v.shape, v.pose)
         return face_visibility(self.camera, v.shape, v.pose)[0] & in_image(uv, self.camera.width, self.camera.height)[0]
 
-    def _births(self, features: FrameFeatures, fg: np.ndarray) -> None:
+    def _births(self, features: FrameFeatures, fg: np.ndarray, blob_boxes: np.ndarray) -> None:
         """Step 8: births from the foreground the tracked models leave unexplained, fitted by the
         fitting side (:class:`.lifecycle.ModelBirths`: moved, explains edges, covers the blob);
-        a lost track near the birth with a similar shape takes it back (re-identification)."""
+        a lost track near the birth with a similar shape takes it back (re-identification); a
+        birth that is the rest of a live track's vehicle (its model lags: ``vehicles.misplaced_track``)
+        re-places that track."""
         live = [v for v in self.vehicles if v.lost == 0]
         if live:
             shapes, poses = np.stack([v.shape for v in live]), np.stack([v.pose for v in live])
@@ -331,7 +344,10 @@ class KCMK3D(Method):
         else:
             tracked = np.zeros((self.camera.height, self.camera.width), bool)
             boxes = np.zeros((0, 4))
-        for birth in self.births.step(self._frame, features, fg, tracked, boxes):
+        # the live tracks' ground footprints: a birth on one of them is that vehicle (a coasting track's
+        # is left to re-identification)
+        feet = footprints(shapes, poses) if live else np.zeros((0, 4, 2))
+        for birth in self.births.step(self._frame, features, fg, tracked, boxes, feet):
             model = TrackModel(self.camera, birth, self.params.births, EMNASettings())
             vel = birth.speed_mps * np.array([math.cos(birth.pose[2]), math.sin(birth.pose[2])])
             v = self._reidentify(birth.pose, np.asarray(model.shape, float))
@@ -340,6 +356,17 @@ class KCMK3D(Method):
                 v.lost, v.state, v.unsupported = 0, NORMAL, 0
                 v.layout = None
                 self._renew_references(v, self._visible_now(v) & ~v.has_q)
+                continue
+            P = self.params
+            same = misplaced_track(self.camera, birth.blob_box_px, birth.pose, np.asarray(model.shape, float), boxes,
+                                   shapes, poses, blob_boxes, P.reid_gate_m, P.tau_shape, P.replace_min_iou) \
+                if live else None
+            if same is not None:  # the live track's model lagged behind its vehicle: it is re-placed
+                v, pose = live[same[0]], same[1]
+                v.kf = make_pose_filter(pose, v.kf.R, self.dt, P.motion, velocity_mps=vel)
+                v.layout = None
+                v.has_q[:] = False
+                self._renew_references(v, self._visible_now(v))
                 continue
             self._add(birth, model, vel)
 
@@ -372,12 +399,22 @@ class KCMK3D(Method):
         self._renew_references(v, self._visible_now(v))
         self.vehicles.append(v)
 
-    def _deaths(self) -> None:
-        """Step 9: delete tracks whose model left the image, or lost (total occlusion) or without a
-        blob under the model longer than ``max_lost_s``."""
+    def _deaths(self, fg: np.ndarray) -> None:
+        """Step 9: delete tracks whose model left the image, or lost (total occlusion) or without
+        foreground under the model longer than ``max_lost_s``.  A model box whose pixels are at
+        least ``min_fg_cover`` foreground is supported (a vehicle behind another is inside their
+        merged blob); a stopped vehicle whose kernels still match is held (``hold_simi``,
+        ``hold_speed_mps``)."""
         W, H = self.camera.width, self.camera.height
+        P = self.params
         keep = []
+        integral = cv2.integral(fg.astype(np.uint8))
         for v in self.vehicles:
+            speed = float(np.hypot(v.kf.x[3, 0], v.kf.x[4, 0]))
+            if v.unsupported and _cover(integral, v, self.camera) >= P.min_fg_cover:
+                v.unsupported = 0
+            if v.lost == 0 and v.state == NORMAL and v.avg_simi >= P.hold_simi and speed < P.hold_speed_mps:
+                v.unsupported = 0  # held: no blob, but the kernels see the vehicle where it stopped
             uv, _ = project_models(self.camera, v.shape, v.pose)
             b = _boxes(uv, W, H)[0]
             gone = not np.all(np.isfinite(b)) or (b[2] - b[0]) < 2 or (b[3] - b[1]) < 2
@@ -402,6 +439,18 @@ class KCMK3D(Method):
                              pose=v.pose_value(), shape=VehicleShape.from_array(v.shape), vertices_world=V,
                              occlusion=OCCLUSION_STATES[v.state], type=v.vtype))
         return out
+
+
+def _cover(integral: np.ndarray, v: Vehicle, camera: Camera) -> float:
+    """The fraction of foreground pixels in ``v``'s projected model box (``integral``: of the mask)."""
+    uv, _ = project_models(camera, v.shape, v.pose)
+    b = _boxes(uv, camera.width, camera.height)[0]
+    if not np.all(np.isfinite(b)):
+        return 0.0
+    x1, y1, x2, y2 = int(b[0]), int(b[1]), int(b[2]) + 1, int(b[3]) + 1
+    area = (x2 - x1) * (y2 - y1)
+    inside = integral[y2, x2] - integral[y1, x2] - integral[y2, x1] + integral[y1, x1]
+    return float(inside) / area if area > 0 else 0.0
 
 
 def _boxes(uv: np.ndarray, width: int, height: int) -> np.ndarray:

@@ -8,18 +8,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
 from synth.camera import Camera
-from synth.vehicle import Pose
+from synth.vehicle import Pose, vertices_world_batch
 
 from ...boxes import box_iou
 from .constrained import KernelLayout
 from .geometry import project_models
 from .kalman3d import wrap_angle
 
-__all__ = ["Vehicle", "place_on_box", "shape_distance"]
+__all__ = ["Vehicle", "footprints", "footprint_overlap", "place_on_box", "place_types_on_box", "shape_distance",
+           "misplaced_track"]
 _N_CELLS = 24  # 3 × 8 (the default kernels.KernelParams); the method sets q to its own size
 
 
@@ -98,3 +100,72 @@ def place_on_box(camera: Camera, box: np.ndarray, shape: np.ndarray, pose: np.nd
     iou, _, origin = _best_placement(camera, np.asarray(box, float), np.asarray(pose[:2], float), float(pose[2]),
                                      np.asarray(shape, float)[None], _grid(step_m, half_m), _grid(step_m, half_m))
     return iou, np.array([origin[0], origin[1], pose[2]])
+
+
+def place_types_on_box(camera: Camera, box: np.ndarray, shapes: np.ndarray, foot_m: np.ndarray, yaw: float,
+                       along_m: float = 2.0, across_m: float = 1.0, step_m: float = 0.1) -> tuple[float, int, np.ndarray]:
+    """The model among ``shapes`` (S, 12), heading ``yaw``, and its ground position within
+    ±``along_m`` (along the heading) and ±``across_m`` of ``foot_m`` (2,) whose projected box best
+    overlaps ``box`` (4,): (IoU, shape index, pose (3,)) — a model seeded by a blob too small
+    for a 3-D fit."""
+    iou, k, origin = _best_placement(camera, np.asarray(box, float), np.asarray(foot_m, float), float(yaw),
+                                     np.atleast_2d(np.asarray(shapes, float)), _grid(step_m, along_m),
+                                     _grid(step_m, across_m))
+    return iou, k, np.array([origin[0], origin[1], float(yaw)])
+
+
+def footprints(shapes: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """(N, 4, 2) ground footprints (the bottom rectangle's corners, metres) of the models
+    ``shapes`` (N, 12) at ``poses`` (N, 3)."""
+    return vertices_world_batch(np.atleast_2d(shapes), np.atleast_2d(poses))[:, :4, :2]
+
+
+def footprint_overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(len(a), len(b)) shared ground area of footprints ``a`` (N, 4, 2) and ``b`` (M, 4, 2)
+    as a fraction of the smaller one's: two vehicles cannot stand on the same road, so a
+    large overlap is one vehicle seen twice."""
+    out = np.zeros((len(a), len(b)))
+    for i, pa in enumerate(np.asarray(a, np.float32)):  # a handful of models each side
+        area_a = abs(cv2.contourArea(pa))
+        for j, pb in enumerate(np.asarray(b, np.float32)):
+            inter, _ = cv2.intersectConvexConvex(pa, pb)
+            smaller = min(area_a, abs(cv2.contourArea(pb)))
+            out[i, j] = inter / smaller if smaller > 0 else 0.0
+    return out
+
+
+def misplaced_track(camera: Camera, birth_box: np.ndarray, birth_pose: np.ndarray, birth_shape: np.ndarray,
+                    track_boxes: np.ndarray, track_shapes: np.ndarray, track_poses: np.ndarray,
+                    blob_boxes: np.ndarray, gate_m: float, tau_shape: float,
+                    min_iou: float) -> tuple[int, np.ndarray] | None:
+    """Is a birth the rest of a tracked vehicle whose model lags or points the wrong way?  The
+    tracked model's box ``track_boxes[k]`` touches the birth's ``birth_box`` (4,), its pose is within
+    ``gate_m`` of ``birth_pose`` (3,), its shape within ``tau_shape`` of ``birth_shape``, and the
+    detector's blob that holds the birth's box is *one* vehicle: the tracked shape, heading as the
+    birth or as the track, placed on that blob box (:func:`place_on_box`, ±1.5 m) overlaps it by IoU ≥ ``min_iou``
+    (two vehicles in one blob do not fit one model).  Returns (k, the pose placed) of the nearest
+    such track, or None."""
+    if not len(track_boxes) or not len(blob_boxes):
+        return None
+    b = np.asarray(birth_box, float)
+    ix = np.clip(np.minimum(b[2], blob_boxes[:, 2]) - np.maximum(b[0], blob_boxes[:, 0]), 0, None)
+    iy = np.clip(np.minimum(b[3], blob_boxes[:, 3]) - np.maximum(b[1], blob_boxes[:, 1]), 0, None)
+    # the blob holding the birth: most of the birth's box inside it
+    area = max((b[2] - b[0]) * (b[3] - b[1]), 1e-9)
+    inside = ix * iy / area
+    if inside.max() < 0.5:
+        return None
+    blob = blob_boxes[int(np.argmax(inside))]
+    d = np.hypot(*(np.asarray(track_poses)[:, :2] - birth_pose[:2]).T)
+    touch = (track_boxes[:, 0] <= b[2]) & (track_boxes[:, 2] >= b[0]) & (track_boxes[:, 1] <= b[3]) \
+        & (track_boxes[:, 3] >= b[1])
+    for k in np.argsort(d):  # a handful of tracks
+        if not touch[k] or d[k] >= gate_m or shape_distance(track_shapes[k], birth_shape) >= tau_shape:
+            continue
+        # heading as the birth (its motion) or as the track
+        tries = [place_on_box(camera, blob, track_shapes[k], np.r_[birth_pose[:2], yaw], half_m=1.5)
+                 for yaw in (birth_pose[2], track_poses[k][2])]
+        iou, pose = max(tries, key=lambda t: t[0])
+        if iou >= min_iou:
+            return int(k), pose
+    return None
