@@ -136,11 +136,14 @@ def footprint_overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def misplaced_track(camera: Camera, birth_box: np.ndarray, birth_pose: np.ndarray, birth_shape: np.ndarray,
                     track_boxes: np.ndarray, track_shapes: np.ndarray, track_poses: np.ndarray,
-                    blob_boxes: np.ndarray, gate_m: float, tau_shape: float,
-                    min_iou: float) -> tuple[int, np.ndarray] | None:
+                    blob_boxes: np.ndarray, gate_m: float, tau_shape: float, min_iou: float,
+                    max_across_m: float = 1.75) -> tuple[int, np.ndarray] | None:
     """Is a birth the rest of a tracked vehicle whose model lags or points the wrong way?  The
     tracked model's box ``track_boxes[k]`` touches the birth's ``birth_box`` (4,), its pose is within
-    ``gate_m`` of ``birth_pose`` (3,), its shape within ``tau_shape`` of ``birth_shape``, and the
+    ``gate_m`` of ``birth_pose`` (3,) and no more than ``max_across_m`` (half a lane) across the
+    birth's heading (a model lags along its vehicle's motion; a vehicle in the next lane is beside
+    it), its shape within
+    ``tau_shape`` of ``birth_shape``, and the
     detector's blob that holds the birth's box is *one* vehicle: the tracked shape, heading as the
     birth or as the track, placed on that blob box (:func:`place_on_box`, ±1.5 m) overlaps it by IoU ≥ ``min_iou``
     (two vehicles in one blob do not fit one model).  Returns (k, the pose placed) of the nearest
@@ -156,11 +159,15 @@ def misplaced_track(camera: Camera, birth_box: np.ndarray, birth_pose: np.ndarra
     if inside.max() < 0.5:
         return None
     blob = blob_boxes[int(np.argmax(inside))]
-    d = np.hypot(*(np.asarray(track_poses)[:, :2] - birth_pose[:2]).T)
+    offset = birth_pose[:2] - np.asarray(track_poses)[:, :2]
+    d = np.hypot(*offset.T)
+    # the offset across the birth's heading h: |o × h|
+    across = np.abs(offset[:, 0] * np.sin(birth_pose[2]) - offset[:, 1] * np.cos(birth_pose[2]))
     touch = (track_boxes[:, 0] <= b[2]) & (track_boxes[:, 2] >= b[0]) & (track_boxes[:, 1] <= b[3]) \
         & (track_boxes[:, 3] >= b[1])
     for k in np.argsort(d):  # a handful of tracks
-        if not touch[k] or d[k] >= gate_m or shape_distance(track_shapes[k], birth_shape) >= tau_shape:
+        if not touch[k] or d[k] >= gate_m or across[k] > max_across_m or \
+                shape_distance(track_shapes[k], birth_shape) >= tau_shape:
             continue
         # heading as the birth (its motion) or as the track
         tries = [place_on_box(camera, blob, track_shapes[k], np.r_[birth_pose[:2], yaw], half_m=1.5)
