@@ -7,7 +7,8 @@ import pytest
 
 from synth.vehicle import Pose, preset
 from tracker.methods.kcmk3d.fes import frame_features
-from tracker.methods.kcmk3d.lifecycle import BirthParams, ModelBirths, TrackModel, model_boxes, silhouette_mask
+from tracker.methods.kcmk3d.lifecycle import BirthParams, ModelBirths, SmallBirthParams, TrackModel, model_boxes, \
+    silhouette_mask
 from tracker.methods.kcmk3d.vehicles import footprint_overlap, footprints, misplaced_track, place_types_on_box
 
 from _frames import background, camera, draw  # tests/tracker/kcmk3d/_frames.py
@@ -35,7 +36,7 @@ def test_a_small_moving_vehicle_is_born_by_placing_a_preset_on_its_box():
     poses = _far_poses()
     box = model_boxes(cam, SEDAN, poses[-1][None])[0]
     assert max(box[2] - box[0], box[3] - box[1]) < BirthParams().min_size_px  # too small for a 3-D fit
-    out = _run(ModelBirths(cam, 10.0), cam, poses)
+    out = _run(ModelBirths(cam, 10.0, SmallBirthParams()), cam, poses)
     k = next(i for i, b in enumerate(out) if b)
     (b,) = out[k]
     assert not b.fitted  # placed, not fitted: its type is open for the track model
@@ -51,7 +52,7 @@ def test_a_small_moving_vehicle_is_born_by_placing_a_preset_on_its_box():
 def test_a_small_ghost_is_not_born():
     cam = camera(320, 240)
     still = np.repeat(_far_poses()[:1], 5, axis=0)  # a hole left in the background model: it does not move
-    assert not any(_run(ModelBirths(cam, 10.0), cam, still, moving=False))
+    assert not any(_run(ModelBirths(cam, 10.0, SmallBirthParams()), cam, still, moving=False))
 
 
 def test_a_small_blob_touching_a_tracked_model_is_not_born():
@@ -59,20 +60,20 @@ def test_a_small_blob_touching_a_tracked_model_is_not_born():
     cam = camera(320, 240)
     poses = _far_poses()
     behind = model_boxes(cam, SEDAN, (poses[-1] - [4.0, 0, 0])[None])[0]
-    assert any(_run(ModelBirths(cam, 10.0), cam, poses, tracked_boxes=np.zeros((0, 4))))
-    assert not any(_run(ModelBirths(cam, 10.0), cam, poses, tracked_boxes=np.vstack([behind])))
+    assert any(_run(ModelBirths(cam, 10.0, SmallBirthParams()), cam, poses, tracked_boxes=np.zeros((0, 4))))
+    assert not any(_run(ModelBirths(cam, 10.0, SmallBirthParams()), cam, poses, tracked_boxes=np.vstack([behind])))
 
 
 def test_a_birth_on_a_tracked_footprint_is_that_vehicle():
     cam = camera()
     poses = np.array([[-4.0 + 1.0 * k, -1.8, 0.0] for k in range(5)])
-    assert any(_run(ModelBirths(cam, 10.0), cam, poses))
+    assert any(_run(ModelBirths(cam, 10.0, SmallBirthParams()), cam, poses))
     # a tracked model 1 m behind (lagging): their footprints overlap, no second track
     feet = footprints(SEDAN, poses[-1] - [1.0, 0, 0])
-    assert not any(_run(ModelBirths(cam, 10.0), cam, poses, tracked_feet=feet))
+    assert not any(_run(ModelBirths(cam, 10.0, SmallBirthParams()), cam, poses, tracked_feet=feet))
     # a tracked vehicle in the next lane does not stop the birth
     feet = footprints(SEDAN, poses[-1] + [0, 3.5, 0])
-    assert any(_run(ModelBirths(cam, 10.0), cam, poses, tracked_feet=feet))
+    assert any(_run(ModelBirths(cam, 10.0, SmallBirthParams()), cam, poses, tracked_feet=feet))
 
 
 def test_footprint_overlap_is_the_shared_fraction_of_the_smaller():
@@ -117,6 +118,12 @@ def test_a_lagging_model_is_replaced_by_its_vehicles_birth_but_a_neighbour_is_no
     # nor is a van the rest of a tracked sedan
     assert misplaced_track(cam, rest, birth_pose, VAN, track_box, SEDAN[None], lag[None], blob[None],
                            gate_m=4.0, tau_shape=0.35, min_iou=0.5) is None
+
+
+def test_pf3d_keeps_fitting_every_birth():
+    # BirthParams (pf3d's) makes no candidate of a blob too small to fit; kcmk3d's places one
+    cam = camera(320, 240)
+    assert not any(_run(ModelBirths(cam, 10.0, BirthParams()), cam, _far_poses()))
 
 
 def test_bad_new_parameters_are_named():

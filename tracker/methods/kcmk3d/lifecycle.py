@@ -39,7 +39,7 @@ from .fes import FrameFeatures, fes_scores
 from .geometry import FACE_INDEX, project_models
 from .vehicles import footprint_overlap, footprints, place_types_on_box
 
-__all__ = ["BirthParams", "Birth", "ModelBirths", "TrackModel", "model_boxes", "silhouette_mask"]
+__all__ = ["BirthParams", "SmallBirthParams", "Birth", "ModelBirths", "TrackModel", "model_boxes", "silhouette_mask"]
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,9 @@ class BirthParams:
     min_size_px : a blob whose box's longer side is shorter is too small to fit a model: a
         preset is placed on its box instead (:func:`.vehicles.place_types_on_box`, the type whose
         projected box overlaps it best, IoU ≥ ``min_placed_iou``) and refined as it grows
-    min_box_px : a blob whose box's longer side is shorter is no candidate at all
+    min_box_px : a blob whose box's longer side is shorter is no candidate at all (the default
+        keeps every candidate a 3-D fit, as ``pf3d`` measured it; ``kcmk3d`` places presets on
+        blobs from 10 px, :class:`SmallBirthParams`)
     small_clear_px : a blob too small for a fit is born only clear of every tracked model's box by
         this margin (a sliver a lagging model leaves uncovered touches it)
     min_support : least mean FES per rectangle of the fitted model (0: its rectangles
@@ -81,7 +83,7 @@ class BirthParams:
     min_motion_m: float = 0.8
     max_history: int = 15
     min_size_px: float = 24.0
-    min_box_px: float = 10.0
+    min_box_px: float = 24.0
     min_placed_iou: float = 0.5
     small_clear_px: float = 2.0
     min_support: float = -0.2
@@ -107,6 +109,14 @@ class BirthParams:
         for name in ("min_iou", "max_iou_tracked", "max_footprint_overlap", "min_placed_iou"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"BirthParams.{name}: expected a fraction in [0, 1], found {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class SmallBirthParams(BirthParams):
+    """:class:`BirthParams` with births from blobs of 10 px on (a preset placed on the box below
+    ``min_size_px``): ``kcmk3d``'s (measured, docs/kcmk3d-tracking.md "Births and track keeping")."""
+
+    min_box_px: float = 10.0
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ from ..base import Method
 from .constrained import ConstrainedParams
 from .emna import EMNASettings, fit_pose
 from .fes import FESParams, FrameFeatures, frame_features
-from .lifecycle import Birth, BirthParams, ModelBirths, TrackModel, silhouette_mask
+from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, wrap_angle
 from .kernels import KernelParams, hsv_bin_image
@@ -95,7 +95,7 @@ class KCMK3DParams:
     motion: PoseMotionParams = field(default_factory=PoseMotionParams)
     detector: DetectorParams = field(default_factory=DetectorParams)
     fes: FESParams = field(default_factory=FESParams)
-    births: BirthParams = field(default_factory=BirthParams)
+    births: SmallBirthParams = field(default_factory=SmallBirthParams)
     reid: ReidSettings = field(default_factory=ReidSettings)
     seed: int = 0
     pixel_std_px: float = 3.0
