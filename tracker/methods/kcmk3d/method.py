@@ -40,7 +40,7 @@ from .. import register
 from ..base import Method
 from .constrained import ConstrainedParams
 from .emna import EMNASettings, fit_pose
-from .fes import FESParams, FrameFeatures, frame_features
+from .fes import FESParams, FrameFeatures, fes_scores, frame_features
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, wrap_angle
@@ -171,7 +171,7 @@ class KCMK3D(Method):
         self._correct(at, found, states, blob_boxes)  # 6
         self._refresh_models(at, features)  # 7
         self._births(features, fg, blob_boxes)  # 8
-        self._deaths(fg)  # 9
+        self._deaths(fg, features)  # 9
         self.vehicles = self.reid.step(self.vehicles, self._frame, frame_bgr)  # lost / born: the plate matcher
         self._frame += 1
         return self._output()
@@ -399,12 +399,13 @@ class KCMK3D(Method):
         self._renew_references(v, self._visible_now(v))
         self.vehicles.append(v)
 
-    def _deaths(self, fg: np.ndarray) -> None:
+    def _deaths(self, fg: np.ndarray, features: FrameFeatures) -> None:
         """Step 9: delete tracks whose model left the image, or lost (total occlusion) or without
         foreground under the model longer than ``max_lost_s``.  A model box whose pixels are at
         least ``min_fg_cover`` foreground is supported (a vehicle behind another is inside their
-        merged blob); a stopped vehicle whose kernels still match is held (``hold_simi``,
-        ``hold_speed_mps``)."""
+        merged blob); a stopped vehicle whose kernels still match and whose model explains edges
+        (mean FES support ≥ ``births.min_support``: bare road under a model left behind does not) is
+        held (``hold_simi``, ``hold_speed_mps``)."""
         W, H = self.camera.width, self.camera.height
         P = self.params
         keep = []
@@ -413,8 +414,9 @@ class KCMK3D(Method):
             speed = float(np.hypot(v.kf.x[3, 0], v.kf.x[4, 0]))
             if v.unsupported and _cover(integral, v, self.camera) >= P.min_fg_cover:
                 v.unsupported = 0
-            if v.lost == 0 and v.state == NORMAL and v.avg_simi >= P.hold_simi and speed < P.hold_speed_mps:
-                v.unsupported = 0  # held: no blob, but the kernels see the vehicle where it stopped
+            if v.unsupported and v.lost == 0 and v.state == NORMAL and v.avg_simi >= P.hold_simi \
+                    and speed < P.hold_speed_mps and _support(features, self.camera, v) >= P.births.min_support:
+                v.unsupported = 0  # held: no blob, but the kernels and the edges see the vehicle where it stopped
             uv, _ = project_models(self.camera, v.shape, v.pose)
             b = _boxes(uv, W, H)[0]
             gone = not np.all(np.isfinite(b)) or (b[2] - b[0]) < 2 or (b[3] - b[1]) < 2
@@ -439,6 +441,12 @@ class KCMK3D(Method):
                              pose=v.pose_value(), shape=VehicleShape.from_array(v.shape), vertices_world=V,
                              occlusion=OCCLUSION_STATES[v.state], type=v.vtype))
         return out
+
+
+def _support(features: FrameFeatures, camera: Camera, v: Vehicle) -> float:
+    """Mean FES support per rectangle of ``v``'s model at its pose (a vehicle's edges: > 0)."""
+    s, n = fes_scores(features, camera, v.shape, v.pose, with_count=True)
+    return float(s[0] / n[0]) if n[0] > 0 else -np.inf
 
 
 def _cover(integral: np.ndarray, v: Vehicle, camera: Camera) -> float:
