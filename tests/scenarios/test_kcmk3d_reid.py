@@ -18,14 +18,14 @@ from tracker.eval.matching import reid_after_total_occlusion
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
 RESOLUTION = {"total_occlusion": None, "sign_occlusion": None, "lookalike": "640x480"}
-NOT_REBORN = ("kcmk3d has no track of the hatchback after the occlusion: its track stays on the occluder's "
-              "side in 'partial'/'normal' (frames 107-162, drifting 2 m off its lane) and dies without a blob; the "
-              "hatchback comes out partly hidden (frames 188-239) and is never born again; the one birth after it "
-              "(frame 186) is the SUV of the other lane, which the matcher rejects (s_shape 0.02, motion error "
-              "18.9 m) (measured at 320x240, reid.plates on and off alike)")
-NEVER_BEFORE = ("kcmk3d never tracks the sedan before the sign hides it: it is at most 10x6 px there at 320x240 "
-                "(births fit no model to a blob under 24 px); the episode is 'never tracked before', 0 scored "
-                "(measured at 320x240)")
+NOT_REBORN = ("kcmk3d has no track of the hatchback after the occlusion: it is tracked (one id) in frames 36-107, "
+              "its track coasts behind the truck and dies at frame 162; the hatchback comes out partly hidden and "
+              "6-8 px long (frames 188-239), under the smallest blob births use (births.min_box_px, 10 px), and is "
+              "never born again, 'not found after' (measured at 320x240; with births.min_box_px=6 neither)")
+NEVER_BEFORE = ("kcmk3d never tracks the sedan before the sign hides it: it is at most 10x6 px and partly hidden "
+                "there at 320x240 (births place a preset on blobs from 10 px, fit one from 24 px); the episode is "
+                "'never tracked before', 0 scored; after the sign it is tracked, one id (measured at 320x240; with "
+                "births.min_box_px=6 the same)")
 CUT_BY_BORDER = ("kcmk3d never tracks car 1 before the bus hides it: at 640x480 its box touches the image's top "
                  "border all the way in (kcmk3d births only from blobs clear of the border); it is born "
                  "only after the bus (matched from frame 293) and car 2 (its box at the border, partly hidden) never; the episode "

@@ -24,16 +24,11 @@ MIN_FRAMES = 10
 
 # Measured failures (fix the method, then drop the mark); raises=AssertionError: a failed render still fails.
 IDS_NOT_MET = {
-    "partial_occlusion": (
-        "the van keeps one id, but the sedan it overtakes is almost never tracked: both start in frame 0 and leave "
-        "ghosts in the background model, no model is born on the sedan before the van hides it, and its few "
-        "matches go to the van's track (measured at 320x240: van {1: 80 frames}, sedan {1: 2}; HOTA 0.235)"),
-    "turning": (
-        "the sedan that stops at the junction gets a second id when it drives on (measured at 320x240: "
-        "sedan {1: 83, 4: 25}, SUV {2: 111}, hatchback {3: 47}; IDSW 1, HOTA 0.466)"),
     "highway_multi": (
-        "a dozen vehicles in three lanes each way, the far ones under 24 px: those are never born (measured at "
-        "320x240: of 29 vehicles 20 keep one id, 9 are never tracked; IDSW 0, recall 0.233, HOTA 0.283)"),
+        "a dozen vehicles in three lanes each way, many of them 3-10 px long for most of their frames: births "
+        "place a preset on blobs from 10 px (fit one from 24 px), and a small track that dies or drifts is born "
+        "again (measured at 320x240: of 29 vehicles 19 keep one id, 5 get several, 5 are never tracked; IDSW 7, "
+        "recall 0.333, HOTA 0.294; without the small births 20 / 0 / 9, IDSW 0, recall 0.233, HOTA 0.283)"),
 }
 EQ6_NOT_MET = {
     "passing": ("the oncoming pickup is far and small (≤ 25 px long) for most of the clip: its type and depth "
