@@ -1,0 +1,60 @@
+"""kcmk3d's deaths step (step 9): support by foreground cover, and a stopped vehicle held while its
+kernels match and its model explains edges (docs/kcmk3d-tracking.md, "Births and track keeping")."""
+from __future__ import annotations
+
+import numpy as np
+
+from synth.vehicle import Pose, preset
+from tracker.methods import create_method
+from tracker.methods.kcmk3d.fes import frame_features
+from tracker.methods.kcmk3d.kalman3d import make_pose_filter
+from tracker.methods.kcmk3d.lifecycle import silhouette_mask
+from tracker.methods.kcmk3d.occlusion import NORMAL
+from tracker.methods.kcmk3d.vehicles import Vehicle
+
+from _frames import background, camera, draw  # tests/tracker/kcmk3d/_frames.py
+
+SEDAN = preset("sedan").as_array()
+POSE = np.array([2.0, -1.8, 0.0])
+
+
+def _method_with_one_track(speed_mps: float, unsupported: int):
+    cam = camera(320, 240)
+    m = create_method("kcmk3d", cam, 10.0, None)
+    v = Vehicle(id=1, kf=make_pose_filter(POSE, np.diag([0.1, 0.1, 0.01]), 0.1,
+                                          velocity_mps=np.array([speed_mps, 0.0])),
+                shape=SEDAN.copy(), vtype="sedan")
+    v.state, v.avg_simi, v.unsupported = NORMAL, 0.9, unsupported
+    m.vehicles = [v]
+    return cam, m
+
+
+def test_a_model_inside_foreground_is_supported():
+    # a vehicle behind another lies inside their merged blob: its model box is foreground
+    cam, m = _method_with_one_track(10.0, unsupported=1000)
+    fg = silhouette_mask(cam, SEDAN, POSE + [-1.0, 0, 0]) | silhouette_mask(cam, SEDAN, POSE)
+    m._deaths(fg, frame_features(background(cam)))
+    assert len(m.vehicles) == 1 and m.vehicles[0].unsupported == 0
+
+
+def test_a_stopped_vehicle_without_foreground_is_held():
+    cam, m = _method_with_one_track(0.0, unsupported=1000)  # long past max_lost_s without a blob
+    img = draw(background(cam), cam, preset("sedan"), Pose(*POSE))
+    no_fg = np.zeros((cam.height, cam.width), bool)  # the background model took the stopped car in
+    m._deaths(no_fg, frame_features(img))
+    assert len(m.vehicles) == 1
+
+
+def test_a_model_left_on_bare_road_is_not_held():
+    # the kernels may match bare road (references taken there), but it shows no vehicle's edges
+    cam, m = _method_with_one_track(0.0, unsupported=1000)
+    m._deaths(np.zeros((cam.height, cam.width), bool), frame_features(background(cam)))
+    assert m.vehicles == []
+
+
+def test_a_fast_track_without_foreground_is_not_held():
+    # a moving vehicle always shows foreground: a fast track without any has lost it
+    cam, m = _method_with_one_track(10.0, unsupported=1000)
+    img = draw(background(cam), cam, preset("sedan"), Pose(*POSE))
+    m._deaths(np.zeros((cam.height, cam.width), bool), frame_features(img))
+    assert m.vehicles == []
