@@ -14,7 +14,10 @@ algorithms.md §1), so the fitting is split:
   vehicle frame shared by all the frames (a longer body moves the centre the same way
   in every view), scored by the sum of its FES over the frames;
 - :func:`fit_type` — the vehicle type: each preset's pose fitted, the best summed
-  score wins (the nearest preset is written per track).
+  score wins (the nearest preset is written per track);
+- :func:`refine_pose` — a tracker's per-frame local refinement: a small EMNA_global of
+  the pose around the filtered pose, its spread in pixels at the vehicle
+  (:class:`PoseRefineParams`), with the fit's mean support per rectangle.
 """
 from __future__ import annotations
 
@@ -29,7 +32,7 @@ from synth.vehicle import VEHICLE_TYPES, preset
 from .fes import FrameFeatures, fes_scores
 
 __all__ = ["EMNASettings", "PAPER_SETTINGS", "Fit", "emna_global", "valid_shapes", "shape_prior_sigma",
-           "fit_pose", "fit_shape_pose", "fit_type", "ShapeAccumulator"]
+           "fit_pose", "fit_shape_pose", "fit_type", "ShapeAccumulator", "PoseRefineParams", "refine_pose"]
 
 
 @dataclass(frozen=True)
@@ -148,6 +151,66 @@ def fit_pose(features: FrameFeatures, camera: Camera, shape_params: np.ndarray, 
     sigma0 = np.array([settings.pose_sigma_m, settings.pose_sigma_m, settings.yaw_sigma_rad])
     return emna_global(lambda X: fes_scores(features, camera, P, X), np.asarray(pose0, float), sigma0,
                        settings, rng)
+
+
+@dataclass(frozen=True)
+class PoseRefineParams:
+    """The per-frame pose refinement of a track on the FES (:func:`refine_pose`).
+
+    Attributes
+    ----------
+    enabled : refine every tracked pose (kcmk3d step 6: the refined pose is a measurement)
+    n_drawn, n_kept, max_generations, min_generations : the local EMNA_global
+    sigma_px : least start spread of the position, pixels at the vehicle (× metres per pixel);
+        the spread is the larger of that and the filter's predicted σ of the position
+    min_sigma_m, max_sigma_m : bounds of that spread (metres)
+    yaw_sigma_rad : least start spread of the yaw (the filter's predicted σ where larger, ≤ 0.3 rad)
+    std_px : σ of the refined position as a measurement (pixels at the vehicle)
+    yaw_std_rad : σ of the refined yaw as a measurement
+    min_support : a fit whose mean FES support per rectangle is below this measures nothing
+    """
+
+    enabled: bool = False
+    n_drawn: int = 60
+    n_kept: int = 8
+    max_generations: int = 4
+    min_generations: int = 2
+    sigma_px: float = 3.0
+    min_sigma_m: float = 0.1
+    max_sigma_m: float = 0.8
+    yaw_sigma_rad: float = 0.08
+    std_px: float = 1.0
+    yaw_std_rad: float = 0.05
+    min_support: float = -0.2
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.enabled, bool):
+            raise ValueError(f"PoseRefineParams.enabled: expected true or false, found {self.enabled!r}")
+        for name in ("sigma_px", "min_sigma_m", "max_sigma_m", "yaw_sigma_rad", "std_px", "yaw_std_rad"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"PoseRefineParams.{name}: expected > 0, found {getattr(self, name)!r}")
+        if self.min_sigma_m > self.max_sigma_m:
+            raise ValueError(f"PoseRefineParams: expected min_sigma_m ≤ max_sigma_m, found {self.min_sigma_m} > "
+                             f"{self.max_sigma_m}")
+        self.settings  # validates the EMNA numbers
+
+    @property
+    def settings(self) -> EMNASettings:
+        return EMNASettings(n_drawn=self.n_drawn, n_kept=self.n_kept, max_generations=self.max_generations,
+                            min_generations=min(self.min_generations, self.max_generations))
+
+
+def refine_pose(features: FrameFeatures, camera: Camera, shape_params: np.ndarray, pose0: np.ndarray,
+                sigma_xy_m: float, sigma_yaw_rad: float, params: PoseRefineParams,
+                rng: np.random.Generator) -> tuple[np.ndarray, float]:
+    """A local refinement of ``pose0`` (3,) on the FES, the shape known: EMNA_global from
+    N(pose0, diag(σ_xy², σ_xy², σ_ψ²)).  Returns the refined pose and its mean support per
+    rectangle (FES / rectangles; −inf with none)."""
+    P = np.asarray(shape_params, dtype=np.float64)
+    fit = emna_global(lambda X: fes_scores(features, camera, P, X), np.asarray(pose0, float),
+                      np.array([sigma_xy_m, sigma_xy_m, sigma_yaw_rad]), params.settings, rng)
+    s, n = fes_scores(features, camera, P, fit.x, with_count=True)
+    return fit.x, (float(s[0] / n[0]) if n[0] > 0 else -np.inf)
 
 
 def fit_shape_pose(features: FrameFeatures, camera: Camera, shape0: np.ndarray, pose0: np.ndarray,

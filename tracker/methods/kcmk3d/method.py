@@ -13,9 +13,11 @@ Per frame (:meth:`KCMK3D.update`, one function per step of the paper's Figure 3)
 6. correction by state: normal — Kalman update from the kernels; partial — from the
    non-occluded kernels with inflated noise; total — the track coasts on the motion model;
    then measurement selection: a blob no other model touches places the model; the
-   velocity heading measures the yaw;
+   velocity heading measures the yaw; then the pose refined on the FES around the filtered
+   pose (a small local EMNA_global, the fitted 3-D model of this frame) is a measurement;
 7. model refresh while nothing occludes the vehicle: EMNA_global refits the pose when the
-   fit degrades, the fitting side refines type and shape along the track (:mod:`.lifecycle`);
+   fit degrades (without the per-frame refinement), the fitting side refines type and shape
+   along the track (:mod:`.lifecycle`);
 8. births from the foreground no model explains (:mod:`.lifecycle`), each first offered to
    re-identification of the lost (totally occluded) tracks: shape similarity and the motion
    prediction (the plate matcher plugs in at :meth:`KCMK3D._reidentify`);
@@ -38,7 +40,7 @@ from ...track import OCCLUSION_STATES, Track
 from .. import register
 from ..base import Method
 from .constrained import ConstrainedParams
-from .emna import EMNASettings, fit_pose
+from .emna import EMNASettings, PoseRefineParams, fit_pose, refine_pose
 from .fes import FESParams, FrameFeatures, frame_features
 from .lifecycle import Birth, BirthParams, ModelBirths, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
@@ -80,6 +82,7 @@ class KCMK3DParams:
     blob_min_iou : a blob box overlapping the predicted model box at least this much measures it
     seed : of every random draw (the EMNA fits)
     reid : re-identification with the plate matcher (:mod:`.reid`; ``reid.plates``: plate evidence on/off)
+    refine : the per-frame pose refinement on the FES, a measurement of the filter (:class:`.emna.PoseRefineParams`)
     """
 
     kernels: KernelParams = field(default_factory=KernelParams)
@@ -90,6 +93,7 @@ class KCMK3DParams:
     fes: FESParams = field(default_factory=FESParams)
     births: BirthParams = field(default_factory=BirthParams)
     reid: ReidSettings = field(default_factory=ReidSettings)
+    refine: PoseRefineParams = field(default_factory=PoseRefineParams)
     seed: int = 0
     pixel_std_px: float = 3.0
     yaw_std_rad: float = 0.5
@@ -157,7 +161,7 @@ class KCMK3D(Method):
         features, fg, blob_boxes = self._detect(frame_bgr, at)  # 3
         found = self._track_kernels(at)  # 4
         states = self._justify(at, found)  # 5
-        self._correct(at, found, states, blob_boxes)  # 6
+        self._correct(at, found, states, blob_boxes, features)  # 6
         self._refresh_models(at, features)  # 7
         self._births(features, fg)  # 8
         self._deaths()  # 9
@@ -227,9 +231,11 @@ class KCMK3D(Method):
         vis = at.visible & np.array([v.has_q for v in self.vehicles])
         return justify(average_similarity(simi, vis), at.n_v, self.params.occlusion)
 
-    def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray) -> None:
-        """Step 6: Kalman update by occlusion state — the kernels' pose (normal; partial with
-        inflated noise; a total occlusion coasts), the blob of a vehicle that no other model
+    def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray,
+                 features: FrameFeatures) -> None:
+        """Step 6: Kalman update by occlusion state — the kernels' pose refined on the FES (the
+        fitted 3-D model of this frame) where nothing occludes the vehicle, else the kernels' pose
+        (normal; partial with inflated noise; a total occlusion coasts), the blob of a vehicle that no other model
         touches (measurement selection), the velocity heading.  The reference histograms are
         renewed only where the blob placed the model (renewing them at the kernels' own result
         lets the kernels drift with their references)."""
@@ -238,7 +244,12 @@ class KCMK3D(Method):
             v.state = int(states[i])
             v.avg_simi = float(average_similarity(simi, at.visible[i] & v.has_q))
             kernels = v.state != TOTAL and m.measured.any()
-            if kernels:
+            refined = self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
+            if refined is not None:
+                s = P.refine.std_px * image_scale(self.camera, v.shape, refined)[0]
+                # z = [x, y, yaw] the refined pose;  R = diag(σ², σ², σ_ψ²), σ = std_px · z / f
+                measure(v.kf, refined, np.diag([s * s, s * s, P.refine.yaw_std_rad ** 2]))
+            elif kernels:
                 m_per_px, _ = image_scale(self.camera, v.shape, m.pose)
                 sxy = P.pixel_std_px * m_per_px * (P.partial_noise_factor if v.state == PARTIAL else 1.0)
                 if P.constrained.form == "pose3d":
@@ -248,9 +259,32 @@ class KCMK3D(Method):
                     v.kf.update(m.pose[:2].reshape(2, 1), R=sxy * sxy * np.eye(2), H=_H_XY)
             blob = self._blob_update(i, v, at, blob_boxes)
             measure_heading(v.kf, P.heading_std_rad, P.min_heading_speed_mps)
-            v.lost = 0 if (kernels or blob) else v.lost + 1
+            v.lost = 0 if (kernels or blob or refined is not None) else v.lost + 1
             if blob:  # the silhouette confirms the pose: the kernels' references are renewed there
                 self._renew_references(v, at.visible[i] & ~at.occluded[i])
+
+    def _refined_pose(self, i: int, v: Vehicle, at: _Frame, features: FrameFeatures,
+                      start: np.ndarray) -> np.ndarray | None:
+        """The pose refined on the FES from ``start`` (the fitted 3-D model of this frame,
+        :func:`.emna.refine_pose`), searched over the filter's predicted spread; None where the
+        vehicle is occluded (a vertex or kernel another model hides, or total), its model is
+        not inside the image or the refined fit explains no edges (support < ``refine.min_support``)."""
+        rp = self.params.refine
+        if not rp.enabled or v.state == TOTAL or at.n_v[i] > 0 or at.occluded[i].any():
+            return None
+        uv = at.uv[i]
+        W, H = self.camera.width, self.camera.height
+        if not np.all(np.isfinite(uv)) or uv[:, 0].min() < 1 or uv[:, 1].min() < 1 or uv[:, 0].max() > W - 2 \
+                or uv[:, 1].max() > H - 2:
+            return None
+        m_per_px, _ = image_scale(self.camera, v.shape, start)
+        Pp = v.kf.P
+        # σ_xy = clip(max(s_px · z / f, √(½(P⁻_xx + P⁻_yy))), σ_min, σ_max);  σ_ψ = clip(√P⁻_ψψ, σ_ψ,min, 0.3)
+        s_xy = float(np.clip(max(rp.sigma_px * m_per_px, math.sqrt(0.5 * (Pp[0, 0] + Pp[1, 1]))),
+                             rp.min_sigma_m, rp.max_sigma_m))
+        s_yaw = float(np.clip(math.sqrt(Pp[2, 2]), rp.yaw_sigma_rad, 0.3))
+        pose, support = refine_pose(features, self.camera, v.shape, start, s_xy, s_yaw, rp, self.rng)
+        return pose if support >= rp.min_support else None
 
     def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
         """Measurement selection: the blob that best overlaps the model's predicted box, when no
@@ -300,7 +334,7 @@ class KCMK3D(Method):
             if at.n_v[i] > 0 or at.occluded[i].any() or v.state == TOTAL or v.lost > 0:
                 continue
             box = at.boxes[i]
-            if v.avg_simi < self.params.refit_simi:  # the fit degraded: EMNA_global on the pose (FES)
+            if v.avg_simi < self.params.refit_simi and not self.params.refine.enabled:  # degraded: EMNA_global
                 fit = fit_pose(features, self.camera, v.shape, v.pose, EMNASettings(), self.rng)
                 v.kf.x[:2, 0] = fit.x[:2]
                 v.kf.x[2, 0] = wrap_angle(fit.x[2])
