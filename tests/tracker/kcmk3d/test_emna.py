@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from synth.vehicle import VehicleShape, preset, sample_shape, vertices_world_batch
-from tracker.methods.kcmk3d.emna import PAPER_SETTINGS, EMNASettings, ShapeAccumulator, emna_global, fit_pose, \
-    fit_type, valid_shapes
+from tracker.methods.kcmk3d.emna import PAPER_SETTINGS, EMNASettings, PoseRefineParams, ShapeAccumulator, \
+    emna_global, fit_pose, fit_type, refine_pose, valid_shapes
 from tracker.methods.kcmk3d.fes import frame_features
 
 from _frames import sequence  # tests/tracker/kcmk3d/_frames.py
@@ -93,3 +93,27 @@ def test_settings_are_validated_and_the_paper_setting_is_there():
         EMNASettings(n_drawn=10, n_kept=20)
     with pytest.raises(ValueError, match="rel_tol"):
         EMNASettings(rel_tol=0)
+
+
+def test_the_per_frame_refinement_pulls_a_pose_a_few_pixels_off_back(sedan_track):
+    """refine_pose (kcmk3d step 6): the small local EMNA of the tracker, from 0.3 m and 3° off."""
+    cam, P, F, poses = sedan_track
+    rng = np.random.default_rng(1)
+    rp = PoseRefineParams()
+    for Fk, X in zip(F, poses):
+        start = X + np.array([0.3, -0.2, np.radians(3)])
+        x, support = refine_pose(Fk, cam, P, start, 0.4, 0.08, rp, rng)
+        assert eq6(P, x, P, X) < eq6(P, start, P, X) / 3
+        assert support > rp.min_support  # a painted vehicle's edges support the fit
+
+
+def test_refinement_parameters_are_validated():
+    assert PoseRefineParams().settings.n_drawn == PoseRefineParams().n_drawn
+    with pytest.raises(ValueError, match="std_px"):
+        PoseRefineParams(std_px=0)
+    with pytest.raises(ValueError, match="min_sigma_m"):
+        PoseRefineParams(min_sigma_m=2.0, max_sigma_m=1.0)
+    with pytest.raises(ValueError, match="enabled"):
+        PoseRefineParams(enabled="yes")
+    with pytest.raises(ValueError, match="n_kept"):
+        PoseRefineParams(n_drawn=4, n_kept=8)

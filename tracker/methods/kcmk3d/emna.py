@@ -165,21 +165,23 @@ class PoseRefineParams:
         the spread is the larger of that and the filter's predicted σ of the position
     min_sigma_m, max_sigma_m : bounds of that spread (metres)
     yaw_sigma_rad : least start spread of the yaw (the filter's predicted σ where larger, ≤ 0.3 rad)
-    std_px : σ of the refined position as a measurement (pixels at the vehicle)
-    yaw_std_rad : σ of the refined yaw as a measurement
+    std_px : σ of the refined position as a measurement, pixels at the model's vertices (its
+        covariance is that mapped to the ground, :func:`.kernel_pose.ground_covariance`)
+    yaw_std_rad : σ of the refined yaw as a measurement (a σ of std_px / the half length in
+        pixels was measured worse: a head-on vehicle, short in the image, lost its yaw)
     min_support : a fit whose mean FES support per rectangle is below this measures nothing
     """
 
-    enabled: bool = False
-    n_drawn: int = 60
+    enabled: bool = True
+    n_drawn: int = 100
     n_kept: int = 8
-    max_generations: int = 4
+    max_generations: int = 6
     min_generations: int = 2
     sigma_px: float = 3.0
     min_sigma_m: float = 0.1
     max_sigma_m: float = 0.8
     yaw_sigma_rad: float = 0.08
-    std_px: float = 1.0
+    std_px: float = 0.5
     yaw_std_rad: float = 0.05
     min_support: float = -0.2
 

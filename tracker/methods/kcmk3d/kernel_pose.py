@@ -7,6 +7,7 @@ conversion of the 2-D form's kernel displacement to a ground-plane pose.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,7 +20,7 @@ from .constrained import ConstrainedParams, KernelLayout, layout_is_stale, make_
 from .geometry import project_models
 from .kernels import KernelParams, face_polygons, kernel_histograms, kl_similarity
 
-__all__ = ["KernelMeasurement", "in_image", "image_scale", "reference_histograms", "measure_pose", "similarities"]
+__all__ = ["KernelMeasurement", "in_image", "image_scale", "ground_covariance", "reference_histograms", "measure_pose", "similarities"]
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,27 @@ def image_scale(camera: Camera, shape: np.ndarray, pose: np.ndarray) -> tuple[fl
     front, rear = np.nanmean(uv[0, [0, 3, 4, 7]], axis=0), np.nanmean(uv[0, [1, 2, 5, 6]], axis=0)
     half = 0.5 * float(np.linalg.norm(front - rear)) if np.all(np.isfinite(front - rear)) else 1.0
     return m_per_px, max(half, 1.0)
+
+
+def ground_covariance(camera: Camera, shape: np.ndarray, pose: np.ndarray, std_px: float,
+                      step_m: float = 0.05) -> np.ndarray:
+    """(2, 2) covariance of a ground position measured from the image with σ = ``std_px`` at the
+    model's vertices: R = σ² (mean_i J_iᵀ J_i)⁻¹, J_i = ∂uv_i/∂(x, y) of vertex i at ``pose``
+    (central differences of ``step_m``).  Along the line of sight a far vehicle moves little
+    in the image, so R is long there (an isotropic σ · z/f would trust its depth as much as its
+    side).  Falls back to (σ z/f)² I where the model is not in front of the camera."""
+    d = float(step_m)
+    poses = np.asarray(pose, float)[None] + np.array([[d, 0, 0], [-d, 0, 0], [0, d, 0], [0, -d, 0]])
+    uv, _ = project_models(camera, shape, poses)
+    # J_i = [∂uv_i/∂x, ∂uv_i/∂y]  (16, 2, 2)
+    J = np.stack([(uv[0] - uv[1]) / (2 * d), (uv[2] - uv[3]) / (2 * d)], axis=-1)
+    A = np.einsum("iak,ial->kl", J, J) / len(J) if np.all(np.isfinite(J)) else None
+    if A is None or not np.linalg.cond(A) < 1e8:
+        with warnings.catch_warnings():  # a model behind the camera has no pixels
+            warnings.simplefilter("ignore", RuntimeWarning)
+            m_per_px, _ = image_scale(camera, shape, pose)
+        return (std_px * m_per_px) ** 2 * np.eye(2)
+    return std_px ** 2 * np.linalg.inv(A)
 
 
 def reference_histograms(bins: np.ndarray, camera: Camera, shape: np.ndarray, pose: np.ndarray,

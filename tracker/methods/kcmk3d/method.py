@@ -46,7 +46,7 @@ from .lifecycle import Birth, BirthParams, ModelBirths, TrackModel, silhouette_m
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, wrap_angle
 from .kernels import KernelParams, hsv_bin_image
-from .kernel_pose import in_image, image_scale, measure_pose, reference_histograms, similarities
+from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify
 from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, place_on_box, shape_distance
@@ -246,17 +246,17 @@ class KCMK3D(Method):
             kernels = v.state != TOTAL and m.measured.any()
             refined = self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
             if refined is not None:
-                s = P.refine.std_px * image_scale(self.camera, v.shape, refined)[0]
-                # z = [x, y, yaw] the refined pose;  R = diag(σ², σ², σ_ψ²), σ = std_px · z / f
-                measure(v.kf, refined, np.diag([s * s, s * s, P.refine.yaw_std_rad ** 2]))
+                # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (kernel_pose.ground_covariance)
+                measure(v.kf, refined, _pose_R(ground_covariance(self.camera, v.shape, refined, P.refine.std_px),
+                                               P.refine.yaw_std_rad))
             elif kernels:
-                m_per_px, _ = image_scale(self.camera, v.shape, m.pose)
-                sxy = P.pixel_std_px * m_per_px * (P.partial_noise_factor if v.state == PARTIAL else 1.0)
+                R_xy = ground_covariance(self.camera, v.shape, m.pose, P.pixel_std_px
+                                         * (P.partial_noise_factor if v.state == PARTIAL else 1.0))
                 if P.constrained.form == "pose3d":
-                    # z = [x, y, yaw];  R = diag(σ_xy², σ_xy², σ_yaw²)
-                    measure(v.kf, m.pose, np.diag([sxy ** 2, sxy ** 2, P.yaw_std_rad ** 2]))
+                    # z = [x, y, yaw];  R = blockdiag(R_xy, σ_yaw²)
+                    measure(v.kf, m.pose, _pose_R(R_xy, P.yaw_std_rad))
                 else:  # the 2-D form measures the position only: z = [x, y], H = [I₂ 0]
-                    v.kf.update(m.pose[:2].reshape(2, 1), R=sxy * sxy * np.eye(2), H=_H_XY)
+                    v.kf.update(m.pose[:2].reshape(2, 1), R=R_xy, H=_H_XY)
             blob = self._blob_update(i, v, at, blob_boxes)
             measure_heading(v.kf, P.heading_std_rad, P.min_heading_speed_mps)
             v.lost = 0 if (kernels or blob or refined is not None) else v.lost + 1
@@ -304,10 +304,9 @@ class KCMK3D(Method):
         score, pose = place_on_box(self.camera, b, v.shape, v.pose)
         if score < self.params.blob_min_iou:
             return False
-        m_per_px, _ = image_scale(self.camera, v.shape, pose)
-        s = self.params.blob_std_px * m_per_px
-        # z = [x, y];  H = [I₂ 0];  R = σ² I₂
-        v.kf.update(pose[:2].reshape(2, 1), R=s * s * np.eye(2), H=_H_XY)
+        # z = [x, y];  H = [I₂ 0];  R = R_xy(σ_blob)
+        v.kf.update(pose[:2].reshape(2, 1), R=ground_covariance(self.camera, v.shape, pose, self.params.blob_std_px),
+                    H=_H_XY)
         return True
 
     def _renew_references(self, v: Vehicle, kernels: np.ndarray) -> None:
@@ -436,6 +435,14 @@ class KCMK3D(Method):
                              pose=v.pose_value(), shape=VehicleShape.from_array(v.shape), vertices_world=V,
                              occlusion=OCCLUSION_STATES[v.state], type=v.vtype))
         return out
+
+
+def _pose_R(R_xy: np.ndarray, yaw_std_rad: float) -> np.ndarray:
+    """R of a pose measurement [x, y, yaw]: blockdiag(R_xy, σ_ψ²)."""
+    R = np.zeros((3, 3))
+    R[:2, :2] = R_xy
+    R[2, 2] = yaw_std_rad ** 2
+    return R
 
 
 def _boxes(uv: np.ndarray, width: int, height: int) -> np.ndarray:
