@@ -36,13 +36,12 @@ IDS_NOT_MET = {
         "320x240: of 29 vehicles 20 keep one id, 9 are never tracked; IDSW 0, recall 0.233, HOTA 0.283)"),
 }
 EQ6_NOT_MET = {
-    "passing": ("the oncoming pickup is far and small (≤ 25 px long) for most of the clip: its type and depth "
-                "are off (measured at 320x240: eq. 6 per vehicle SUV 12.2 m, pickup 21.2 m)"),
-    "partial_occlusion": ("the van is 16.6 m; the sedan (see the id test) 97.9 m over its 2 matched frames "
-                          "(measured at 320x240)"),
-    "turning": "the sedan 29.0 m, the SUV 9.9 m, the hatchback 6.5 m (measured at 320x240)",
-    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 20 tracked ones are "
-                      "3.5–48.0 m, median 14.1 m (measured at 320x240)"),
+    "partial_occlusion": ("the van is 4.9 m; the sedan it overtakes 37.4 m over its 22 matched frames: born 4 m off "
+                          "and typed minivan (fitting side), then partly hidden, where the per-frame FES refinement "
+                          "does not apply (measured at 320x240)"),
+    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 20 tracked ones are 1.8–70.6 m, "
+                      "median 7.9 m, 11 under 10 m: the far ones (under ~17 px the FES hardly places the depth) and "
+                      "the frames right after births (measured at 320x240)"),
 }
 
 
