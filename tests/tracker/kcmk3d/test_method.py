@@ -66,6 +66,12 @@ def test_the_form_is_a_parameter_and_a_bad_one_is_refused(overtaking_run):
         create_method("kcmk3d", seq.camera, seq.fps, {"constrained.form": "2d"})
     with pytest.raises(ParamError, match="alpha"):
         create_method("kcmk3d", seq.camera, seq.fps, {"occlusion.alpha1": "0.1"})
+    # the per-frame FES refinement (step 6) is on by default and a parameter group of its own
+    assert KCMK3DParams().refine.enabled
+    m = create_method("kcmk3d", seq.camera, seq.fps, {"refine.enabled": "false", "refine.n_drawn": "50"})
+    assert not m.params.refine.enabled and m.params.refine.n_drawn == 50
+    with pytest.raises(ParamError, match="std_px"):
+        create_method("kcmk3d", seq.camera, seq.fps, {"refine.std_px": "0"})
 
 
 @pytest.mark.parametrize("form", ["pose3d", "kernel2d"])

@@ -10,11 +10,12 @@ Per frame (:meth:`KCMK3D.update`, one function per step of the paper's Figure 3)
 4. constrained multiple-kernel tracking (eq. 1–3) of the unhidden visible kernels from the
    prediction (:mod:`.kernel_pose`, either form of :mod:`.constrained`);
 5. occlusion justification (eq. 4–5) from avg.simi and N_v;
-6. correction by state: normal — Kalman update from the kernels; partial — from the
-   non-occluded kernels with inflated noise; total — the track coasts on the motion model;
-   then measurement selection: a blob no other model touches places the model; the
-   velocity heading measures the yaw; then the pose refined on the FES around the filtered
-   pose (a small local EMNA_global, the fitted 3-D model of this frame) is a measurement;
+6. correction by state: where nothing occludes the vehicle, the kernels' pose refined on
+   the FES (a small local EMNA_global: the fitted 3-D model of this frame) is the measurement;
+   else normal — Kalman update from the kernels; partial — from the non-occluded kernels with
+   inflated noise; total — the track coasts on the motion model; the noise is pixels at the
+   model's vertices mapped to the ground; then measurement selection: a blob no other model
+   touches places the model; the velocity heading measures the yaw;
 7. model refresh while nothing occludes the vehicle: EMNA_global refits the pose when the
    fit degrades (without the per-frame refinement), the fitting side refines type and shape
    along the track (:mod:`.lifecycle`);
