@@ -2,8 +2,9 @@
 tracked by the constrained multiple-kernel optimisation (either form) from the prediction.
 
 Glue between :mod:`.kernels` (histograms, eq. 1), :mod:`.constrained` (eq. 2–3) and
-:mod:`.geometry` (projection): the score functions the optimiser calls, and the
-conversion of the 2-D form's kernel displacement to a ground-plane pose.
+:mod:`.geometry` (projection): the score functions the optimiser calls, the
+conversion of the 2-D form's kernel displacement to a ground-plane pose, and the ground
+covariance of a pose measured in pixels (:func:`ground_covariance`, every measurement of step 6).
 """
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ from .constrained import ConstrainedParams, KernelLayout, layout_is_stale, make_
 from .geometry import project_models
 from .kernels import KernelParams, face_polygons, kernel_histograms, kl_similarity
 
-__all__ = ["KernelMeasurement", "in_image", "image_scale", "ground_covariance", "reference_histograms", "measure_pose", "similarities"]
+__all__ = ["KernelMeasurement", "in_image", "image_scale", "ground_covariance", "reference_histograms", "measure_pose",
+           "similarities"]
 
 
 @dataclass(frozen=True)

@@ -247,7 +247,7 @@ class KCMK3D(Method):
             kernels = v.state != TOTAL and m.measured.any()
             refined = self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
             if refined is not None:
-                # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (kernel_pose.ground_covariance)
+                # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (ground_covariance)
                 measure(v.kf, refined, _pose_R(ground_covariance(self.camera, v.shape, refined, P.refine.std_px),
                                                P.refine.yaw_std_rad))
             elif kernels:
@@ -280,7 +280,8 @@ class KCMK3D(Method):
             return None
         m_per_px, _ = image_scale(self.camera, v.shape, start)
         Pp = v.kf.P
-        # σ_xy = clip(max(s_px · z / f, √(½(P⁻_xx + P⁻_yy))), σ_min, σ_max);  σ_ψ = clip(√P⁻_ψψ, σ_ψ,min, 0.3)
+        # σ_xy = clip(max(s_px · z / f, √(½(P⁻_xx + P⁻_yy))), σ_min, σ_max)
+        # σ_ψ = clip(√P⁻_ψψ, σ_ψ,min, 0.3)
         s_xy = float(np.clip(max(rp.sigma_px * m_per_px, math.sqrt(0.5 * (Pp[0, 0] + Pp[1, 1]))),
                              rp.min_sigma_m, rp.max_sigma_m))
         s_yaw = float(np.clip(math.sqrt(Pp[2, 2]), rp.yaw_sigma_rad, 0.3))
