@@ -10,12 +10,15 @@ Per frame (:meth:`KCMK3D.update`, one function per step of the paper's Figure 3)
 4. constrained multiple-kernel tracking (eq. 1–3) of the unhidden visible kernels from the
    prediction (:mod:`.kernel_pose`, either form of :mod:`.constrained`);
 5. occlusion justification (eq. 4–5) from avg.simi and N_v;
-6. correction by state: normal — Kalman update from the kernels; partial — from the
-   non-occluded kernels with inflated noise; total — the track coasts on the motion model;
-   then measurement selection: a blob no other model touches places the model; the
-   velocity heading measures the yaw;
+6. correction by state: where nothing occludes the vehicle, the kernels' pose refined on
+   the FES (a small local EMNA_global: the fitted 3-D model of this frame) is the measurement;
+   else normal — Kalman update from the kernels; partial — from the non-occluded kernels with
+   inflated noise; total — the track coasts on the motion model; the noise is pixels at the
+   model's vertices mapped to the ground; then measurement selection: a blob no other model
+   touches places the model; the velocity heading measures the yaw;
 7. model refresh while nothing occludes the vehicle: EMNA_global refits the pose when the
-   fit degrades, the fitting side refines type and shape along the track (:mod:`.lifecycle`);
+   fit degrades (without the per-frame refinement), the fitting side refines type and shape
+   along the track (:mod:`.lifecycle`);
 8. births from the foreground no model explains (:mod:`.lifecycle`), each first offered to
    re-identification of the lost (totally occluded) tracks: shape similarity and the motion
    prediction (the plate matcher plugs in at :meth:`KCMK3D._reidentify`);
@@ -39,13 +42,14 @@ from ...track import OCCLUSION_STATES, Track
 from .. import register
 from ..base import Method
 from .constrained import ConstrainedParams
-from .emna import EMNASettings, fit_pose
-from .fes import FESParams, FrameFeatures, fes_scores, frame_features
+from .emna import EMNASettings, PoseRefineParams, fit_pose, refine_pose
+from .evidence import fes_support, fg_cover, model_boxes
+from .fes import FESParams, FrameFeatures, frame_features
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, wrap_angle
 from .kernels import KernelParams, hsv_bin_image
-from .kernel_pose import in_image, image_scale, measure_pose, reference_histograms, similarities
+from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify
 from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, footprints, misplaced_track, place_on_box, shape_distance
@@ -87,6 +91,7 @@ class KCMK3DParams:
         avg.simi ≥ ``hold_simi``) is held at its model, not counted as without a blob
     seed : of every random draw (the EMNA fits)
     reid : re-identification with the plate matcher (:mod:`.reid`; ``reid.plates``: plate evidence on/off)
+    refine : the per-frame pose refinement on the FES, a measurement of the filter (:class:`.emna.PoseRefineParams`)
     """
 
     kernels: KernelParams = field(default_factory=KernelParams)
@@ -97,6 +102,7 @@ class KCMK3DParams:
     fes: FESParams = field(default_factory=FESParams)
     births: SmallBirthParams = field(default_factory=SmallBirthParams)
     reid: ReidSettings = field(default_factory=ReidSettings)
+    refine: PoseRefineParams = field(default_factory=PoseRefineParams)
     seed: int = 0
     pixel_std_px: float = 3.0
     yaw_std_rad: float = 0.5
@@ -168,7 +174,7 @@ class KCMK3D(Method):
         features, fg, blob_boxes = self._detect(frame_bgr, at)  # 3
         found = self._track_kernels(at)  # 4
         states = self._justify(at, found)  # 5
-        self._correct(at, found, states, blob_boxes)  # 6
+        self._correct(at, found, states, blob_boxes, features)  # 6
         self._refresh_models(at, features)  # 7
         self._births(features, fg, blob_boxes)  # 8
         self._deaths(fg, features)  # 9
@@ -203,7 +209,7 @@ class KCMK3D(Method):
         visible = face_visibility(self.camera, shapes, poses) & in_image(uv, self.camera.width, self.camera.height)
         occluded = np.zeros((T, 11), bool)
         n_v = np.zeros(T, np.int64)
-        boxes = _boxes(uv, self.camera.width, self.camera.height)
+        boxes = model_boxes(uv, self.camera.width, self.camera.height)
         for i in range(T):
             # the occluders: the other tracks whose model's box touches this one's (cheap pre-test)
             others = [j for j in range(T) if j != i and box_iou(boxes[i], boxes[j])[0, 0] > 0]
@@ -238,9 +244,11 @@ class KCMK3D(Method):
         vis = at.visible & np.array([v.has_q for v in self.vehicles])
         return justify(average_similarity(simi, vis), at.n_v, self.params.occlusion)
 
-    def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray) -> None:
-        """Step 6: Kalman update by occlusion state — the kernels' pose (normal; partial with
-        inflated noise; a total occlusion coasts), the blob of a vehicle that no other model
+    def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray,
+                 features: FrameFeatures) -> None:
+        """Step 6: Kalman update by occlusion state — the kernels' pose refined on the FES (the
+        fitted 3-D model of this frame) where nothing occludes the vehicle, else the kernels' pose
+        (normal; partial with inflated noise; a total occlusion coasts), the blob of a vehicle that no other model
         touches (measurement selection), the velocity heading.  The reference histograms are
         renewed only where the blob placed the model (renewing them at the kernels' own result
         lets the kernels drift with their references)."""
@@ -249,19 +257,48 @@ class KCMK3D(Method):
             v.state = int(states[i])
             v.avg_simi = float(average_similarity(simi, at.visible[i] & v.has_q))
             kernels = v.state != TOTAL and m.measured.any()
-            if kernels:
-                m_per_px, _ = image_scale(self.camera, v.shape, m.pose)
-                sxy = P.pixel_std_px * m_per_px * (P.partial_noise_factor if v.state == PARTIAL else 1.0)
+            refined = self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
+            if refined is not None:
+                # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (ground_covariance)
+                measure(v.kf, refined, _pose_R(ground_covariance(self.camera, v.shape, refined, P.refine.std_px),
+                                               P.refine.yaw_std_rad))
+            elif kernels:
+                R_xy = ground_covariance(self.camera, v.shape, m.pose, P.pixel_std_px
+                                         * (P.partial_noise_factor if v.state == PARTIAL else 1.0))
                 if P.constrained.form == "pose3d":
-                    # z = [x, y, yaw];  R = diag(σ_xy², σ_xy², σ_yaw²)
-                    measure(v.kf, m.pose, np.diag([sxy ** 2, sxy ** 2, P.yaw_std_rad ** 2]))
+                    # z = [x, y, yaw];  R = blockdiag(R_xy, σ_yaw²)
+                    measure(v.kf, m.pose, _pose_R(R_xy, P.yaw_std_rad))
                 else:  # the 2-D form measures the position only: z = [x, y], H = [I₂ 0]
-                    v.kf.update(m.pose[:2].reshape(2, 1), R=sxy * sxy * np.eye(2), H=_H_XY)
+                    v.kf.update(m.pose[:2].reshape(2, 1), R=R_xy, H=_H_XY)
             blob = self._blob_update(i, v, at, blob_boxes)
             measure_heading(v.kf, P.heading_std_rad, P.min_heading_speed_mps)
-            v.lost = 0 if (kernels or blob) else v.lost + 1
+            v.lost = 0 if (kernels or blob or refined is not None) else v.lost + 1
             if blob:  # the silhouette confirms the pose: the kernels' references are renewed there
                 self._renew_references(v, at.visible[i] & ~at.occluded[i])
+
+    def _refined_pose(self, i: int, v: Vehicle, at: _Frame, features: FrameFeatures,
+                      start: np.ndarray) -> np.ndarray | None:
+        """The pose refined on the FES from ``start`` (the fitted 3-D model of this frame,
+        :func:`.emna.refine_pose`), searched over the filter's predicted spread; None where the
+        vehicle is occluded (a vertex or kernel another model hides, or total), its model is
+        not inside the image or the refined fit explains no edges (support < ``refine.min_support``)."""
+        rp = self.params.refine
+        if not rp.enabled or v.state == TOTAL or at.n_v[i] > 0 or at.occluded[i].any():
+            return None
+        uv = at.uv[i]
+        W, H = self.camera.width, self.camera.height
+        if not np.all(np.isfinite(uv)) or uv[:, 0].min() < 1 or uv[:, 1].min() < 1 or uv[:, 0].max() > W - 2 \
+                or uv[:, 1].max() > H - 2:
+            return None
+        m_per_px, _ = image_scale(self.camera, v.shape, start)
+        Pp = v.kf.P
+        # σ_xy = clip(max(s_px · z / f, √(½(P⁻_xx + P⁻_yy))), σ_min, σ_max)
+        # σ_ψ = clip(√P⁻_ψψ, σ_ψ,min, 0.3)
+        s_xy = float(np.clip(max(rp.sigma_px * m_per_px, math.sqrt(0.5 * (Pp[0, 0] + Pp[1, 1]))),
+                             rp.min_sigma_m, rp.max_sigma_m))
+        s_yaw = float(np.clip(math.sqrt(Pp[2, 2]), rp.yaw_sigma_rad, 0.3))
+        pose, support = refine_pose(features, self.camera, v.shape, start, s_xy, s_yaw, rp, self.rng)
+        return pose if support >= rp.min_support else None
 
     def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
         """Measurement selection: the blob that best overlaps the model's predicted box, when no
@@ -281,10 +318,9 @@ class KCMK3D(Method):
         score, pose = place_on_box(self.camera, b, v.shape, v.pose)
         if score < self.params.blob_min_iou:
             return False
-        m_per_px, _ = image_scale(self.camera, v.shape, pose)
-        s = self.params.blob_std_px * m_per_px
-        # z = [x, y];  H = [I₂ 0];  R = σ² I₂
-        v.kf.update(pose[:2].reshape(2, 1), R=s * s * np.eye(2), H=_H_XY)
+        # z = [x, y];  H = [I₂ 0];  R = R_xy(σ_blob)
+        v.kf.update(pose[:2].reshape(2, 1), R=ground_covariance(self.camera, v.shape, pose, self.params.blob_std_px),
+                    H=_H_XY)
         return True
 
     def _renew_references(self, v: Vehicle, kernels: np.ndarray) -> None:
@@ -311,7 +347,7 @@ class KCMK3D(Method):
             if at.n_v[i] > 0 or at.occluded[i].any() or v.state == TOTAL or v.lost > 0:
                 continue
             box = at.boxes[i]
-            if v.avg_simi < self.params.refit_simi:  # the fit degraded: EMNA_global on the pose (FES)
+            if v.avg_simi < self.params.refit_simi and not self.params.refine.enabled:  # degraded: EMNA_global
                 fit = fit_pose(features, self.camera, v.shape, v.pose, EMNASettings(), self.rng)
                 v.kf.x[:2, 0] = fit.x[:2]
                 v.kf.x[2, 0] = wrap_angle(fit.x[2])
@@ -340,7 +376,7 @@ class KCMK3D(Method):
             shapes, poses = np.stack([v.shape for v in live]), np.stack([v.pose for v in live])
             tracked = silhouette_mask(self.camera, shapes, poses)
             uv, _ = project_models(self.camera, shapes, poses)
-            boxes = _boxes(uv, self.camera.width, self.camera.height)
+            boxes = model_boxes(uv, self.camera.width, self.camera.height)
         else:
             tracked = np.zeros((self.camera.height, self.camera.width), bool)
             boxes = np.zeros((0, 4))
@@ -412,13 +448,13 @@ class KCMK3D(Method):
         integral = cv2.integral(fg.astype(np.uint8))
         for v in self.vehicles:
             speed = float(np.hypot(v.kf.x[3, 0], v.kf.x[4, 0]))
-            if v.unsupported and _cover(integral, v, self.camera) >= P.min_fg_cover:
+            if v.unsupported and fg_cover(integral, v, self.camera) >= P.min_fg_cover:
                 v.unsupported = 0
             if v.unsupported and v.lost == 0 and v.state == NORMAL and v.avg_simi >= P.hold_simi \
-                    and speed < P.hold_speed_mps and _support(features, self.camera, v) >= P.births.min_support:
+                    and speed < P.hold_speed_mps and fes_support(features, self.camera, v) >= P.births.min_support:
                 v.unsupported = 0  # held: no blob, but the kernels and the edges see the vehicle where it stopped
             uv, _ = project_models(self.camera, v.shape, v.pose)
-            b = _boxes(uv, W, H)[0]
+            b = model_boxes(uv, W, H)[0]
             gone = not np.all(np.isfinite(b)) or (b[2] - b[0]) < 2 or (b[3] - b[1]) < 2
             limit = self.params.max_lost_s * self.fps
             if not gone and v.lost <= limit and v.unsupported <= limit:
@@ -432,7 +468,7 @@ class KCMK3D(Method):
             if self.reid.hides(v):  # a candidate the matcher deferred: tentative
                 continue
             uv, _ = project_models(self.camera, v.shape, v.pose)
-            b = _boxes(uv, W, H)[0]
+            b = model_boxes(uv, W, H)[0]
             if not (np.all(np.isfinite(b)) and b[2] > b[0] and b[3] > b[1]):
                 continue
             V = vertices_world_batch(v.shape[None], v.pose[None])[0]
@@ -443,30 +479,12 @@ class KCMK3D(Method):
         return out
 
 
-def _support(features: FrameFeatures, camera: Camera, v: Vehicle) -> float:
-    """Mean FES support per rectangle of ``v``'s model at its pose (a vehicle's edges: > 0)."""
-    s, n = fes_scores(features, camera, v.shape, v.pose, with_count=True)
-    return float(s[0] / n[0]) if n[0] > 0 else -np.inf
-
-
-def _cover(integral: np.ndarray, v: Vehicle, camera: Camera) -> float:
-    """The fraction of foreground pixels in ``v``'s projected model box (``integral``: of the mask)."""
-    uv, _ = project_models(camera, v.shape, v.pose)
-    b = _boxes(uv, camera.width, camera.height)[0]
-    if not np.all(np.isfinite(b)):
-        return 0.0
-    x1, y1, x2, y2 = int(b[0]), int(b[1]), int(b[2]) + 1, int(b[3]) + 1
-    area = (x2 - x1) * (y2 - y1)
-    inside = integral[y2, x2] - integral[y1, x2] - integral[y2, x1] + integral[y1, x1]
-    return float(inside) / area if area > 0 else 0.0
-
-
-def _boxes(uv: np.ndarray, width: int, height: int) -> np.ndarray:
-    """(T, 4) boxes of projected models (T, 16, 2), clipped to the image (px)."""
-    with np.errstate(invalid="ignore"):
-        lo = np.clip(np.nanmin(uv, axis=1), 0, [width - 1, height - 1])
-        hi = np.clip(np.nanmax(uv, axis=1), 0, [width - 1, height - 1])
-    return np.concatenate([lo, hi], axis=1)
+def _pose_R(R_xy: np.ndarray, yaw_std_rad: float) -> np.ndarray:
+    """R of a pose measurement [x, y, yaw]: blockdiag(R_xy, σ_ψ²)."""
+    R = np.zeros((3, 3))
+    R[:2, :2] = R_xy
+    R[2, 2] = yaw_std_rad ** 2
+    return R
 
 
 register(KCMK3D)
