@@ -3,8 +3,8 @@ of total occlusion: the reappearing vehicle gets its id back; on lookalike, the 
 other plate does not take it.  lookalike runs at 640×480 (its plates are 60–90 px there, half as long
 and unreadable at 320×240); the others at the scenario tests' resolution (conftest.RESOLUTION).
 
-A claim that does not hold is an xfail (not strict: kcmk3d is not bit-reproducible from run to run,
-docs/kcmk3d-tracking.md) with what was measured
+A claim that does not hold is a strict xfail (kcmk3d is bit-reproducible from run to run,
+docs/kcmk3d-tracking.md, "Reproducibility") with what was measured
 (raises=AssertionError: a failed render still fails).  What fails is kcmk3d's tracking before or after
 the occlusion (births), not the matcher: tests/tracker/plates/test_plates_kcmk3d.py shows kcmk3d
 getting an id back behind a wall, tests/tracker/plates/test_plates_scenarios.py the matcher on these
@@ -40,7 +40,7 @@ def _reid(runs, scenario):
     return reid_after_total_occlusion(gt.frames, frames, match_frames(gt.frames, frames))
 
 
-@pytest.mark.parametrize("scenario", [pytest.param(s, marks=pytest.mark.xfail(strict=False, raises=AssertionError,
+@pytest.mark.parametrize("scenario", [pytest.param(s, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
                                                                                reason=XFAIL[s])) for s in RESOLUTION])
 def test_the_reappearing_vehicle_gets_its_id_back(scenario_runs, scenario):
     r = _reid(scenario_runs, scenario)
@@ -48,7 +48,7 @@ def test_the_reappearing_vehicle_gets_its_id_back(scenario_runs, scenario):
     assert r["reidentified"] == r["scored"], r["details"]
 
 
-@pytest.mark.xfail(strict=False, raises=AssertionError, reason=CUT_BY_BORDER)
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=CUT_BY_BORDER)
 def test_lookalike_the_other_plate_does_not_take_the_id(scenario_runs):
     """Car 2 (same type, shape, colour and plate style; another plate) appears three frames before car 1
     comes out from behind the bus: it must never carry the id car 1 had before."""

@@ -3,10 +3,9 @@ renders of conftest.py: every vehicle keeps one id (no id switch), and its eq. 6
 error — Σ over the 16 vertices of ‖x_i − g_i‖, averaged over the frames it is matched — stays
 below :data:`EQ6_BOUND_M`.
 
-A target that is not met is an xfail with the figures measured at 320×240
-(docs/kcmk3d-tracking.md, "Measured").  The renders are deterministic but kcmk3d is not
-bit-reproducible from run to run (the same run twice differs by one ulp in a pose from about
-frame 48 of passing, and such differences can grow; not yet traced), so the marks are not strict.
+A target that is not met is a strict xfail with the figures measured at 320×240
+(docs/kcmk3d-tracking.md, "Measured"): the renders are deterministic and kcmk3d is
+bit-reproducible from run to run (docs/kcmk3d-tracking.md, "Reproducibility").
 """
 import numpy as np
 import pytest
@@ -27,21 +26,24 @@ IDS_NOT_MET = {
     "highway_multi": (
         "a dozen vehicles in three lanes each way, many of them 3-10 px long for most of their frames: births "
         "place a preset on blobs from 10 px (fit one from 24 px), and a small track that dies or drifts is born "
-        "again (measured at 320x240: of 29 vehicles 19 keep one id, 5 get several, 5 are never tracked; IDSW 7, "
-        "recall 0.333, HOTA 0.294; without the small births 20 / 0 / 9, IDSW 0, recall 0.233, HOTA 0.283)"),
+        "again (measured at 320x240: of 29 vehicles 19 keep one id, 4 get several, 6 are never tracked; IDSW 5, "
+        "recall 0.383, HOTA 0.332)"),
 }
 EQ6_NOT_MET = {
-    "partial_occlusion": ("the van is 4.9 m; the sedan it overtakes 37.4 m over its 22 matched frames: born 4 m off "
-                          "and typed minivan (fitting side), then partly hidden, where the per-frame FES refinement "
-                          "does not apply (measured at 320x240)"),
-    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 20 tracked ones are 1.8–70.6 m, "
-                      "median 7.9 m, 11 under 10 m: the far ones (under ~17 px the FES hardly places the depth) and "
+    "passing": ("the SUV is 2.4 m; the oncoming pickup 46.5 m over its 86 matched frames: it is 10-25 px long for most "
+                "of them, born by a preset placed on its small blob (from 10 px), mistyped, its depth off (under ~17 px "
+                "the FES hardly places it); with births.min_box_px=24 it is 7.8 m over 30 frames, HOTA 0.606 -> 0.521 "
+                "(measured at 320x240)"),
+    "partial_occlusion": ("the van is 9.0 m; the sedan it overtakes 11.5 m over its 85 matched frames, partly hidden "
+                          "for many of them, where the per-frame FES refinement does not apply (measured at 320x240)"),
+    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 23 tracked ones are 2.2-177.6 m, "
+                      "median 14.7 m, 9 under 10 m: the far ones (under ~17 px the FES hardly places the depth) and "
                       "the frames right after births (measured at 320x240)"),
 }
 
 
 def _marked(table):
-    return [pytest.param(s, marks=pytest.mark.xfail(strict=False, raises=AssertionError, reason=table[s]))
+    return [pytest.param(s, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=table[s]))
             if s in table else s for s in ("partial_occlusion", "turning", "passing", "highway_multi")]
 
 
