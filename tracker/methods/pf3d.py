@@ -148,7 +148,7 @@ class PF3D(Method):
             self._weigh(tr, features)
             # 3. type and shape
             box = model_boxes(self.camera, tr.model.shape, tr.pose[None])[0]
-            refined = tr.model.observe(features, tr.pose, box, self.rng)
+            refined = tr.model.observe(features, tr.pose, box, self.rng, det.mask > 0)
             if refined is not None:
                 tr.pose = np.asarray(refined, dtype=np.float64)
                 tr.particles[:, :3] = tr.pose + 0.3 * (tr.particles[:, :3] - tr.particles[:, :3].mean(axis=0))

@@ -39,7 +39,8 @@ from .fes import FrameFeatures, fes_scores
 from .geometry import FACE_INDEX, project_models
 from .vehicles import footprint_overlap, footprints, place_types_on_box
 
-__all__ = ["BirthParams", "SmallBirthParams", "Birth", "ModelBirths", "TrackModel", "model_boxes", "silhouette_mask"]
+__all__ = ["BirthParams", "SmallBirthParams", "Birth", "ModelBirths", "TrackModel", "model_boxes", "silhouette_mask",
+           "outside_fraction", "type_score"]
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,9 @@ class BirthParams:
     shape_frames : frames kept for the shape fit (spaced ``shape_every`` frames)
     shape_every : frames between two shape observations
     max_types : presets fitted at birth (those whose projected box fits the blob best)
+    type_outside_weight : w_out of a type frame's score (:func:`type_score`): mean FES per rectangle
+        less w_out × the fraction of the preset's projected silhouette off the foreground (the
+        summed FES favours bigger presets: more rectangles collect support)
     """
 
     n_init: int = 3
@@ -97,12 +101,15 @@ class BirthParams:
     shape_frames: int = 6
     shape_every: int = 5
     max_types: int = 4
+    type_outside_weight: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("n_init", "type_frames", "type_every", "shape_frames", "shape_every", "max_types", "open_px", "max_history"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"BirthParams.{name}: expected an int ≥ 1, found {v!r}")
+        if not float(self.type_outside_weight) >= 0:
+            raise ValueError(f"BirthParams.type_outside_weight: expected ≥ 0, found {self.type_outside_weight!r}")
         for name in ("gate_m", "min_area_m2"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"BirthParams.{name}: expected > 0, found {getattr(self, name)!r}")
@@ -154,6 +161,30 @@ def silhouette_mask(camera: Camera, shape_params: np.ndarray, poses: np.ndarray)
         for f in range(FACE_INDEX.shape[0]):  # one fill per face: fillPoly of several is even-odd
             cv2.fillPoly(mask, [np.round(uv[n, FACE_INDEX[f]] * 4).astype(np.int32)], 1, lineType=cv2.LINE_8, shift=2)
     return mask.astype(bool)
+
+
+def outside_fraction(camera: Camera, shape_params: np.ndarray, pose: np.ndarray, foreground: np.ndarray) -> float:
+    """The fraction of one model's projected silhouette that is not foreground (1 where it
+    projects to nothing)."""
+    sil = silhouette_mask(camera, shape_params, pose)
+    area = int(sil.sum())
+    return float((sil & ~foreground).sum() / area) if area else 1.0
+
+
+def type_score(features: FrameFeatures, camera: Camera, shape_params: np.ndarray, pose: np.ndarray,
+               foreground: np.ndarray | None, outside_weight: float) -> float:
+    """A type frame's score of one preset at its fitted pose, unbiased by the model's size:
+
+        s = FES / n_rect − w_out · |S \\ F| / |S|
+
+    (the mean FES per rectangle — the summed FES grows with the rectangles a bigger model
+    has — less the fraction of its silhouette S off the foreground F; without a foreground
+    the first term alone)."""
+    s, n = fes_scores(features, camera, shape_params, pose, with_count=True)
+    if n[0] <= 0:
+        return -np.inf
+    out = outside_fraction(camera, shape_params, pose, foreground) if foreground is not None else 0.0
+    return float(s[0] / n[0]) - outside_weight * out
 
 
 def _iou(a: np.ndarray, b: np.ndarray) -> float:
@@ -286,7 +317,7 @@ class ModelBirths:
                 continue
             fit = self._place_small if small else self._fit
             birth = fit(features, boxes[i], c.feet_m[-1], float(np.arctan2(move[1], move[0])),
-                        dist / ((c.frames[-1] - c.frames[0]) * self.dt))
+                        dist / ((c.frames[-1] - c.frames[0]) * self.dt), foreground)
             if birth is not None:
                 shape = preset(birth.vehicle_type).as_array()
                 box = model_boxes(self.camera, shape, birth.pose[None])[0]
@@ -303,8 +334,9 @@ class ModelBirths:
         return births
 
     def _fit(self, features: FrameFeatures, box: np.ndarray, foot_m: np.ndarray, yaw: float,
-             speed_mps: float) -> Birth | None:
-        """Fit the presets to one candidate blob; the birth if the best explains it."""
+             speed_mps: float, foreground: np.ndarray | None = None) -> Birth | None:
+        """Fit the presets to one candidate blob; the birth if the best explains it (the type by
+        :func:`type_score` at each preset's fitted pose, as :class:`TrackModel`'s type frames)."""
         P = self.params
         starts = {t: self.place(preset(t).as_array(), foot_m, yaw, box) for t in VEHICLE_TYPES}
         # the silhouette cue: only presets whose projected box fits the blob's (box IoU ≥
@@ -314,8 +346,11 @@ class ModelBirths:
         types = [t for t in sorted(iou, key=lambda t: -iou[t]) if iou[t] >= P.min_iou][: P.max_types]
         if not types:
             return None
-        best, scores, poses = fit_type([(features, None)], self.camera, self.settings, self.rng, types,
-                                       starts={t: [starts[t]] for t in types})
+        _, _, poses = fit_type([(features, None)], self.camera, self.settings, self.rng, types,
+                               starts={t: [starts[t]] for t in types})
+        scores = {t: type_score(features, self.camera, preset(t).as_array(), poses[t][0], foreground,
+                                P.type_outside_weight) for t in types}
+        best = max(types, key=scores.__getitem__)
         X = poses[best][0]
         Pb = preset(best).as_array()
         s, n = fes_scores(features, self.camera, Pb, X, with_count=True)
@@ -325,7 +360,7 @@ class ModelBirths:
         return Birth(X, float(speed_mps), best, scores, support, box.copy())
 
     def _place_small(self, features: FrameFeatures, box: np.ndarray, foot_m: np.ndarray, yaw: float,
-                     speed_mps: float) -> Birth | None:
+                     speed_mps: float, foreground: np.ndarray | None = None) -> Birth | None:
         """A blob too small for a 3-D fit: each preset, heading along the candidate's motion, put
         with its bottom centre on the blob's (:meth:`place`) and then where its projected box
         overlaps the blob's best (:func:`.vehicles.place_types_on_box`); the best type is born if
@@ -350,10 +385,11 @@ class ModelBirths:
 class TrackModel:
     """A track's vehicle type and shape, refined as the track goes on.
 
-    The type is the preset of the best summed pose-fit score over ``type_frames``
-    frames ``type_every`` apart in which the model lies wholly inside the image (a
-    blob cut by the border fits any preset; the birth's scores count only if its blob
-    was inside); the shape starts at that preset and is fitted over ``shape_frames``
+    The type is the preset of the best summed :func:`type_score` (each preset's pose fitted on
+    the FES, then its mean FES per rectangle less its silhouette's fraction off the foreground:
+    the summed FES favours bigger presets) over ``type_frames`` frames ``type_every`` apart in
+    which the model lies wholly inside the image (a blob cut by the border fits any preset; the
+    birth's scores count only if its blob was inside); the shape starts at that preset and is fitted over ``shape_frames``
     frames ``shape_every`` apart (:class:`.emna.ShapeAccumulator`), once they are in,
     and again after each full turnover of them.
     """
@@ -378,9 +414,10 @@ class TrackModel:
                     and y2 <= self.camera.height - margin_px)
 
     def observe(self, features: FrameFeatures, pose: np.ndarray, box_px: np.ndarray,
-                rng: np.random.Generator) -> np.ndarray | None:
-        """One frame of the track at ``pose`` (its model's box ``box_px``); returns a
-        refined pose when the type or the shape changed it (else None)."""
+                rng: np.random.Generator, foreground: np.ndarray | None = None) -> np.ndarray | None:
+        """One frame of the track at ``pose`` (its model's box ``box_px``; ``foreground`` (H, W)
+        bool the frame's foreground mask, the type frames' silhouette cue); returns a refined pose
+        when the type or the shape changed it (else None)."""
         P = self.params
         if not self.inside(box_px):
             return None
@@ -390,9 +427,10 @@ class TrackModel:
                 return None
             self._since = 0
             types = sorted(self.type_scores, key=lambda t: -self.type_scores[t])[:P.max_types]
-            _, scores, poses = fit_type([(features, pose)], self.camera, self.settings, rng, types)
-            for t in types:
-                self.type_scores[t] = self.type_scores.get(t, 0.0) + scores[t]
+            _, _, poses = fit_type([(features, pose)], self.camera, self.settings, rng, types)
+            for t in types:  # each preset's unbiased score at its fitted pose, summed over the type frames
+                self.type_scores[t] = self.type_scores.get(t, 0.0) + type_score(
+                    features, self.camera, preset(t).as_array(), poses[t][0], foreground, P.type_outside_weight)
             self.type_frames += 1
             best = max(types, key=lambda t: self.type_scores[t])
             if best != self.vehicle_type:

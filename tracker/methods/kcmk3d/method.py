@@ -175,7 +175,7 @@ class KCMK3D(Method):
         found = self._track_kernels(at)  # 4
         states = self._justify(at, found)  # 5
         self._correct(at, found, states, blob_boxes, features)  # 6
-        self._refresh_models(at, features)  # 7
+        self._refresh_models(at, features, fg)  # 7
         self._births(features, fg, blob_boxes)  # 8
         self._deaths(fg, features)  # 9
         self.vehicles = self.reid.step(self.vehicles, self._frame, frame_bgr)  # lost / born: the plate matcher
@@ -336,7 +336,7 @@ class KCMK3D(Method):
         v.q[new] = p[new]
         v.has_q |= has
 
-    def _refresh_models(self, at: _Frame, features: FrameFeatures) -> None:
+    def _refresh_models(self, at: _Frame, features: FrameFeatures, fg: np.ndarray) -> None:
         """Step 7: the model is refitted from the tracking result while nothing occludes the
         vehicle (no hidden vertex, no hidden kernel, not totally occluded): when the fit degraded
         (avg.simi < ``refit_simi``) EMNA_global refines the pose on the FES; and the fitting side's
@@ -351,7 +351,7 @@ class KCMK3D(Method):
                 fit = fit_pose(features, self.camera, v.shape, v.pose, EMNASettings(), self.rng)
                 v.kf.x[:2, 0] = fit.x[:2]
                 v.kf.x[2, 0] = wrap_angle(fit.x[2])
-            refined = v.model.observe(features, v.pose, box, self.rng)
+            refined = v.model.observe(features, v.pose, box, self.rng, fg)
             v.shape = np.asarray(v.model.shape, dtype=float)
             v.vtype = v.model.vehicle_type
             if refined is not None:
