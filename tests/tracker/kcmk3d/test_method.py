@@ -15,7 +15,8 @@ from tracker.methods.kcmk3d.method import KCMK3D, KCMK3DParams
 from tracker.track import OCCLUSION_STATES
 
 #: eq. 6 (Σ over 16 vertices, metres) per vehicle on the synthetic overtaking run: a regression bound
-#: (measured ~11 m with the fitting side's births and type; docs/kcmk3d-tracking.md, "Measured")
+#: (measured ~11 m with the fitting side's births and type; docs/kcmk3d-tracking.md, "Measured"; 1.1 / 1.6 m
+#: (sedan / van, pose3d) and 0.9 / 1.7 m (kernel2d) since the type frames' score is unbiased by size, docs/kcmk3d.md)
 EQ6_BOUND_M = 20.0
 
 
@@ -26,23 +27,6 @@ def _run(run_dir, form):
 
 
 _RUNS: dict = {}
-#: measured since the fitting side's births wait for blobs clear of the image border (kfit b9a189e, 18bf13b):
-#: the paper's form loses the sedan behind the van once (not strict: kcmk3d is not bit-reproducible run to run, docs/kcmk3d-tracking.md)
-KERNEL2D_IDS = ("kernel2d: two id switches on the overtaking run (measured IDSW 2, partial-state recall < 0.5; "
-                "pose3d keeps it); with the earlier births both forms kept it")
-#: measured since the pose is refined on the FES every frame (docs/kcmk3d-tracking.md, step 6): with a well-fitted
-#: pose the fitting side's type choice (lifecycle.TrackModel, the FES summed over its first frames) prefers the truck
-#: preset on the painted van — fitted 68.0 (160 rectangles) against 56.2 for the van at its true pose (116), the FES's
-#: known size bias; births use a silhouette cue, the type frames do not — so the van's model is a truck 1 m nearer the
-#: camera (eq. 6 ≈ 23 m, 16 m of it the shape) and hides the sedan longer (one id switch)
-TRUCK_TYPE = ("the painted van is typed truck (lifecycle.TrackModel's type frames have no silhouette cue; measured "
-              "eq. 6 van 21.5–23.1 m, 16 m of it the shape; pose3d IDSW 1)")
-KERNEL2D_CLASSES = ("kernel2d: 11 of 54 normal frames called partial and 3 total (eq. 5 on its similarities; "
-                    "pose3d ≥ 80 % normal)")
-
-
-def _xfail(form, reason):
-    return pytest.param(form, marks=pytest.mark.xfail(strict=False, raises=AssertionError, reason=reason))
 
 
 @pytest.fixture
@@ -87,7 +71,7 @@ def test_every_track_carries_pose_shape_vertices_and_an_occlusion_state(overtaki
         np.testing.assert_allclose(t.vertices_world, vertices_world(t.shape, t.pose), atol=1e-9)
 
 
-@pytest.mark.parametrize("form", [_xfail("pose3d", TRUCK_TYPE), _xfail("kernel2d", KERNEL2D_IDS)])
+@pytest.mark.parametrize("form", ["pose3d", "kernel2d"])
 def test_the_overtaken_sedan_keeps_its_id_through_the_partial_occlusion(overtaking):
     form, gt, frames = overtaking
     res = evaluate_frames(gt, frames)
@@ -104,7 +88,7 @@ def test_the_overtaken_sedan_keeps_its_id_through_the_partial_occlusion(overtaki
     assert ids[1].most_common(1)[0][0] != ids[2].most_common(1)[0][0]
 
 
-@pytest.mark.parametrize("form", [_xfail("pose3d", TRUCK_TYPE), _xfail("kernel2d", TRUCK_TYPE)])
+@pytest.mark.parametrize("form", ["pose3d", "kernel2d"])
 def test_eq6_error_per_vehicle_is_bounded(overtaking):
     form, gt, frames = overtaking
     v = evaluate_frames(gt, frames)["vertex_error"]
@@ -112,7 +96,7 @@ def test_eq6_error_per_vehicle_is_bounded(overtaking):
     assert max(v["by_vehicle_m"].values()) < EQ6_BOUND_M, (form, v["by_vehicle_m"])
 
 
-@pytest.mark.parametrize("form", ["pose3d", _xfail("kernel2d", KERNEL2D_CLASSES)])
+@pytest.mark.parametrize("form", ["pose3d", "kernel2d"])
 def test_the_occlusion_classifier_sees_the_normal_frames_as_normal(overtaking):
     form, gt, frames = overtaking
     M = np.array(evaluate_frames(gt, frames)["occlusion_confusion"]["matrix"])
