@@ -14,12 +14,13 @@ Shared by ``kcmk3d`` and ``pf3d`` on top of the shared blob detector
 3. *births*: a candidate seen in ``n_init`` frames that has moved ``min_motion_m``
    over its last ``max_history`` frames (heading = its direction of motion) is
    fitted: the position is moved until the preset's projected bottom centre meets
-   the blob's, then each type's pose is refined (:func:`.emna.fit_type`); it is born when the best model explains edges
+   the blob's, then each type's pose is refined (:func:`.emna.fit_type`); it is born when the best model (by
+   :func:`type_score`) explains edges
    (mean FES support per rectangle ≥ ``min_support``) and covers the blob (box IoU ≥
    ``min_iou``).  A ghost (a hole left in the background model) neither moves nor
    shows a vehicle's edges.
 
-:class:`TrackModel` keeps a track's type (scores summed over its first frames) and
+:class:`TrackModel` keeps a track's type (:func:`type_score`, unbiased by size, summed over its first frames) and
 shape (:class:`.emna.ShapeAccumulator` over frames spread along the track).
 """
 from __future__ import annotations
