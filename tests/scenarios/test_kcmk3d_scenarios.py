@@ -26,18 +26,18 @@ IDS_NOT_MET = {
     "highway_multi": (
         "a dozen vehicles in three lanes each way, many of them 3-10 px long for most of their frames: births "
         "place a preset on blobs from 10 px (fit one from 24 px), and a small track that dies or drifts is born "
-        "again (measured at 320x240: of 29 vehicles 19 keep one id, 4 get several, 6 are never tracked; IDSW 5, "
-        "recall 0.383, HOTA 0.332)"),
+        "again (measured at 320x240: of 29 vehicles 16 keep one id, 5 get several, 8 are never tracked; IDSW 7, "
+        "recall 0.350, HOTA 0.311)"),
 }
 EQ6_NOT_MET = {
-    "passing": ("the SUV is 2.4 m; the oncoming pickup 46.5 m over its 86 matched frames: it is 10-25 px long for most "
-                "of them, born by a preset placed on its small blob (from 10 px), mistyped, its depth off (under ~17 px "
-                "the FES hardly places it); with births.min_box_px=24 it is 7.8 m over 30 frames, HOTA 0.606 -> 0.521 "
-                "(measured at 320x240)"),
-    "partial_occlusion": ("the van is 9.0 m; the sedan it overtakes 11.5 m over its 85 matched frames, partly hidden "
+    "passing": ("the SUV is 2.0 m; the oncoming pickup 54.9 m over its 98 matched frames: it is 10-25 px long for most "
+                "of them, born small as a hatchback by a preset placed on its blob (from 10 px; the pickup is not among "
+                "the presets its type frames weigh), its depth off (under ~17 px the FES hardly places it); with "
+                "births.min_box_px=24 (before the type score) 7.8 m over 30 frames, HOTA 0.606 -> 0.521 (measured at 320x240)"),
+    "partial_occlusion": ("the van is 8.5 m; the sedan it overtakes 10.3 m over its 106 matched frames, partly hidden "
                           "for many of them, where the per-frame FES refinement does not apply (measured at 320x240)"),
-    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 23 tracked ones are 2.2-177.6 m, "
-                      "median 14.7 m, 9 under 10 m: the far ones (under ~17 px the FES hardly places the depth) and "
+    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 21 tracked ones are 1.8-76.2 m, "
+                      "median 14.5 m, 7 under 10 m: the far ones (under ~17 px the FES hardly places the depth) and "
                       "the frames right after births (measured at 320x240)"),
 }
 
