@@ -17,7 +17,7 @@ from tracker.eval.external import score_kitti_files, score_mot_files
 from tracker.io import TrackFrame, write_tracks
 from tracker.track import Track
 
-from conftest import ROOT, SCENARIOS, render
+from _render_cache import ROOT, SCENARIOS
 
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
@@ -43,7 +43,7 @@ def _assert_valid(validator, path: Path) -> int:
 
 
 def _run(runs, name: str) -> Path:
-    return runs.run_dir(name) if name in TRACKED else render(name, duration_s=2.0)
+    return runs.run_dir(name) if name in TRACKED else runs.render(name, duration_s=2.0)
 
 
 # ----------------------------------------------------------------------------------- schemas
