@@ -104,3 +104,31 @@ def test_bad_parameters_are_named():
         BirthParams(n_init=0)
     with pytest.raises(ValueError, match="min_iou"):
         BirthParams(min_iou=1.5)
+
+
+def _coming_in_over_the_top():
+    """A sedan driving towards a camera that sees only its lower part: cut by the top border."""
+    from synth.camera import Camera
+    cam = Camera.look_at((-20.0, -9.0, 7.0), (-10.0, -3.0, -2.0), 640, 480, hfov_deg=50.0)
+    poses = np.array([[1.0 - k, -1.8, np.pi] for k in range(6)])
+    assert np.all(model_boxes(cam, SEDAN, poses)[:, 1] < 0)  # the roof outside the image in every frame
+    frames = [draw(background(cam, k), cam, preset("sedan"), Pose(*X)) for k, X in enumerate(poses)]
+    masks = [silhouette_mask(cam, SEDAN, X) for X in poses]
+    return cam, poses, frames, masks
+
+
+def test_a_vehicle_cut_by_the_top_border_is_born_at_its_foot():
+    cam, poses, frames, masks = _coming_in_over_the_top()
+    out = _run(ModelBirths(cam, 10.0, BirthParams(n_init=3, cut_top=True)), frames, masks)
+    first = next(b for b in out if b)
+    (b,) = first
+    k = out.index(first)
+    assert np.linalg.norm(b.pose[:2] - poses[k][:2]) < 0.4, (b.pose, poses[k])
+    assert abs(abs(b.pose[2]) - np.pi) < 0.15, b.pose
+    assert b.blob_box_px[1] < 2  # born from the cut blob
+
+
+def test_a_vehicle_cut_by_the_top_border_waits_by_default():
+    cam, _, frames, masks = _coming_in_over_the_top()
+    assert not BirthParams().cut_top
+    assert not any(_run(ModelBirths(cam, 10.0, BirthParams(n_init=3)), frames, masks))

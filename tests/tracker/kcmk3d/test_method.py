@@ -113,3 +113,14 @@ def test_pose_filter_predicts_constant_velocity_and_wraps_the_yaw():
     assert abs(kf.x[2, 0] - 3.1) < 0.1
     assert measure_heading(kf, 0.05, 1.0)  # moving along −x: heading π
     assert abs(np.cos(kf.x[2, 0]) + 1) < 0.01
+
+
+def test_box_cover_counts_the_foreground_inside_each_box():
+    from tracker.methods.kcmk3d.evidence import box_cover
+    import cv2
+    fg = np.zeros((40, 60), np.uint8)
+    fg[10:20, 10:30] = 1  # 200 px
+    integral = cv2.integral(fg)
+    cover = box_cover(integral, np.array([[10, 10, 29, 19], [10, 10, 49, 19], [40, 0, 59, 9],
+                                          [np.nan, 0, 5, 5], [5, 5, 4, 4]], float))
+    np.testing.assert_allclose(cover, [1.0, 0.5, 0.0, 0.0, 0.0])

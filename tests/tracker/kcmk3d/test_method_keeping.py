@@ -9,7 +9,7 @@ from tracker.methods import create_method
 from tracker.methods.kcmk3d.fes import frame_features
 from tracker.methods.kcmk3d.kalman3d import make_pose_filter
 from tracker.methods.kcmk3d.lifecycle import silhouette_mask
-from tracker.methods.kcmk3d.occlusion import NORMAL
+from tracker.methods.kcmk3d.occlusion import NORMAL, TOTAL
 from tracker.methods.kcmk3d.vehicles import Vehicle
 
 from _frames import background, camera, draw  # tests/tracker/kcmk3d/_frames.py
@@ -58,3 +58,23 @@ def test_a_fast_track_without_foreground_is_not_held():
     img = draw(background(cam), cam, preset("sedan"), Pose(*POSE))
     m._deaths(np.zeros((cam.height, cam.width), bool), frame_features(img))
     assert m.vehicles == []
+
+
+def _justified(speed_mps: float, fg_pose: np.ndarray | None):
+    cam, m = _method_with_one_track(speed_mps, unsupported=0)
+    m.vehicles[0].has_q[:] = True  # every kernel has its reference
+    at = m._models_at_prediction()
+    fg = silhouette_mask(cam, SEDAN, fg_pose) if fg_pose is not None else np.zeros((cam.height, cam.width), bool)
+    simi = np.full(11, 0.95)  # the kernels still match (references polluted, or the occluder looks alike)
+    return int(m._justify(at, [(None, simi)], fg)[0])
+
+
+def test_a_moving_vehicle_without_foreground_under_its_model_is_totally_occluded():
+    # hidden by something no model stands for (a parked truck, a sign): N_v is 0, the kernels may match
+    assert _justified(10.0, None) == TOTAL
+    assert _justified(10.0, POSE) == NORMAL  # its foreground under the model: eq. 5 alone
+
+
+def test_a_stopped_vehicle_without_foreground_is_not_called_hidden():
+    # the background model takes a stopped vehicle in: no foreground, yet in view
+    assert _justified(0.0, None) == NORMAL

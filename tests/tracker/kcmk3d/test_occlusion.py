@@ -98,3 +98,27 @@ def test_a_point_beyond_a_face_is_blocked_and_one_before_it_is_not():
     xc = CAMERA.world_to_camera(np.concatenate([pts, V_van]))
     xy = xc[:, :2] / xc[:, 2:3]
     np.testing.assert_array_equal(rays_blocked(C, pts, xy[:2], V_van[None], xy[2:][None]), [True, False])
+
+
+def test_scene_occlusion_follows_the_foreground_under_the_model():
+    from tracker.methods.kcmk3d.occlusion import scene_occlusion
+    P = OcclusionParams(hidden_cover=0.05, cover_drop=0.7, cover_rate=0.2)
+    states = np.array([NORMAL, NORMAL, NORMAL, NORMAL, PARTIAL, NORMAL])
+    cover = np.array([0.75, 0.40, 0.02, 0.02, 0.50, 0.60])
+    ref = np.array([0.80, 0.80, 0.80, 0.80, 0.80, np.nan])
+    watched = np.array([True, True, True, False, True, True])
+    s, coast, r = scene_occlusion(states, cover, ref, watched, P)
+    # in view; a drop below 0.7 c_ref: partial, coasting; below c_hidden: total; not watched: eq. 5 alone
+    assert s.tolist() == [NORMAL, PARTIAL, TOTAL, NORMAL, PARTIAL, NORMAL]
+    assert coast.tolist() == [False, True, True, False, True, False]
+    # c_ref ← (1 − λ) c_ref + λ c where in view and not total; the first normal frame sets it
+    np.testing.assert_allclose(r, [0.79, 0.72, 0.80, 0.80, 0.74, 0.60])
+
+
+def test_scene_occlusion_is_off_at_zero_and_validated():
+    from tracker.methods.kcmk3d.occlusion import scene_occlusion
+    s, coast, _ = scene_occlusion(np.array([NORMAL]), np.array([0.0]), np.array([0.8]), np.array([True]),
+                                  OcclusionParams(hidden_cover=0.0, cover_drop=0.0))
+    assert s.tolist() == [NORMAL] and not coast.any()
+    with pytest.raises(ValueError, match="cover_drop"):
+        OcclusionParams(cover_drop=1.5)

@@ -21,43 +21,43 @@ def _track(run, overrides):
     return [TrackFrame(k, tuple(m.update(f)), m.take_reid_records()) for k, f in seq]
 
 
+NO_SCENE_RULE = {"occlusion.hidden_cover": "0", "occlusion.cover_drop": "0"}
+
+
 @pytest.fixture(scope="module")
 def hidden_tracks(hidden_run):
     return {name: _track(hidden_run, ov) for name, ov in
-            (("matcher", {}), ("no plates", {"reid.plates": "false"}), ("own test", {"reid.matcher": "false"}))}
+            (("matcher", {}), ("no plates", {"reid.plates": "false"}), ("own test", {"reid.matcher": "false"}),
+             ("no scene rule", {**NO_SCENE_RULE, "reid.matcher": "false"}))}
 
 
-#: measured since the per-frame FES pose refinement (kcmk3d step 6) was merged with the births and track keeping
-BEHIND_THE_WALL = ("kcmk3d's track does not coast through the wall: as the wall starts to hide the car (still "
-                   "'normal' to eq. 5) the FES refinement fits its visible part and the wall's edge and the pose goes "
-                   "back (x -6.1 -> -6.2 m at frame 17 while the car drives +1 m a frame; with the refinement off for "
-                   "partial states the track stops at the wall the same way); the car's birth after the wall (frame "
-                   "27, 9 m ahead of the stuck track's prediction) is rejected by the matcher's motion gate: a new "
-                   "id. A χ² gate on the refined pose (d² > 30.7) was tried: the track still stayed at the wall")
-
-
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=BEHIND_THE_WALL)
-def test_a_vehicle_behind_a_wall_gets_its_id_back(hidden_run, hidden_tracks):
-    """The vehicle drives behind a tall wall (total occlusion, 0.5 s) and out: kcmk3d's track stays on
-    the wall without a blob, a new track is born behind it; the matcher (shape, colour, motion: the
-    plate is far under 40 px) gives the new track the old id and the stuck one goes."""
+def test_a_vehicle_behind_a_wall_keeps_its_id(hidden_run, hidden_tracks):
+    """The vehicle drives behind a tall wall (total occlusion, 0.5 s) and out.  The wall is no
+    tracked model (eq. 5's N_v is 0): the foreground leaving the model box says it is hidden
+    (occlusion.scene_occlusion), the track coasts on its motion — partial, then total — and
+    takes the vehicle again where it comes out, with or without the matcher."""
     gt = read_ground_truth(hidden_run)
-    for name in ("matcher", "no plates"):
+    hidden = [k for k, g in enumerate(gt.frames) if len(g.ids) and g.occlusion[0] == 2]
+    assert hidden, "the wall hides nothing"
+    for name in ("matcher", "no plates", "own test"):
         frames = hidden_tracks[name]
         r = reid_after_total_occlusion(gt.frames, frames, match_frames(gt.frames, frames))
         assert r["scored"] == 1 and r["reidentified"] == 1, (name, r["details"])
-        records = [rec for f in frames for rec in f.reid]
-        accepts = [rec for rec in records if rec["outcome"] == "accept"]
-        assert len(accepts) == 1 and accepts[0]["id"] == r["details"][0]["id_before"], records
-        ev = accepts[0]["evidence"][str(accepts[0]["id"])]
-        assert ev["s_ssd"] is None and ev["plate_weight"] == 0.0 and ev["fused"] >= 0.6, ev
-        assert max(len(f.tracks) for f in frames) == 1, "the stuck track and the new one both output"
+        assert max(len(f.tracks) for f in frames) == 1, (name, "a second track")
+        states = [f.tracks[0].occlusion if f.tracks else None for f in frames]
+        assert all(states[k] == "total" for k in hidden), (name, [states[k] for k in hidden])
+        x_true = [float(gt.frames[k].vertices_world[0][:, 0].mean()) for k in hidden]
+        x_track = [frames[k].tracks[0].pose.x for k in hidden]
+        assert np.max(np.abs(np.subtract(x_track, x_true))) < 1.0, (name, x_true, x_track)  # coasting, not stuck
 
 
-def test_without_the_matcher_the_vehicle_gets_a_new_id(hidden_run, hidden_tracks):
-    """kcmk3d's own test (birth near a *coasting* track) misses it: the stuck track is not coasting."""
+def test_without_the_scene_rule_the_track_stops_at_the_wall(hidden_run, hidden_tracks):
+    """With the foreground cue off, the FES refinement fits the visible part and the wall's edge
+    as the wall starts to hide the car (still 'normal' to eq. 5): the track stays behind, its
+    velocity falls, and the car comes out as a new id (kcmk3d's own test: a birth near a
+    *coasting* track; this one is not)."""
     gt = read_ground_truth(hidden_run)
-    frames = hidden_tracks["own test"]
+    frames = hidden_tracks["no scene rule"]
     r = reid_after_total_occlusion(gt.frames, frames, match_frames(gt.frames, frames))
     assert (r["scored"], r["reidentified"]) == (1, 0), r["details"]
     assert not any(f.reid for f in frames)

@@ -10,7 +10,7 @@ from .fes import FrameFeatures, fes_scores
 from .geometry import project_models
 from .vehicles import Vehicle
 
-__all__ = ["fes_support", "fg_cover", "model_boxes"]
+__all__ = ["box_cover", "fes_support", "fg_cover", "model_boxes"]
 
 
 def fes_support(features: FrameFeatures, camera: Camera, v: Vehicle) -> float:
@@ -29,6 +29,22 @@ def fg_cover(integral: np.ndarray, v: Vehicle, camera: Camera) -> float:
     area = (x2 - x1) * (y2 - y1)
     inside = integral[y2, x2] - integral[y1, x2] - integral[y2, x1] + integral[y1, x1]
     return float(inside) / area if area > 0 else 0.0
+
+
+def box_cover(integral: np.ndarray, boxes_px: np.ndarray) -> np.ndarray:
+    """(T,) the fraction of foreground pixels in each of the boxes (T, 4) px (``integral``: of the mask,
+    (H + 1, W + 1)); 0 for a box that is not finite or empty."""
+    b = np.asarray(boxes_px, dtype=np.float64).reshape(-1, 4)
+    ok = np.all(np.isfinite(b), axis=1)
+    H, W = integral.shape[0] - 1, integral.shape[1] - 1
+    # pixel columns x1 … x2 and rows y1 … y2 inclusive: the integral at (y2 + 1, x2 + 1) minus …
+    x1 = np.clip(np.where(ok, b[:, 0], 0), 0, W).astype(np.intp)
+    y1 = np.clip(np.where(ok, b[:, 1], 0), 0, H).astype(np.intp)
+    x2 = np.clip(np.where(ok, b[:, 2], -1) + 1, 0, W).astype(np.intp)
+    y2 = np.clip(np.where(ok, b[:, 3], -1) + 1, 0, H).astype(np.intp)
+    area = (x2 - x1) * (y2 - y1)
+    inside = integral[y2, x2] - integral[y1, x2] - integral[y2, x1] + integral[y1, x1]
+    return np.where(ok & (area > 0), inside / np.maximum(area, 1), 0.0)
 
 
 def model_boxes(uv: np.ndarray, width: int, height: int) -> np.ndarray:

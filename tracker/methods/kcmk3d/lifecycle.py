@@ -81,6 +81,9 @@ class BirthParams:
     type_outside_weight : w_out of a type frame's score (:func:`type_score`): mean FES per rectangle
         less w_out × the fraction of the preset's projected silhouette off the foreground (the
         summed FES favours bigger presets: more rectangles collect support)
+    cut_top : a blob cut by the image's top border only, of at least ``min_size_px``, is a candidate
+        too (a vehicle coming in over the top of the image: its foot is seen); its fit compares the
+        model's box clipped to the image
     """
 
     n_init: int = 3
@@ -103,12 +106,15 @@ class BirthParams:
     shape_every: int = 5
     max_types: int = 4
     type_outside_weight: float = 1.0
+    cut_top: bool = False
 
     def __post_init__(self) -> None:
         for name in ("n_init", "type_frames", "type_every", "shape_frames", "shape_every", "max_types", "open_px", "max_history"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"BirthParams.{name}: expected an int ≥ 1, found {v!r}")
+        if not isinstance(self.cut_top, bool):
+            raise ValueError(f"BirthParams.cut_top: expected true or false, found {self.cut_top!r}")
         if not float(self.type_outside_weight) >= 0:
             raise ValueError(f"BirthParams.type_outside_weight: expected ≥ 0, found {self.type_outside_weight!r}")
         for name in ("gate_m", "min_area_m2"):
@@ -294,10 +300,14 @@ class ModelBirths:
         # a blob cut by the image border has a wrong foot (it slides along the border):
         # candidates are made of whole blobs only
         W, H = self.camera.width, self.camera.height
-        whole = (boxes[:, 0] >= 2) & (boxes[:, 1] >= 2) & (boxes[:, 2] <= W - 2) & (boxes[:, 3] <= H - 2)
+        sides = (boxes[:, 0] >= 2) & (boxes[:, 2] <= W - 2) & (boxes[:, 3] <= H - 2)
+        whole = sides & (boxes[:, 1] >= 2)
         # and large enough for a vehicle (a 3-D fit from min_size_px, a model placed on the box below)
-        big = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1]) >= P.min_box_px
-        boxes = boxes[whole & big]
+        longest = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])
+        # … except a blob cut by the top border only: its foot (the bottom centre) is the vehicle's,
+        # and a 3-D fit compares the model's box clipped to the image (cut_top)
+        cut = sides & ~whole & (longest >= P.min_size_px) if P.cut_top else np.zeros(len(boxes), bool)
+        boxes = boxes[(whole & (longest >= P.min_box_px)) | cut]
         feet = self.ground.point(np.stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]], axis=1)) \
             if len(boxes) else np.zeros((0, 2))
         owner = self._associate(feet, frame)
@@ -343,7 +353,8 @@ class ModelBirths:
         # the silhouette cue: only presets whose projected box fits the blob's (box IoU ≥
         # min_iou), the best max_types of them — the FES alone favours long models lying
         # along the road's lines (a bus scores above the true sedan on lane markings)
-        iou = {t: _iou(model_boxes(self.camera, preset(t).as_array(), X[None])[0], box) for t, X in starts.items()}
+        iou = {t: _iou(self._clipped(model_boxes(self.camera, preset(t).as_array(), X[None])[0]), box)
+               for t, X in starts.items()}
         types = [t for t in sorted(iou, key=lambda t: -iou[t]) if iou[t] >= P.min_iou][: P.max_types]
         if not types:
             return None
@@ -356,9 +367,13 @@ class ModelBirths:
         Pb = preset(best).as_array()
         s, n = fes_scores(features, self.camera, Pb, X, with_count=True)
         support = float(s[0] / n[0]) if n[0] > 0 else -np.inf
-        if support < P.min_support or _iou(model_boxes(self.camera, Pb, X[None])[0], box) < P.min_iou:
+        if support < P.min_support or _iou(self._clipped(model_boxes(self.camera, Pb, X[None])[0]), box) < P.min_iou:
             return None
         return Birth(X, float(speed_mps), best, scores, support, box.copy())
+
+    def _clipped(self, box: np.ndarray) -> np.ndarray:
+        """A model's box (4,) clipped to the image, as a blob's box is."""
+        return np.clip(box, 0, [self.camera.width, self.camera.height] * 2)
 
     def _place_small(self, features: FrameFeatures, box: np.ndarray, foot_m: np.ndarray, yaw: float,
                      speed_mps: float, foreground: np.ndarray | None = None) -> Birth | None:

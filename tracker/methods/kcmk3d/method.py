@@ -43,14 +43,15 @@ from .. import register
 from ..base import Method
 from .constrained import ConstrainedParams
 from .emna import EMNASettings, PoseRefineParams, fit_pose, refine_pose
-from .evidence import fes_support, fg_cover, model_boxes
+from .evidence import box_cover, fes_support, fg_cover, model_boxes
 from .fes import FESParams, FrameFeatures, frame_features
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, wrap_angle
 from .kernels import KernelParams, hsv_bin_image
 from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
-from .occlusion import NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify
+from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify,
+                        scene_occlusion)
 from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, footprints, misplaced_track, place_on_box, shape_distance
 
@@ -173,7 +174,7 @@ class KCMK3D(Method):
         at = self._models_at_prediction()  # 2
         features, fg, blob_boxes = self._detect(frame_bgr, at)  # 3
         found = self._track_kernels(at)  # 4
-        states = self._justify(at, found)  # 5
+        states = self._justify(at, found, fg)  # 5
         self._correct(at, found, states, blob_boxes, features)  # 6
         self._refresh_models(at, features, fg)  # 7
         self._births(features, fg, blob_boxes)  # 8
@@ -236,13 +237,25 @@ class KCMK3D(Method):
             found.append((m, simi))
         return found
 
-    def _justify(self, at: _Frame, found: list) -> np.ndarray:
-        """Step 5: eq. 4 avg.simi over the visible kernels with a reference, eq. 5 with N_v."""
+    def _justify(self, at: _Frame, found: list, fg: np.ndarray) -> np.ndarray:
+        """Step 5: eq. 4 avg.simi over the visible kernels with a reference, eq. 5 with N_v; then
+        occlusion by what no model stands for, from the foreground under the moving models that lie
+        inside the image and that no tracked model hides (:func:`.occlusion.scene_occlusion`)."""
         if not self.vehicles:
             return np.zeros(0, np.int64)
         simi = np.array([s for _, s in found])
         vis = at.visible & np.array([v.has_q for v in self.vehicles])
-        return justify(average_similarity(simi, vis), at.n_v, self.params.occlusion)
+        states = justify(average_similarity(simi, vis), at.n_v, self.params.occlusion)
+        W, H, b = self.camera.width, self.camera.height, at.boxes
+        speed = np.array([math.hypot(v.kf.x[3, 0], v.kf.x[4, 0]) for v in self.vehicles])
+        watched = (b[:, 0] >= 2) & (b[:, 1] >= 2) & (b[:, 2] <= W - 3) & (b[:, 3] <= H - 3) \
+            & (speed >= self.params.hold_speed_mps) & (at.n_v == 0) & ~at.occluded.any(axis=1)
+        states, coast, ref = scene_occlusion(states, box_cover(cv2.integral(fg.astype(np.uint8)), b),
+                                             np.array([v.cover_ref for v in self.vehicles]), watched,
+                                             self.params.occlusion)
+        for v, c, r in zip(self.vehicles, coast, ref):
+            v.coast, v.cover_ref = bool(c), float(r)
+        return states
 
     def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray,
                  features: FrameFeatures) -> None:
@@ -256,8 +269,8 @@ class KCMK3D(Method):
         for i, (v, (m, simi)) in enumerate(zip(self.vehicles, found)):
             v.state = int(states[i])
             v.avg_simi = float(average_similarity(simi, at.visible[i] & v.has_q))
-            kernels = v.state != TOTAL and m.measured.any()
-            refined = self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
+            kernels = v.state != TOTAL and not v.coast and m.measured.any()
+            refined = None if v.coast else self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
             if refined is not None:
                 # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (ground_covariance)
                 measure(v.kf, refined, _pose_R(ground_covariance(self.camera, v.shape, refined, P.refine.std_px),
@@ -270,7 +283,7 @@ class KCMK3D(Method):
                     measure(v.kf, m.pose, _pose_R(R_xy, P.yaw_std_rad))
                 else:  # the 2-D form measures the position only: z = [x, y], H = [I₂ 0]
                     v.kf.update(m.pose[:2].reshape(2, 1), R=R_xy, H=_H_XY)
-            blob = self._blob_update(i, v, at, blob_boxes)
+            blob = not v.coast and self._blob_update(i, v, at, blob_boxes)
             measure_heading(v.kf, P.heading_std_rad, P.min_heading_speed_mps)
             v.lost = 0 if (kernels or blob or refined is not None) else v.lost + 1
             if blob:  # the silhouette confirms the pose: the kernels' references are renewed there

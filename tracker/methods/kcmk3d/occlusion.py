@@ -36,7 +36,8 @@ from synth.vehicle import BOTTOM_FACE, KERNELS, N_KERNELS
 
 from .kernels import inside_polygons
 
-__all__ = ["OcclusionParams", "NORMAL", "PARTIAL", "TOTAL", "average_similarity", "justify", "rays_blocked",
+__all__ = ["OcclusionParams", "NORMAL", "PARTIAL", "TOTAL", "average_similarity", "justify", "scene_occlusion",
+           "rays_blocked",
            "hidden_by_others", "kernel_test_points"]
 
 NORMAL, PARTIAL, TOTAL = 0, 1, 2  # indices into tracker.track.OCCLUSION_STATES
@@ -47,14 +48,22 @@ _EPS_S = 1e-4
 
 @dataclass(frozen=True)
 class OcclusionParams:
-    """The thresholds of eq. 5 (the paper's values by default)."""
+    """The thresholds of eq. 5 (the paper's values by default), and of occlusion by what no model
+    stands for (:func:`scene_occlusion`): ``hidden_cover`` (total below it, 0: off) and
+    ``cover_drop`` (partial below this fraction of the track's own cover, 0: off)."""
 
     alpha1: float = 0.6
     alpha2: float = 0.2
     beta1: int = 3
     beta2: int = 5
+    hidden_cover: float = 0.05
+    cover_drop: float = 0.7
+    cover_rate: float = 0.2
 
     def __post_init__(self) -> None:
+        for name in ("hidden_cover", "cover_drop", "cover_rate"):
+            if not 0 <= float(getattr(self, name)) <= 1:
+                raise ValueError(f"occlusion {name!r}: expected a fraction in [0, 1], found {getattr(self, name)!r}")
         if not 0 <= self.alpha2 < self.alpha1 <= 1:
             raise ValueError(f"occlusion 'alpha1', 'alpha2': expected 0 ≤ α2 < α1 ≤ 1, found α1 = {self.alpha1!r}, "
                              f"α2 = {self.alpha2!r}")
@@ -79,6 +88,37 @@ def justify(avg_simi: np.ndarray, n_v: np.ndarray, params: OcclusionParams = Occ
     total = (a <= params.alpha2) | (n >= params.beta2)  # avg.simi ≤ α2 or N_v ≥ β2
     normal = (a > params.alpha1) & (n < params.beta1)  # avg.simi > α1 and N_v < β1
     return np.where(total, TOTAL, np.where(normal, NORMAL, PARTIAL)).astype(np.int64)
+
+
+def scene_occlusion(states: np.ndarray, cover: np.ndarray, cover_ref: np.ndarray, watched: np.ndarray,
+                    params: OcclusionParams = OcclusionParams()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Occlusion by something no model stands for (a parked truck, a wall, a sign), which eq. 5's
+    N_v (tracked occluders only) cannot see, from the foreground under each predicted model box.
+
+    A moving vehicle in view shows foreground over its silhouette: its box cover c (the fraction of
+    foreground pixels) stays near its own reference c_ref.  For the ``watched`` tracks (moving, the
+    model inside the image, nothing tracked hiding it):
+
+        total    : c < c_hidden
+        partial  : c < drop · c_ref  (what is left in view is the occluder's edge and part of the
+                   vehicle: the image measurements are not trusted, the track coasts)
+        c_ref ← c on the first normal frame, then (1 − λ) c_ref + λ c on every frame not total
+
+    Returns (states, coast (T,) bool: hidden by the scene this frame, c_ref updated)."""
+    states = np.asarray(states).copy()
+    c, ref = np.asarray(cover, float), np.asarray(cover_ref, float).copy()
+    w = np.asarray(watched, bool)
+    total = w & (c < params.hidden_cover) if params.hidden_cover > 0 else np.zeros_like(w)
+    drop = w & np.isfinite(ref) & (c < params.cover_drop * ref) if params.cover_drop > 0 else np.zeros_like(w)
+    states[total] = TOTAL
+    states[drop & ~total] = np.maximum(states[drop & ~total], PARTIAL)
+    coast = total | drop
+    # the reference follows the cover while the vehicle is in view — on coasting frames too, so a
+    # vehicle whose box fills differently (turning, nearer) is trusted again after a few frames
+    seen = w & ~total & (np.isfinite(ref) | (states == NORMAL))
+    lam = params.cover_rate
+    ref[seen] = np.where(np.isfinite(ref[seen]), (1 - lam) * ref[seen] + lam * c[seen], c[seen])
+    return states, coast, ref
 
 
 def rays_blocked(C: np.ndarray, points: np.ndarray, xy_points: np.ndarray, V_others: np.ndarray,

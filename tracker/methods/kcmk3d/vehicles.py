@@ -34,6 +34,8 @@ class Vehicle:
     layout : the 2-D form's eq. 3 constants;  state : occlusion state of this frame (eq. 5);
     lost : frames in a row without a measurement (total occlusion);  avg_simi : eq. 4 this frame;
     unsupported : frames in a row without a blob under the model;  model : type and shape refinement
+    cover_ref : the foreground cover of its model box while in view (:func:`.occlusion.scene_occlusion`);
+    coast : hidden by something untracked this frame (no image measurement)
     """
 
     id: int
@@ -48,6 +50,8 @@ class Vehicle:
     avg_simi: float = 1.0
     unsupported: int = 0
     model: object = None  # its .lifecycle.TrackModel (type and shape)
+    cover_ref: float = float("nan")
+    coast: bool = False
 
     @property
     def pose(self) -> np.ndarray:
