@@ -66,7 +66,7 @@ def _justified(speed_mps: float, fg_pose: np.ndarray | None):
     at = m._models_at_prediction()
     fg = silhouette_mask(cam, SEDAN, fg_pose) if fg_pose is not None else np.zeros((cam.height, cam.width), bool)
     simi = np.full(11, 0.95)  # the kernels still match (references polluted, or the occluder looks alike)
-    return int(m._justify(at, [(None, simi)], fg)[0])
+    return int(m._justify(at, [(None, simi)], fg, np.zeros((0, 4)))[0])
 
 
 def test_a_moving_vehicle_without_foreground_under_its_model_is_totally_occluded():

@@ -122,3 +122,28 @@ def test_scene_occlusion_is_off_at_zero_and_validated():
     assert s.tolist() == [NORMAL] and not coast.any()
     with pytest.raises(ValueError, match="cover_drop"):
         OcclusionParams(cover_drop=1.5)
+
+
+def test_a_whole_blob_beside_the_model_vetoes_the_scene_rule():
+    # the model slid off a vehicle in full view: its box has little foreground, but the vehicle's whole
+    # blob touches it — eq. 5 alone; the reference still follows the cover
+    from tracker.methods.kcmk3d.occlusion import scene_occlusion
+    s, coast, r = scene_occlusion(np.array([NORMAL, NORMAL]), np.array([0.02, 0.3]), np.array([0.8, 0.8]),
+                                  np.array([True, True]), OcclusionParams(), whole_blob=np.array([True, True]))
+    assert s.tolist() == [NORMAL, NORMAL] and not coast.any()
+    np.testing.assert_allclose(r, [0.644, 0.7])
+
+
+def test_scene_watch_needs_motion_a_model_in_view_and_no_whole_blob():
+    from tracker.methods.kcmk3d.evidence import scene_watch
+    boxes = np.array([[100, 100, 140, 120], [100, 100, 140, 120], [0, 100, 40, 120], [100, 100, 140, 120],
+                      [100, 100, 140, 120]], float)
+    speed = np.array([10.0, 1.0, 10.0, 10.0, 10.0])
+    hidden = np.array([False, False, False, True, False])
+    blobs = np.array([[300, 100, 340, 120], [130, 100, 170, 121], [95, 100, 125, 115]], float)
+    watched, whole = scene_watch(boxes, blobs, speed, hidden, 320, 240, 3.0, 0.7)
+    assert watched.tolist() == [True, False, False, False, True]  # slow, at the border, hidden by a model
+    # the 40 × 21 px blob touches every box but the one at the border; the 30 × 15 px one is < 0.7 of a box
+    assert whole.tolist() == [True, True, False, True, True]
+    watched, whole = scene_watch(boxes, blobs[2:], speed, hidden, 320, 240, 3.0, 0.7)
+    assert not whole.any()

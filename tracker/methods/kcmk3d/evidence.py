@@ -6,11 +6,13 @@ import numpy as np
 
 from synth.camera import Camera
 
+from ...boxes import box_iou
+
 from .fes import FrameFeatures, fes_scores
 from .geometry import project_models
 from .vehicles import Vehicle
 
-__all__ = ["box_cover", "fes_support", "fg_cover", "model_boxes"]
+__all__ = ["box_cover", "fes_support", "fg_cover", "model_boxes", "scene_watch"]
 
 
 def fes_support(features: FrameFeatures, camera: Camera, v: Vehicle) -> float:
@@ -53,3 +55,27 @@ def model_boxes(uv: np.ndarray, width: int, height: int) -> np.ndarray:
         lo = np.clip(np.nanmin(uv, axis=1), 0, [width - 1, height - 1])
         hi = np.clip(np.nanmax(uv, axis=1), 0, [width - 1, height - 1])
     return np.concatenate([lo, hi], axis=1)
+
+
+def scene_watch(boxes_px: np.ndarray, blob_boxes_px: np.ndarray, speed_mps: np.ndarray, tracked_hidden: np.ndarray,
+                width: int, height: int, min_speed_mps: float, seen_ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """What :func:`.occlusion.scene_occlusion` needs besides the cover, (T,) bool each:
+
+    watched — moving (≥ ``min_speed_mps``), the predicted model box (T, 4) inside the image and
+    nothing tracked hiding it (``tracked_hidden``): its foreground cover may say an untracked
+    occluder hides it;
+    whole_blob — a blob touching the box (IoU > 0) has at least ``seen_ratio`` of its area: a
+    vehicle in full view whose model slid off it still has its whole blob beside the model (a
+    vehicle going behind something keeps only the blob of the part still in view)."""
+    b = np.asarray(boxes_px, float).reshape(-1, 4)
+    inside = (b[:, 0] >= 2) & (b[:, 1] >= 2) & (b[:, 2] <= width - 3) & (b[:, 3] <= height - 3)
+    watched = inside & (np.asarray(speed_mps) >= min_speed_mps) & ~np.asarray(tracked_hidden, bool)
+    blobs = np.asarray(blob_boxes_px, float).reshape(-1, 4)
+    whole = np.zeros(len(b), bool)
+    if len(blobs) and len(b):
+        touch = box_iou(b, blobs) > 0  # (T, B)
+        # the blob's area over the model box's: A_blob / A_model
+        ratio = np.prod(blobs[:, 2:] - blobs[:, :2], axis=1)[None] / \
+            np.maximum(np.prod(b[:, 2:] - b[:, :2], axis=1), 1.0)[:, None]
+        whole = np.any(touch & (ratio >= seen_ratio), axis=1)
+    return watched, whole

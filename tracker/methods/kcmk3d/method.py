@@ -43,7 +43,7 @@ from .. import register
 from ..base import Method
 from .constrained import ConstrainedParams
 from .emna import EMNASettings, PoseRefineParams, fit_pose, refine_pose
-from .evidence import box_cover, fes_support, fg_cover, model_boxes
+from .evidence import box_cover, fes_support, fg_cover, model_boxes, scene_watch
 from .fes import FESParams, FrameFeatures, frame_features
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
@@ -53,7 +53,7 @@ from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose,
 from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify,
                         scene_occlusion)
 from .reid import Reidentifier, ReidSettings
-from .vehicles import Vehicle, footprints, misplaced_track, place_on_box, shape_distance
+from .vehicles import Vehicle, footprints, misplaced_track, nearest_lost, place_on_box
 
 __all__ = ["KCMK3D", "KCMK3DParams"]
 
@@ -174,7 +174,7 @@ class KCMK3D(Method):
         at = self._models_at_prediction()  # 2
         features, fg, blob_boxes = self._detect(frame_bgr, at)  # 3
         found = self._track_kernels(at)  # 4
-        states = self._justify(at, found, fg)  # 5
+        states = self._justify(at, found, fg, blob_boxes)  # 5
         self._correct(at, found, states, blob_boxes, features)  # 6
         self._refresh_models(at, features, fg)  # 7
         self._births(features, fg, blob_boxes)  # 8
@@ -237,22 +237,22 @@ class KCMK3D(Method):
             found.append((m, simi))
         return found
 
-    def _justify(self, at: _Frame, found: list, fg: np.ndarray) -> np.ndarray:
+    def _justify(self, at: _Frame, found: list, fg: np.ndarray, blob_boxes: np.ndarray) -> np.ndarray:
         """Step 5: eq. 4 avg.simi over the visible kernels with a reference, eq. 5 with N_v; then
         occlusion by what no model stands for, from the foreground under the moving models that lie
-        inside the image and that no tracked model hides (:func:`.occlusion.scene_occlusion`)."""
+        inside the image, that no tracked model hides and that no whole blob explains
+        (:func:`.evidence.scene_watch`, :func:`.occlusion.scene_occlusion`)."""
+        P = self.params
         if not self.vehicles:
             return np.zeros(0, np.int64)
         simi = np.array([s for _, s in found])
         vis = at.visible & np.array([v.has_q for v in self.vehicles])
-        states = justify(average_similarity(simi, vis), at.n_v, self.params.occlusion)
-        W, H, b = self.camera.width, self.camera.height, at.boxes
+        states = justify(average_similarity(simi, vis), at.n_v, P.occlusion)
         speed = np.array([math.hypot(v.kf.x[3, 0], v.kf.x[4, 0]) for v in self.vehicles])
-        watched = (b[:, 0] >= 2) & (b[:, 1] >= 2) & (b[:, 2] <= W - 3) & (b[:, 3] <= H - 3) \
-            & (speed >= self.params.hold_speed_mps) & (at.n_v == 0) & ~at.occluded.any(axis=1)
-        states, coast, ref = scene_occlusion(states, box_cover(cv2.integral(fg.astype(np.uint8)), b),
-                                             np.array([v.cover_ref for v in self.vehicles]), watched,
-                                             self.params.occlusion)
+        watched, whole = scene_watch(at.boxes, blob_boxes, speed, (at.n_v > 0) | at.occluded.any(axis=1),
+                                     self.camera.width, self.camera.height, P.hold_speed_mps, P.occlusion.seen_blob_ratio)
+        states, coast, ref = scene_occlusion(states, box_cover(cv2.integral(fg.astype(np.uint8)), at.boxes),
+                                             np.array([v.cover_ref for v in self.vehicles]), watched, P.occlusion, whole)
         for v, c, r in zip(self.vehicles, coast, ref):
             v.coast, v.cover_ref = bool(c), float(r)
         return states
@@ -420,17 +420,9 @@ class KCMK3D(Method):
             self._add(birth, model, vel)
 
     def _reidentify(self, pose: np.ndarray, shape: np.ndarray) -> Vehicle | None:
-        """The lost track whose motion prediction is within ``reid_gate_m`` of ``pose`` and whose
-        shape is within ``tau_shape`` (the nearest such); None when there is none.  The plate
-        matcher (``plates``) adds its s_ssd test here."""
-        best, best_d = None, self.params.reid_gate_m
-        for v in self.vehicles:
-            if v.lost == 0:
-                continue
-            d = float(np.hypot(*(v.pose[:2] - pose[:2])))
-            if d < best_d and shape_distance(v.shape, shape) < self.params.tau_shape:
-                best, best_d = v, d
-        return best
+        """The lost track near ``pose`` with a similar shape (:func:`.vehicles.nearest_lost`); the plate
+        matcher (``plates``) adds its s_ssd test at :meth:`.reid.Reidentifier.step`."""
+        return nearest_lost(self.vehicles, pose, shape, self.params.reid_gate_m, self.params.tau_shape)
 
     def take_reid_records(self) -> tuple[dict, ...]:
         return self.reid.take_records()

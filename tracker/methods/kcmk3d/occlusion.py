@@ -50,7 +50,8 @@ _EPS_S = 1e-4
 class OcclusionParams:
     """The thresholds of eq. 5 (the paper's values by default), and of occlusion by what no model
     stands for (:func:`scene_occlusion`): ``hidden_cover`` (total below it, 0: off) and
-    ``cover_drop`` (partial below this fraction of the track's own cover, 0: off)."""
+    ``cover_drop`` (partial below this fraction of the track's own cover, 0: off), not where a
+    blob of ``seen_blob_ratio`` of the model box's area touches it (:func:`.evidence.scene_watch`)."""
 
     alpha1: float = 0.6
     alpha2: float = 0.2
@@ -59,9 +60,10 @@ class OcclusionParams:
     hidden_cover: float = 0.05
     cover_drop: float = 0.7
     cover_rate: float = 0.2
+    seen_blob_ratio: float = 0.7
 
     def __post_init__(self) -> None:
-        for name in ("hidden_cover", "cover_drop", "cover_rate"):
+        for name in ("hidden_cover", "cover_drop", "cover_rate", "seen_blob_ratio"):
             if not 0 <= float(getattr(self, name)) <= 1:
                 raise ValueError(f"occlusion {name!r}: expected a fraction in [0, 1], found {getattr(self, name)!r}")
         if not 0 <= self.alpha2 < self.alpha1 <= 1:
@@ -91,13 +93,15 @@ def justify(avg_simi: np.ndarray, n_v: np.ndarray, params: OcclusionParams = Occ
 
 
 def scene_occlusion(states: np.ndarray, cover: np.ndarray, cover_ref: np.ndarray, watched: np.ndarray,
-                    params: OcclusionParams = OcclusionParams()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    params: OcclusionParams = OcclusionParams(),
+                    whole_blob: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Occlusion by something no model stands for (a parked truck, a wall, a sign), which eq. 5's
     N_v (tracked occluders only) cannot see, from the foreground under each predicted model box.
 
     A moving vehicle in view shows foreground over its silhouette: its box cover c (the fraction of
     foreground pixels) stays near its own reference c_ref.  For the ``watched`` tracks (moving, the
-    model inside the image, nothing tracked hiding it):
+    model inside the image, nothing tracked hiding it) without a ``whole_blob`` beside the model
+    (a vehicle in full view whose model slid off it: :func:`.evidence.scene_watch`):
 
         total    : c < c_hidden
         partial  : c < drop · c_ref  (what is left in view is the occluder's edge and part of the
@@ -108,8 +112,9 @@ def scene_occlusion(states: np.ndarray, cover: np.ndarray, cover_ref: np.ndarray
     states = np.asarray(states).copy()
     c, ref = np.asarray(cover, float), np.asarray(cover_ref, float).copy()
     w = np.asarray(watched, bool)
-    total = w & (c < params.hidden_cover) if params.hidden_cover > 0 else np.zeros_like(w)
-    drop = w & np.isfinite(ref) & (c < params.cover_drop * ref) if params.cover_drop > 0 else np.zeros_like(w)
+    h = w & ~(np.zeros_like(w) if whole_blob is None else np.asarray(whole_blob, bool))
+    total = h & (c < params.hidden_cover) if params.hidden_cover > 0 else np.zeros_like(w)
+    drop = h & np.isfinite(ref) & (c < params.cover_drop * ref) if params.cover_drop > 0 else np.zeros_like(w)
     states[total] = TOTAL
     states[drop & ~total] = np.maximum(states[drop & ~total], PARTIAL)
     coast = total | drop

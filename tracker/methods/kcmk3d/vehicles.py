@@ -20,7 +20,7 @@ from .constrained import KernelLayout
 from .geometry import project_models
 from .kalman3d import wrap_angle
 
-__all__ = ["Vehicle", "footprints", "footprint_overlap", "place_on_box", "place_types_on_box", "shape_distance",
+__all__ = ["Vehicle", "footprints", "footprint_overlap", "nearest_lost", "place_on_box", "place_types_on_box", "shape_distance",
            "misplaced_track"]
 _N_CELLS = 24  # 3 × 8 (the default kernels.KernelParams); the method sets q to its own size
 
@@ -69,6 +69,19 @@ def shape_distance(a: np.ndarray, b: np.ndarray) -> float:
     """Mean relative difference of two shapes' 12 parameters, mean |a − b| / mean(|a|, |b|)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     return float(np.mean(np.abs(a - b) / np.maximum(0.5 * (np.abs(a) + np.abs(b)), 1e-3)))
+
+
+def nearest_lost(vehicles: list, pose: np.ndarray, shape: np.ndarray, gate_m: float, tau_shape: float):
+    """The lost track (``lost`` ≥ 1) whose motion prediction is within ``gate_m`` of ``pose`` and whose
+    shape is within ``tau_shape`` (:func:`shape_distance`) of ``shape``, the nearest such; None if none."""
+    best, best_d = None, gate_m
+    for v in vehicles:  # a handful of tracks
+        if v.lost == 0:
+            continue
+        d = float(np.hypot(*(v.pose[:2] - pose[:2])))
+        if d < best_d and shape_distance(v.shape, shape) < tau_shape:
+            best, best_d = v, d
+    return best
 
 
 def _grid(step: float, half: float) -> np.ndarray:
