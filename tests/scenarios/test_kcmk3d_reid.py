@@ -1,11 +1,14 @@
 """kcmk3d with the plate matcher (tracker/methods/kcmk3d/reid.py, docs/plates.md §7) on the scenarios
 of total occlusion: the reappearing vehicle gets its id back; on lookalike, the look-alike with the
 other plate does not take it.  lookalike runs at 640×480 (its plates are 60–90 px there, half as long
-and unreadable at 320×240); the others at the scenario tests' resolution (conftest.RESOLUTION).
+and unreadable at 320×240); sign_occlusion too (its sedan's front plate grows to ~67 px before it
+leaves the image at 640×480, ~33 px at 320×240, under the 40 px where plate evidence starts; the claim
+was measured at 640×480, docs/plates.md §7); total_occlusion at the scenario tests' resolution
+(conftest.RESOLUTION).
 
 A claim that does not hold is a strict xfail (kcmk3d is bit-reproducible from run to run,
 docs/kcmk3d-tracking.md, "Reproducibility") with what was measured
-(raises=AssertionError: a failed render still fails).  What fails is kcmk3d's tracking before or after
+(raises=AssertionError: a failed render still fails).  Where one fails, it is kcmk3d's tracking before or after
 the occlusion (births), not the matcher: tests/tracker/plates/test_plates_kcmk3d.py shows kcmk3d
 getting an id back behind a wall, tests/tracker/plates/test_plates_scenarios.py the matcher on these
 three scenarios driven by tracks made from the ground truth.
@@ -17,20 +20,16 @@ from tracker.eval.matching import reid_after_total_occlusion
 
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
-RESOLUTION = {"total_occlusion": None, "sign_occlusion": None, "lookalike": "640x480"}
+RESOLUTION = {"total_occlusion": None, "sign_occlusion": "640x480", "lookalike": "640x480"}
 NOT_REBORN = ("kcmk3d has no track of the hatchback after the occlusion: it is tracked (one id) in frames 36-107, "
               "its track coasts behind the truck and dies at frame 162; the hatchback comes out partly hidden and "
               "6-8 px long (frames 188-239), under the smallest blob births use (births.min_box_px, 10 px), and is "
               "never born again, 'not found after' (measured at 320x240; with births.min_box_px=6 neither)")
-NEVER_BEFORE = ("kcmk3d never tracks the sedan before the sign hides it: it is at most 10x6 px and partly hidden "
-                "there at 320x240 (births place a preset on blobs from 10 px, fit one from 24 px); the episode is "
-                "'never tracked before', 0 scored; after the sign it is tracked, one id (measured at 320x240; with "
-                "births.min_box_px=6 the same)")
 CUT_BY_BORDER = ("kcmk3d never tracks car 1 before the bus hides it: at 640x480 its box touches the image's top "
                  "border all the way in (kcmk3d births only from blobs clear of the border); it is born "
                  "only after the bus (matched from frame 293) and car 2 (its box at the border, partly hidden) never; the episode "
                  "is 'never tracked before', 0 scored (measured at 640x480)")
-XFAIL = {"total_occlusion": NOT_REBORN, "sign_occlusion": NEVER_BEFORE, "lookalike": CUT_BY_BORDER}
+XFAIL = {"total_occlusion": NOT_REBORN, "lookalike": CUT_BY_BORDER}  # sign_occlusion holds (640x480)
 
 
 def _reid(runs, scenario):
@@ -40,8 +39,9 @@ def _reid(runs, scenario):
     return reid_after_total_occlusion(gt.frames, frames, match_frames(gt.frames, frames))
 
 
-@pytest.mark.parametrize("scenario", [pytest.param(s, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
-                                                                               reason=XFAIL[s])) for s in RESOLUTION])
+@pytest.mark.parametrize("scenario", [pytest.param(s, marks=[pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                                                reason=XFAIL[s])] if s in XFAIL else [])
+                                      for s in RESOLUTION])
 def test_the_reappearing_vehicle_gets_its_id_back(scenario_runs, scenario):
     r = _reid(scenario_runs, scenario)
     assert r["scored"] >= 1, f"{scenario}: no scored total-occlusion episode: {r['details']}"
