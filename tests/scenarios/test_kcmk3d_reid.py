@@ -58,3 +58,15 @@ def test_lookalike_the_other_plate_does_not_take_the_id(scenario_runs):
     ids = scenario_runs.ids_per_vehicle("lookalike", "kcmk3d", resolution=RESOLUTION["lookalike"])
     assert 2 in ids, "car 2 was never tracked (nothing could take the id)"
     assert episode["id_before"] not in ids[2], f"car 2 took car 1's id {episode['id_before']}: {dict(ids[2])}"
+
+
+def test_sign_occlusion_the_sedan_keeps_one_id(scenario_runs):
+    """Not only the episode score: the score reads the first frame matched after the sign, and kcmk3d's
+    coasting track alone is matched to the sedan there (frames 165-167, the car partly out).  The coast
+    ends at frame 167; the matcher gives the birth on the sedan (frame 187) its id back (measured at
+    640x480: s_shape 0.93, s_colour 0.94, motion error 0.17 m after 2.67 s, fused 0.956).  With
+    reid.matcher=false that birth is a new id (measured: the sedan got ids {1: 148, 4: 47})."""
+    ids = scenario_runs.ids_per_vehicle("sign_occlusion", "kcmk3d", resolution=RESOLUTION["sign_occlusion"])
+    assert 1 in ids, "the sedan was never tracked"
+    assert len(ids[1]) == 1, f"the sedan got track ids {dict(ids[1])}"
+    assert sum(ids[1].values()) > 150, f"the sedan is tracked in few frames: {dict(ids[1])}"
