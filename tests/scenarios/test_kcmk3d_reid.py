@@ -65,7 +65,8 @@ def test_sign_occlusion_the_sedan_keeps_one_id(scenario_runs):
     coasting track alone is matched to the sedan there (frames 165-167, the car partly out).  The coast
     ends at frame 167; the matcher gives the birth on the sedan (frame 187) its id back (measured at
     640x480: s_shape 0.93, s_colour 0.94, motion error 0.17 m after 2.67 s, fused 0.956).  With
-    reid.matcher=false that birth is a new id (measured: the sedan got ids {1: 148, 4: 47})."""
+    reid.matcher=false that birth is a new id (measured: the sedan got ids {1: 148, 4: 47}).  At 320x240 the
+    episode is 'same id' too, but the sedan's box goes to another track for one frame (103: {1: 198, 3: 1})."""
     ids = scenario_runs.ids_per_vehicle("sign_occlusion", "kcmk3d", resolution=RESOLUTION["sign_occlusion"])
     assert 1 in ids, "the sedan was never tracked"
     assert len(ids[1]) == 1, f"the sedan got track ids {dict(ids[1])}"
