@@ -1,12 +1,13 @@
 """kcmk3d with the plate matcher (tracker/methods/kcmk3d/reid.py, docs/plates.md §7) on the scenarios
 of total occlusion: the reappearing vehicle gets its id back; on lookalike, the look-alike with the
 other plate does not take it.  lookalike runs at 640×480 (its plates are 60–90 px there, half as long
-and unreadable at 320×240), and total_occlusion (below); sign_occlusion at the scenario tests'
-resolution (conftest.RESOLUTION).
+and unreadable at 320×240); sign_occlusion too (its sedan's front plate grows to ~67 px before it
+leaves the image at 640×480, ~33 px at 320×240, under the 40 px where plate evidence starts; the claim
+was measured at 640×480, docs/plates.md §7); total_occlusion too (below).
 
 A claim that does not hold is a strict xfail (kcmk3d is bit-reproducible from run to run,
 docs/kcmk3d-tracking.md, "Reproducibility") with what was measured
-(raises=AssertionError: a failed render still fails).  What fails is kcmk3d's tracking before or after
+(raises=AssertionError: a failed render still fails).  Where one fails, it is kcmk3d's tracking before or after
 the occlusion (births), not the matcher: tests/tracker/plates/test_plates_kcmk3d.py shows kcmk3d
 getting an id back behind a wall, tests/tracker/plates/test_plates_scenarios.py the matcher on these
 three scenarios driven by tracks made from the ground truth.
@@ -24,16 +25,12 @@ from tracker.eval.matching import reid_after_total_occlusion
 
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
-RESOLUTION = {"total_occlusion": "640x480", "sign_occlusion": None, "lookalike": "640x480"}
-NEVER_BEFORE = ("kcmk3d never tracks the sedan before the sign hides it: it is at most 10x6 px and partly hidden "
-                "there at 320x240 (births place a preset on blobs from 10 px, fit one from 24 px); the episode is "
-                "'never tracked before', 0 scored; after the sign it is tracked, one id (measured at 320x240; with "
-                "births.min_box_px=6 the same)")
+RESOLUTION = {"total_occlusion": "640x480", "sign_occlusion": "640x480", "lookalike": "640x480"}
 CUT_BY_BORDER = ("kcmk3d never tracks car 1 before the bus hides it: at 640x480 its box touches the image's top "
                  "border all the way in (kcmk3d births only from blobs clear of the border); it is born "
                  "only after the bus (matched from frame 293) and car 2 (its box at the border, partly hidden) never; the episode "
                  "is 'never tracked before', 0 scored (measured at 640x480)")
-XFAIL = {"sign_occlusion": NEVER_BEFORE, "lookalike": CUT_BY_BORDER}
+XFAIL = {"lookalike": CUT_BY_BORDER}  # total_occlusion and sign_occlusion hold (640x480)
 
 
 def _reid(runs, scenario):
@@ -43,8 +40,8 @@ def _reid(runs, scenario):
     return reid_after_total_occlusion(gt.frames, frames, match_frames(gt.frames, frames))
 
 
-@pytest.mark.parametrize("scenario", [pytest.param(s, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
-                                                                               reason=XFAIL[s])) if s in XFAIL else s
+@pytest.mark.parametrize("scenario", [pytest.param(s, marks=[pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                                                reason=XFAIL[s])] if s in XFAIL else [])
                                       for s in RESOLUTION])
 def test_the_reappearing_vehicle_gets_its_id_back(scenario_runs, scenario):
     r = _reid(scenario_runs, scenario)
@@ -62,3 +59,16 @@ def test_lookalike_the_other_plate_does_not_take_the_id(scenario_runs):
     ids = scenario_runs.ids_per_vehicle("lookalike", "kcmk3d", resolution=RESOLUTION["lookalike"])
     assert 2 in ids, "car 2 was never tracked (nothing could take the id)"
     assert episode["id_before"] not in ids[2], f"car 2 took car 1's id {episode['id_before']}: {dict(ids[2])}"
+
+
+def test_sign_occlusion_the_sedan_keeps_one_id(scenario_runs):
+    """Not only the episode score: the score reads the first frame matched after the sign, and kcmk3d's
+    coasting track alone is matched to the sedan there (frames 165-167, the car partly out).  The coast
+    ends at frame 167; the matcher gives the birth on the sedan (frame 187) its id back (measured at
+    640x480: s_shape 0.93, s_colour 0.94, motion error 0.17 m after 2.67 s, fused 0.956).  With
+    reid.matcher=false that birth is a new id (measured: the sedan got ids {1: 148, 4: 47}).  At 320x240 the
+    episode is 'same id' too, but the sedan's box goes to another track for one frame (103: {1: 198, 3: 1})."""
+    ids = scenario_runs.ids_per_vehicle("sign_occlusion", "kcmk3d", resolution=RESOLUTION["sign_occlusion"])
+    assert 1 in ids, "the sedan was never tracked"
+    assert len(ids[1]) == 1, f"the sedan got track ids {dict(ids[1])}"
+    assert sum(ids[1].values()) > 150, f"the sedan is tracked in few frames: {dict(ids[1])}"
