@@ -26,10 +26,11 @@ hardest pairs a larger margin than 5 / 10 / 20 × 4, at a third of the cost).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property, lru_cache
 
 import numpy as np
 
-__all__ = ["SelfSimParams", "SelfSimField", "self_similarity", "correlation_surface", "bin_layout"]
+__all__ = ["SelfSimParams", "SelfSimField", "self_similarity", "correlation_surface", "bin_layout", "distinctiveness"]
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,11 @@ class SelfSimField:
     informative: np.ndarray
     rows_px: np.ndarray
     cols_px: np.ndarray
+
+    @cached_property
+    def distinct(self) -> np.ndarray:
+        """(Ny, Nx) :func:`distinctiveness` with its defaults, computed once per field."""
+        return distinctiveness(self)
 
 
 def bin_layout(params: SelfSimParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -195,3 +201,46 @@ def self_similarity(image: np.ndarray, params: SelfSimParams = SelfSimParams(), 
     # linear stretch to [0, 1]; non-informative vectors are set to 0
     desc = np.where(informative[..., None], (v - lo) / np.maximum(hi - lo, 1e-12), 0.0)
     return SelfSimField(desc, informative, rows, cols)
+
+
+@lru_cache(maxsize=8)
+def _far_pairs(rows_px: tuple, cols_px: tuple, exclusion_px: float) -> np.ndarray:
+    """(Ny·Nx, Ny·Nx) bool: grid points q, p farther apart than ``exclusion_px`` (read-only, cached per grid)."""
+    yy, xx = np.meshgrid(np.asarray(rows_px, dtype=np.float64), np.asarray(cols_px, dtype=np.float64), indexing="ij")
+    yy, xx = yy.ravel(), xx.ravel()
+    far = (yy[:, None] - yy[None]) ** 2 + (xx[:, None] - xx[None]) ** 2 > exclusion_px ** 2
+    far.setflags(write=False)
+    return far
+
+
+def distinctiveness(field: SelfSimField, quantile: float = 0.9, exclusion_px: float = 6.0) -> np.ndarray:
+    """How rare each grid point's descriptor is within its own image, (Ny, Nx) in [0, 2].
+
+    w_q = 1 − Q_quantile { cos(v_q, v_p) : p informative, ‖p − q‖ > exclusion_px },
+    v the descriptors centred on their own mean and scaled to unit length: a
+    point whose pattern of self-similarities recurs over a good share of the image
+    (1 − quantile of its other points: a plate's border, its band, the edges of
+    the character spacing) scores near 0, one found nowhere else (the particular
+    strokes of a character) near 1.  Needs nothing but the one image: no other
+    plates, no identities.  Points that are not informative, or have no other
+    informative point farther than ``exclusion_px``, get 0.  Vectorised: one Gram
+    matrix of the grid's descriptors and a sort along its rows.
+    """
+    if not 0 < quantile < 1:
+        raise ValueError(f"quantile: expected in (0, 1), found {quantile!r}")
+    D = field.descriptors
+    ny, nx, nb = D.shape
+    # v_q = (A_q − mean A_q) / ‖A_q − mean A_q‖
+    v = (D - D.mean(axis=-1, keepdims=True)).reshape(-1, nb)
+    v = v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
+    # C[q, p] = cos(v_q, v_p), kept where p is informative and farther than the exclusion
+    valid = _far_pairs(tuple(field.rows_px.tolist()), tuple(field.cols_px.tolist()), float(exclusion_px)) \
+        & field.informative.ravel()[None, :]
+    negC = np.where(valid, -(v @ v.T), np.inf)
+    # the quantile of each row's valid entries: its k-th largest, k = ⌈(1 − quantile) n_valid⌉
+    n_valid = valid.sum(axis=1)
+    k = np.clip(np.ceil((1 - quantile) * n_valid).astype(int), 1, negC.shape[1])
+    part = np.partition(negC, np.unique(k - 1), axis=1)
+    q_val = -part[np.arange(len(negC)), k - 1]
+    w = np.where((n_valid > 0) & field.informative.ravel(), 1.0 - q_val, 0.0)
+    return w.reshape(ny, nx)

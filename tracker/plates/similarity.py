@@ -20,10 +20,18 @@ Plate similarity s_ssd of two view-normalised plates P_a, P_b (canvases of
    identities) is subtracted and every bin scaled by how much it varies among
    plates: a = (A − μ) / (σ + 0.2), b likewise (σ the bins' spread over the
    plates; the floor keeps bins that never vary from being blown up).
-4. s_ssd = Σ_i (a_i − ā)(b_i − b̄) / √(Σ_i (a_i − ā)² Σ_i (b_i − b̄)²), the
-   Pearson correlation over every bin i of every grid point where both
-   descriptors are informative: 1 for the same layout of self-similarities,
-   about 0 for unrelated plates.  Without a layout model μ = 0 (raw LSS).
+4. Distinctiveness weighting: every grid point q is weighted by
+   ω_q = √(w_a(q) w_b(q)), w the point's rarity within its own plate
+   (:func:`~tracker.plates.selfsim.distinctiveness`: 1 − the 90th percentile of its
+   descriptor's cosine similarity to the plate's other points): a border, a band,
+   the flat gaps of the character spacing recur along a plate and carry little
+   identity; the particular strokes of the characters do not recur.  It needs
+   neither other plates nor identities.
+5. s_ssd = Σ_i (a_i − ā)(b_i − b̄) / √(Σ_i (a_i − ā)² Σ_i (b_i − b̄)²) with
+   a_i = ω_q(i) (A_i − μ_i)/(σ_i + 0.2), the Pearson correlation over every bin i
+   of every grid point where both descriptors are informative: 1 for the same
+   layout of self-similarities, about 0 for unrelated plates.  Without a layout
+   model μ = 0; ``weighted=False`` and no layout: raw LSS, the paper's form.
 
 Baseline s_ncc: the same Pearson correlation of the aligned grey plates' pixels
 (margin excluded) — plain normalised cross-correlation.
@@ -167,9 +175,11 @@ class LayoutModel:
         return (A - self.mean) / (self.spread + self.floor)
 
 
-def s_ssd(field_a: SelfSimField, field_b: SelfSimField, layout: LayoutModel | None = None) -> float:
-    """s_ssd = Pearson correlation of the layout residuals a, b over the bins of the grid
-    points informative in both (module docstring); of A and B themselves without ``layout``."""
+def s_ssd(field_a: SelfSimField, field_b: SelfSimField, layout: LayoutModel | None = None,
+          weighted: bool = True) -> float:
+    """s_ssd = Pearson correlation of the layout residuals a, b, each grid point weighted by its
+    distinctiveness in both plates, over the bins of the grid points informative in both (module
+    docstring); of A and B themselves without ``layout``; unweighted with ``weighted=False``."""
     A, B = field_a.descriptors, field_b.descriptors
     if A.shape != B.shape:
         raise ValueError(f"fields: expected the same grid, found {A.shape} and {B.shape}")
@@ -178,6 +188,9 @@ def s_ssd(field_a: SelfSimField, field_b: SelfSimField, layout: LayoutModel | No
         return 0.0
     if layout is not None:  # a = (A − μ) / (σ + floor), b likewise, at the informative points
         A, B = layout.residual(A), layout.residual(B)
+    if weighted:  # ω_q = √(w_a(q) w_b(q)), every bin of point q scaled by it
+        omega = np.sqrt(field_a.distinct * field_b.distinct)[..., None]
+        A, B = A * omega, B * omega
     return pearson(A[both], B[both])
 
 

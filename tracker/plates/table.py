@@ -11,10 +11,10 @@ first view of j, to that first view.  Scored by
 
 Methods (columns of the report):
 
-* ``lss`` — s_ssd after resolution matching, ECC alignment and layout
-  removal, μ the mean field of the N first views (no identities used): the
-  descriptor of record;
-* ``lss_raw`` — s_ssd without alignment or layout removal (the paper's form);
+* ``lss`` — s_ssd after resolution matching, ECC alignment, layout
+  removal (μ the mean field of the N first views, no identities used) and
+  distinctiveness weighting: the descriptor of record;
+* ``lss_raw`` — s_ssd without alignment, layout removal or weighting (the paper's form);
 * ``ncc`` — plain normalised cross-correlation of the plates after the same
   resolution matching and alignment (the baseline).
 """
@@ -89,7 +89,7 @@ def similarity_table(pairs: Mapping[str, tuple[np.ndarray, np.ndarray]], method:
                 M[i, j] = s_ncc(a, b, p.canvas)
             else:  # the first view's field is recomputed only where resolution matching blurred it
                 fa = fields_first[j] if a is first[j] else plate_field(a, p)
-                M[i, j] = s_ssd(fa, plate_field(b, p), layout)
+                M[i, j] = s_ssd(fa, plate_field(b, p), layout, weighted=method == "lss")
     return SimilarityTable(method, labels, M)
 
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tracker.plates.selfsim import SelfSimParams, bin_layout, correlation_surface, self_similarity
+from tracker.plates.selfsim import SelfSimParams, bin_layout, correlation_surface, distinctiveness, self_similarity
 
 P = SelfSimParams()
 
@@ -90,3 +90,34 @@ def test_a_flat_region_is_not_informative():
 def test_bad_parameters_are_refused_naming_the_field(kw):
     with pytest.raises(ValueError, match=next(iter(kw))):
         SelfSimParams(**kw)
+
+
+def _bar_image(with_blob: bool):
+    """A frame of two long horizontal bars (a plate's border) and, optionally, one small
+    cross-shaped blob (a character's stroke) in the middle."""
+    img = np.full((40, 80), 0.8)
+    img[8:10, 6:74] = 0.1
+    img[30:32, 6:74] = 0.1
+    if with_blob:
+        img[17:23, 38:40] = 0.1
+        img[19:21, 35:43] = 0.1
+    return img
+
+
+def test_distinctiveness_is_high_where_a_pattern_occurs_once_and_low_where_it_recurs():
+    f = self_similarity(_bar_image(True), P, step_px=1)
+    w = distinctiveness(f)
+    assert w.shape == f.informative.shape and np.all(w >= 0) and np.all(w <= 2)
+    assert np.all(w[~f.informative] == 0)
+    r = {v: i for i, v in enumerate(f.rows_px)}
+    c = {v: i for i, v in enumerate(f.cols_px)}
+    on_bar = w[r[9], c[20]:c[60]]  # the bar's pattern repeats all along the bar (and on the other bar)
+    on_blob = w[r[20], c[39]]  # the cross's centre: found nowhere else
+    assert on_blob > 0.3 and on_blob > 4 * on_bar.mean(), (on_blob, on_bar.mean())  # measured 0.41 vs 0.08
+
+
+def test_distinctiveness_needs_only_the_one_image_and_is_refused_a_bad_quantile():
+    f = self_similarity(_bar_image(False), P, step_px=2)
+    np.testing.assert_array_equal(distinctiveness(f), f.distinct)  # cached property = the function's defaults
+    with pytest.raises(ValueError, match="quantile"):
+        distinctiveness(f, quantile=1.0)

@@ -62,3 +62,19 @@ def test_layout_removal_separates_plates_that_share_a_layout():
 
 def test_pearson_of_a_constant_is_zero():
     assert pearson(np.ones(5), np.arange(5)) == 0.0
+
+
+def test_distinctiveness_weighting_keeps_a_plate_identical_to_itself_and_can_be_turned_off():
+    f = plate_field(_canvas("AB-1234"), P)
+    g = plate_field(_canvas("TX-3069"), P)
+    assert s_ssd(f, f) == pytest.approx(1.0)
+    assert s_ssd(f, g, weighted=False) != pytest.approx(s_ssd(f, g))
+
+
+@pytest.mark.parametrize("text, style", [("KM-5821", "eu"), ("12A 3456", "kr"), ("7ABC 123", "us")])
+def test_distinctiveness_weighs_the_border_less_than_the_text_line(text, style):
+    # the border recurs all along the plate, the characters' strokes do not: a soft character-region mask
+    w = plate_field(_canvas(text, style), P).distinct
+    border = np.r_[w[:2], w[-2:]].mean()  # the grid rows on the plate's top and bottom border
+    text_line = w[3:-3].mean()
+    assert text_line > 1.5 * border, (text_line, border)  # measured 0.55–0.64 vs 0.23–0.33
