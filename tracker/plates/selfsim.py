@@ -224,7 +224,7 @@ def distinctiveness(field: SelfSimField, quantile: float = 0.9, exclusion_px: fl
     strokes of a character) near 1.  Needs nothing but the one image: no other
     plates, no identities.  Points that are not informative, or have no other
     informative point farther than ``exclusion_px``, get 0.  Vectorised: one Gram
-    matrix of the grid's descriptors and a sort along its rows.
+    matrix of the grid's descriptors and a partition along its rows.
     """
     if not 0 < quantile < 1:
         raise ValueError(f"quantile: expected in (0, 1), found {quantile!r}")
