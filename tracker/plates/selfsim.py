@@ -14,6 +14,10 @@ around q resembles the patches of its surrounding region:
 4. Normalisation: a linear stretch of the vector to [0, 1] (min → 0, max → 1).
    A vector whose spread (max − min) is below ``min_spread`` carries no layout
    (a flat or uniformly textured region) and is marked non-informative.
+5. Distinctiveness (:func:`distinctiveness`): how rare each grid point's
+   descriptor is within its own image (1 − the 90th percentile of its cosine to
+   the other points): low on a plate's border, high on a character's strokes;
+   :func:`~tracker.plates.similarity.s_ssd` weights the grid points by it.
 
 Vectorised: the SSD of all displacements comes from one stack of squared
 differences and a box filter (integral image) over it; the binning is one
