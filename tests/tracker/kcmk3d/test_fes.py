@@ -106,3 +106,16 @@ def test_a_crop_around_the_vehicle_scores_as_the_whole_frame(scene):
         assert small.channels.size < F.channels.size / 10
         poses = TRUE_POSE + np.random.default_rng(2).normal(0, [0.2, 0.2, 0.05], (50, 3))
         np.testing.assert_allclose(fes_scores(small, cam, P, poses), fes_scores(F, cam, P, poses), rtol=1e-9)
+
+
+@pytest.mark.parametrize("tau, K", [(4.0, 8), (4.1, 8), (0.0, 3), (4.0, 1)])
+def test_the_compiled_channels_are_the_numpy_ones_bit_for_bit(scene, tau, K):
+    # one compiled pass and one blur of all K channels together against the numpy steps and a
+    # blur per channel: the same float32 channels, to the bit (colour and grey frames)
+    pytest.importorskip("numba")
+    cam, img, P = scene
+    for frame_in in (img, img[..., 1], np.ascontiguousarray(img[::-1, ::2])):
+        a = frame_features(frame_in, FESParams(backend="numpy", grad_threshold=tau, n_orientations=K)).channels
+        b = frame_features(frame_in, FESParams(backend="numba", grad_threshold=tau, n_orientations=K)).channels
+        assert a.dtype == b.dtype == np.float32 and a.shape == b.shape
+        assert np.array_equal(a, b)

@@ -102,3 +102,56 @@ def test_numba_and_numpy_agree_on_a_random_population():
     np.testing.assert_array_equal(a[1], b[1])
     # the self-occlusion test matters in this population: some facing kernel is not whole
     assert np.any(front_facing(cam, P, poses) & ~a[1])
+
+
+def test_the_compiled_test_gives_the_reference_booleans_bit_for_bit():
+    # compiled.model_visibility decides each comparison only beyond its error bound and flags the
+    # rest; the result, after the reference recomputes the flagged, is the reference's exactly
+    pytest.importorskip("numba")
+    from synth.vehicle import vertices_world_batch
+    from tracker.methods.kcmk3d import compiled
+    from tracker.methods.kcmk3d.geometry import _reference_visibility
+
+    rng = np.random.default_rng(5)
+    N = 400
+    for position in ((-8.0, -22.0, 10.0), (0.5, -3.0, 30.0), (-30.0, 2.0, 4.0)):
+        cam = _cam(position)
+        P = np.stack([preset(VEHICLE_TYPES[k % len(VEHICLE_TYPES)]).as_array() for k in range(N)])
+        P = P * rng.normal(1.0, 0.05, P.shape)
+        poses = np.column_stack([rng.uniform(-10, 10, N), rng.uniform(-5, 15, N), rng.uniform(-math.pi, math.pi, N)])
+        V = vertices_world_batch(P, poses)
+        ref = _reference_visibility(cam, V, "numba")
+        new = model_visibility(cam, P, poses, backend="numba")
+        np.testing.assert_array_equal(new[0], ref[0])
+        np.testing.assert_array_equal(new[1], ref[1])
+        # the reference is row by row: a subset of the population gets the same rows
+        sub = _reference_visibility(cam, V[::7], "numba")
+        np.testing.assert_array_equal(sub[0], ref[0][::7])
+        np.testing.assert_array_equal(sub[1], ref[1][::7])
+    assert compiled.AVAILABLE
+
+
+def test_a_face_seen_edge_on_is_left_to_the_reference():
+    # the camera centre in the plane of the sedan's right side (y = −W1/2 at yaw 0): that face's
+    # n·C − d is 0 within rounding, undecidable — the candidate is flagged, and the reference decides
+    pytest.importorskip("numba")
+    from synth.vehicle import vertices_world_batch
+    from tracker.methods.kcmk3d import compiled
+    from tracker.methods.kcmk3d.geometry import EDGE_FACES, EDGE_INDEX, EDGE_SAMPLES, FACE_INDEX, _FACE_LEN, \
+        _FACE_SHRINK, _EPS_S, _reference_visibility
+
+    half_width = SEDAN[1] / 2
+    cam = _cam((0.0, -half_width, 1.0), target=(30.0, -half_width, 0.5))
+    poses = np.array([[10.0, 0.0, 0.0], [10.0, 3.0, 0.4]])
+    V = vertices_world_batch(np.repeat(SEDAN[None], 2, axis=0), poses)
+    Xc = cam.world_to_camera(V)
+    z = Xc[..., 2]
+    e, f, undecided = compiled.model_visibility(V, Xc[..., :2] / z[..., None], z, cam.center_world, cam.R, cam.t,
+                                                FACE_INDEX, _FACE_LEN, 11, EDGE_INDEX, EDGE_FACES, EDGE_SAMPLES,
+                                                _FACE_SHRINK, _EPS_S)
+    assert undecided.tolist() == [True, False]
+    ref = _reference_visibility(cam, V, "numba")
+    new = model_visibility(cam, SEDAN, poses, backend="numba")
+    np.testing.assert_array_equal(new[0], ref[0])
+    np.testing.assert_array_equal(new[1], ref[1])
+    np.testing.assert_array_equal(e[1], ref[0][1])

@@ -10,6 +10,8 @@ lookups, numpy against numba.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 try:  # numba is optional: the numpy twins compute the same
@@ -20,11 +22,11 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     numba = None
     AVAILABLE = False
 
-__all__ = ["AVAILABLE", "hidden_points", "fes_edges"]
+__all__ = ["AVAILABLE", "hidden_points", "fes_edges", "gradient_channels", "model_visibility"]
 
 
-def _jit(fn):
-    return numba.njit(cache=True, nogil=True, fastmath=False)(fn) if AVAILABLE else None
+def _jit(fn, inline: str = "never"):
+    return numba.njit(cache=True, nogil=True, fastmath=False, inline=inline)(fn) if AVAILABLE else None
 
 
 def _hidden_points(C, xy_v, normals, offsets, facing, face_index, points, xy_p, need, eps_s):  # pragma: no cover - compiled
@@ -133,8 +135,257 @@ def _fes_edges(channels, ox, oy, xy, edge_index, visible, K, dist, distort, rect
     return score, count
 
 
+def _gradient_channels(sx, sy, tau, cos_k, sin_k):  # pragma: no cover - compiled
+    """The per-pixel part of :func:`tracker.methods.kcmk3d.fes.frame_features` before the blur,
+    the same arithmetic as its numpy twin (float32 gradients, float64 channels): ``sx``, ``sy``
+    (C, H, W) float32 Sobel responses per colour channel; returns (H, W, K) float64
+    |∇I · n_k| · [|∇I| > τ] of the colour channel with the largest |∇I| (the first on ties)."""
+    C, H, W = sx.shape
+    K = cos_k.shape[0]
+    eight = np.float32(8.0)
+    tau32 = np.float32(tau)
+    out = np.empty((H, W, K), dtype=np.float64)
+    for i in range(H):
+        for j in range(W):
+            gx = sx[0, i, j] / eight
+            gy = sy[0, i, j] / eight
+            best = gx * gx + gy * gy
+            for c in range(1, C):
+                x = sx[c, i, j] / eight
+                y = sy[c, i, j] / eight
+                m = x * x + y * y
+                if m > best:
+                    best, gx, gy = m, x, y
+            strong = 1.0 if math.hypot(gx, gy) > tau32 else 0.0
+            x64, y64 = np.float64(gx), np.float64(gy)
+            for k in range(K):
+                out[i, j, k] = abs(x64 * cos_k[k] + y64 * sin_k[k]) * strong
+    return out
+
+# -- the self-occlusion test of a population, certified against its numpy-prepared twin ----------
+#
+# :func:`model_visibility` gives the booleans of :func:`tracker.methods.kcmk3d.geometry.model_visibility`
+# (numpy-prepared planes and points, then :func:`hidden_points`) from the vertices alone.  Its
+# arithmetic is not the same (no BLAS, another summation order), so every comparison it makes
+# carries a bound on how far the two computations of the compared numbers can be apart (a few
+# hundred ulps of the numbers that went into them, _REL); a comparison closer than that bound is
+# *undecided*, and a candidate with an undecided comparison that matters is flagged: the caller
+# recomputes it the reference way.  A decided comparison is the reference's, so the results are
+# the same, bit for bit.
+_REL = 1e-12
+
+
+def _face_planes_one(V, n, face_index, normals, offsets, scale):  # pragma: no cover - compiled
+    """Newell normals (F, 3), offsets d = n·p₀ (F,) and the size of the numbers behind each
+    normal (F,), Σ |p_i|₁ |p_i+1|₁ + |n|₁, of candidate n."""
+    F, Kf = face_index.shape
+    for f in range(F):
+        nx = 0.0
+        ny = 0.0
+        nz = 0.0
+        m = 0.0
+        for k in range(Kf):
+            a = face_index[f, k]
+            b = face_index[f, (k + 1) % Kf]
+            ax, ay, az = V[n, a, 0], V[n, a, 1], V[n, a, 2]
+            bx, by, bz = V[n, b, 0], V[n, b, 1], V[n, b, 2]
+            # n = Σ_i p_i × p_i+1
+            nx += ay * bz - az * by
+            ny += az * bx - ax * bz
+            nz += ax * by - ay * bx
+            m += (abs(ax) + abs(ay) + abs(az)) * (abs(bx) + abs(by) + abs(bz))
+        p0 = face_index[f, 0]
+        normals[f, 0], normals[f, 1], normals[f, 2] = nx, ny, nz
+        offsets[f] = nx * V[n, p0, 0] + ny * V[n, p0, 1] + nz * V[n, p0, 2]
+        scale[f] = m + abs(nx) + abs(ny) + abs(nz)
+
+
+def _outside_box(box, f, px, py, e_p):  # pragma: no cover - compiled
+    """The point (± e_p) is outside face f's image box, by more than the crossing test's rounding."""
+    x0, x1, y0, y1 = box[f, 0], box[f, 1], box[f, 2], box[f, 3]
+    mx = 1e-13 * (abs(x0) + abs(x1))
+    return py - e_p >= y1 or py + e_p < y0 or px - e_p > x1 + mx or px + e_p < x0 - mx
+
+
+def _point_hidden(P, px, py, e_p, C, Cn, normals, offsets, scale, tol_f, facing, xy_v, n, face_index, box,
+                  eps_s):  # pragma: no cover - compiled
+    """0 the point P (world; image (px, py) ± e_p) is not hidden by a face of the model, 1 it
+    is, 2 undecided (see above)."""
+    F, Kf = face_index.shape
+    undecided = False
+    dx, dy, dz = P[0] - C[0], P[1] - C[1], P[2] - C[2]
+    reach = abs(dx) + abs(dy) + abs(dz) + abs(P[0]) + abs(P[1]) + abs(P[2])
+    for f in range(F):
+        if not facing[f]:
+            continue
+        # s* = (d − n·C) / (n·(P − C)), 0 < s* < 1 − ε
+        den = normals[f, 0] * dx + normals[f, 1] * dy + normals[f, 2] * dz
+        num = offsets[f] - Cn[f]
+        s = num / den
+        t_den = _REL * scale[f] * reach
+        if s <= 0.0 and abs(den) > t_den:
+            continue
+        if abs(den) <= t_den:
+            # the image box of the face: outside it, no crossing (decided with the margin)
+            if _outside_box(box, f, px, py, e_p):
+                continue
+            undecided = True
+            continue
+        r = abs(s) * (tol_f[f] / abs(num) + t_den / abs(den) + 1e-15)
+        if s - r >= 1.0 - eps_s:
+            continue
+        between_sure = s + r < 1.0 - eps_s
+        if _outside_box(box, f, px, py, e_p):
+            continue
+        # crossing number of the ray from p along +x
+        inside = False
+        open_ = False
+        for k in range(Kf):
+            i0 = face_index[f, k]
+            i1 = face_index[f, (k + 1) % Kf]
+            ax, ay = xy_v[n, i0, 0], xy_v[n, i0, 1]
+            bx, by = xy_v[n, i1, 0], xy_v[n, i1, 1]
+            if ay == by:
+                continue  # (a_y > p_y) = (b_y > p_y): no straddle, decided
+            if abs(ay - py) <= e_p or abs(by - py) <= e_p:
+                open_ = True
+                continue
+            if (ay > py) != (by > py):
+                xc = ax + (py - ay) * (bx - ax) / (by - ay)
+                t_x = 2.0 * (3.0 * e_p + 4.0 * e_p * abs(bx - ax) / abs(by - ay)) + 1e-13 * (
+                    abs(ax) + abs(bx) + abs(px))
+                if abs(xc - px) <= t_x:
+                    open_ = True
+                elif xc > px:
+                    inside = not inside
+        if open_:
+            undecided = True
+        elif inside:
+            if between_sure:
+                return 1
+            undecided = True
+    return 2 if undecided else 0
+
+
+def _model_visibility(V, xy_v, z_v, C, R, t, face_index, face_len, n_kernels, edge_index, edge_faces,
+                      samples, shrink, eps_s):  # pragma: no cover - compiled
+    """Edges (N, E), faces (N, n_kernels) of :func:`.geometry.model_visibility` and (N,) bool
+    undecided; ``V`` (N, 16, 3) world vertices, ``xy_v`` (N, 16, 2), ``z_v`` (N, 16) their
+    normalised image coordinates and depths as numpy computes them."""
+    N = V.shape[0]
+    F, Kf = face_index.shape
+    E = edge_index.shape[0]
+    S = samples.shape[0]
+    edges = np.zeros((N, E), dtype=np.bool_)
+    faces = np.zeros((N, n_kernels), dtype=np.bool_)
+    undecided = np.zeros(N, dtype=np.bool_)
+    normals = np.empty((F, 3))
+    offsets = np.empty(F)
+    scale = np.empty(F)
+    Cn = np.empty(F)
+    tol_f = np.empty(F)
+    facing = np.empty(F, dtype=np.bool_)
+    box = np.empty((F, 4))
+    P = np.empty(3)
+    t1 = abs(t[0]) + abs(t[1]) + abs(t[2])
+    c1 = abs(C[0]) + abs(C[1]) + abs(C[2])
+    for n in range(N):
+        ok = True
+        for i in range(V.shape[1]):
+            if not z_v[n, i] > 1e-6:
+                ok = False
+        if not ok:
+            continue  # a vertex behind the camera: nothing visible
+        _face_planes_one(V, n, face_index, normals, offsets, scale)
+        for f in range(F):
+            # front-facing: n·C − d > 0, decided beyond its bound
+            Cn[f] = normals[f, 0] * C[0] + normals[f, 1] * C[1] + normals[f, 2] * C[2]
+            p0 = face_index[f, 0]
+            tol_f[f] = _REL * scale[f] * (c1 + abs(V[n, p0, 0]) + abs(V[n, p0, 1]) + abs(V[n, p0, 2]))
+            g = Cn[f] - offsets[f]
+            if abs(g) <= tol_f[f]:
+                undecided[n] = True
+            facing[f] = g > 0.0
+            x0, x1, y0, y1 = np.inf, -np.inf, np.inf, -np.inf
+            for k in range(Kf):
+                u, v = xy_v[n, face_index[f, k], 0], xy_v[n, face_index[f, k], 1]
+                x0, x1, y0, y1 = min(x0, u), max(x1, u), min(y0, v), max(y1, v)
+            box[f, 0], box[f, 1], box[f, 2], box[f, 3] = x0, x1, y0, y1
+        if undecided[n]:
+            continue
+        for e in range(E):
+            bounds = False
+            for f in range(F):
+                if edge_faces[e, f] and facing[f]:
+                    bounds = True
+            if not bounds:
+                continue
+            a, b = edge_index[e, 0], edge_index[e, 1]
+            seen = 0
+            for j in range(S):
+                w = samples[j]
+                for c in range(3):  # p = (1 − t) v_a + t v_b
+                    P[c] = (1 - w) * V[n, a, c] + w * V[n, b, c]
+                h = _project_hidden(P, R, t, t1, C, Cn, normals, offsets, scale, tol_f, facing, xy_v, n,
+                                    face_index, box, eps_s)
+                if h == 2:
+                    undecided[n] = True
+                seen += h == 0
+            edges[n, e] = seen * 2 > S
+        for f in range(n_kernels):
+            if not facing[f]:
+                continue
+            faces[n, f] = _face_seen(V, n, f, face_index, face_len, shrink, P, R, t, t1, C, Cn, normals, offsets,
+                                     scale, tol_f, facing, xy_v, box, eps_s, undecided)
+    return edges, faces, undecided
+
+
+def _project_hidden(P, R, t, t1, C, Cn, normals, offsets, scale, tol_f, facing, xy_v, n, face_index, box,
+                    eps_s):  # pragma: no cover - compiled
+    """:func:`_point_hidden` of world point P, projected here (x = R P + t) with its bound."""
+    X = R[0, 0] * P[0] + R[0, 1] * P[1] + R[0, 2] * P[2] + t[0]
+    Y = R[1, 0] * P[0] + R[1, 1] * P[1] + R[1, 2] * P[2] + t[1]
+    Z = R[2, 0] * P[0] + R[2, 1] * P[1] + R[2, 2] * P[2] + t[2]
+    px, py = X / Z, Y / Z
+    e_p = _REL * (abs(P[0]) + abs(P[1]) + abs(P[2]) + t1) * (1.0 + abs(px) + abs(py)) / Z
+    return _point_hidden(P, px, py, e_p, C, Cn, normals, offsets, scale, tol_f, facing, xy_v, n, face_index, box,
+                         eps_s)
+
+
+def _face_seen(V, n, f, face_index, face_len, shrink, P, R, t, t1, C, Cn, normals, offsets, scale, tol_f, facing,
+               xy_v, box, eps_s, undecided):  # pragma: no cover - compiled
+    """Face f of candidate n completely visible: none of its 7 test points (the centroid, the
+    padded vertices pulled ``shrink`` towards it) hidden; flags ``undecided[n]``."""
+    Kf = face_index.shape[1]
+    cen = np.zeros(3)
+    for k in range(face_len[f]):
+        for c in range(3):
+            cen[c] += V[n, face_index[f, k], c]
+    for c in range(3):
+        cen[c] /= face_len[f]
+    seen = True
+    for k in range(Kf + 1):
+        for c in range(3):  # c + (1 − shrink)(v − c); the centroid itself last
+            P[c] = cen[c] + (1 - shrink) * (V[n, face_index[f, k], c] - cen[c]) if k < Kf else cen[c]
+        h = _project_hidden(P, R, t, t1, C, Cn, normals, offsets, scale, tol_f, facing, xy_v, n, face_index, box,
+                            eps_s)
+        if h == 2:
+            undecided[n] = True
+        elif h == 1:
+            seen = False
+    return seen
+
+
 hidden_points = _jit(_hidden_points)
 if AVAILABLE:
     _to_pixel = _jit(_to_pixel)
     _bilinear = _jit(_bilinear)
 fes_edges = _jit(_fes_edges)
+gradient_channels = _jit(_gradient_channels)
+if AVAILABLE:
+    _face_planes_one = _jit(_face_planes_one)
+    _outside_box = _jit(_outside_box, "always")
+    _point_hidden = _jit(_point_hidden, "always")
+    _project_hidden = _jit(_project_hidden, "always")
+    _face_seen = _jit(_face_seen)
+model_visibility = _jit(_model_visibility)

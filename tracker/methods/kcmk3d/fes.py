@@ -34,6 +34,9 @@ from synth.vehicle import vertices_world_batch
 from . import compiled
 from .geometry import EDGE_INDEX, as_population, model_visibility, resolve_backend
 
+#: OpenCV's most channels of one image (CV_CN_MAX): more orientations are blurred one by one.
+_CV_MAX_CHANNELS = 512
+
 __all__ = ["FESParams", "FrameFeatures", "frame_features", "fes_scores", "rectangle_samples"]
 
 
@@ -130,14 +133,23 @@ def frame_features(frame_bgr: np.ndarray, params: FESParams = FESParams()) -> Fr
     img = img.astype(np.float32)
     # ∇I by Sobel per colour channel, scaled to levels per pixel (Sobel / 8); at each
     # pixel the channel of the largest |∇I| (a red car on a grey road has little grey edge)
-    gx = np.stack([cv2.Sobel(img[..., c], cv2.CV_32F, 1, 0, ksize=3) for c in range(img.shape[2])], axis=-1) / 8.0
-    gy = np.stack([cv2.Sobel(img[..., c], cv2.CV_32F, 0, 1, ksize=3) for c in range(img.shape[2])], axis=-1) / 8.0
+    sx = [cv2.Sobel(img[..., c], cv2.CV_32F, 1, 0, ksize=3) for c in range(img.shape[2])]
+    sy = [cv2.Sobel(img[..., c], cv2.CV_32F, 0, 1, ksize=3) for c in range(img.shape[2])]
+    K = params.n_orientations
+    theta = np.arange(K) * np.pi / K
+    if resolve_backend(params.backend) == "numba" and K <= _CV_MAX_CHANNELS:
+        # the same arithmetic in one pass (compiled.gradient_channels), and one blur of the K
+        # channels together (OpenCV filters each channel alike: the same result, measured)
+        c = compiled.gradient_channels(np.stack(sx), np.stack(sy), float(params.grad_threshold),
+                                       np.array([np.cos(a) for a in theta]), np.array([np.sin(a) for a in theta]))
+        blurred = cv2.GaussianBlur(c, (0, 0), params.sigma_px)
+        return FrameFeatures(blurred.reshape(c.shape).astype(np.float32), params)
+    gx = np.stack(sx, axis=-1) / 8.0
+    gy = np.stack(sy, axis=-1) / 8.0
     pick = np.argmax(gx * gx + gy * gy, axis=-1)[..., None]
     gx = np.take_along_axis(gx, pick, axis=-1)[..., 0]
     gy = np.take_along_axis(gy, pick, axis=-1)[..., 0]
     strong = np.hypot(gx, gy) > params.grad_threshold
-    K = params.n_orientations
-    theta = np.arange(K) * np.pi / K
     channels = np.empty(gx.shape + (K,), dtype=np.float32)
     for k in range(K):  # K channels (8), not pixels
         # c_k = G_σ ∗ (|∇I · n_k| [|∇I| > τ]),  n_k = (cos θ_k, sin θ_k)
@@ -235,9 +247,10 @@ def fes_scores(features: FrameFeatures, camera: Camera, shape_params: np.ndarray
     ox, oy = features.origin_px
     if resolve_backend(params.backend) == "numba":
         P, X = as_population(shape_params, poses)
+        V = vertices_world_batch(P, X)
+        Xc = camera.world_to_camera(V)
         if visible is None:
-            visible = model_visibility(camera, P, X, "numba")[0]
-        Xc = camera.world_to_camera(vertices_world_batch(P, X))
+            visible = model_visibility(camera, P, X, "numba", vertices=V, camera_xyz=Xc)[0]
         with np.errstate(divide="ignore", invalid="ignore"):
             xy = Xc[..., :2] / Xc[..., 2:3]  # (N, 16, 2) undistorted, normalised
         score, count = compiled.fes_edges(features.channels, float(ox), float(oy), np.ascontiguousarray(xy),

@@ -54,6 +54,8 @@ for _e, (_a, _b) in enumerate(EDGES):
         _pairs = {frozenset((_f[i], _f[(i + 1) % len(_f)])) for i in range(len(_f))}
         EDGE_FACES[_e, _j] = frozenset((_a, _b)) in _pairs
 
+#: (12,) vertices of each face (before the padding).
+_FACE_LEN = np.array([len(f) for f in _ALL_FACES], dtype=np.intp)
 #: Positions along an edge tested by the hidden-line test (fractions of its length).
 EDGE_SAMPLES = np.array([0.2, 0.5, 0.8])
 #: Shrink of a face's vertices towards its centroid for the face's own test points.
@@ -165,7 +167,8 @@ def front_facing(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) ->
 
 
 def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray,
-                     backend: str = "auto") -> tuple[np.ndarray, np.ndarray]:
+                     backend: str = "auto", vertices: np.ndarray | None = None,
+                     camera_xyz: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Edge and face visibility of a population in one pass.
 
     Returns
@@ -179,10 +182,33 @@ def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray
     ``backend``: "numba" (:mod:`.compiled`), "numpy", or "auto" (numba where
     installed).  A hypothesis with a vertex behind the camera has nothing visible.
     Neither test looks at the image borders (the caller clips to the image where it
-    matters).
+    matters).  ``vertices`` (N, 16, 3) and ``camera_xyz`` (their camera coordinates) where
+    the caller has them already.
+
+    With numba the whole test is one compiled pass (:func:`.compiled.model_visibility`) that
+    gives the numpy-prepared test's booleans bit for bit: a candidate whose comparisons it
+    cannot decide within its error bounds (a face seen edge-on, a point on a face's outline) is
+    recomputed that way (:func:`_reference_visibility`).
     """
     P, X = as_population(shape_params, poses)
-    V = vertices_world_batch(P, X)  # (N, 16, 3)
+    V = vertices_world_batch(P, X) if vertices is None else vertices  # (N, 16, 3)
+    if resolve_backend(backend) != "numba":
+        return _reference_visibility(camera, V, backend)
+    Xc = camera.world_to_camera(V) if camera_xyz is None else camera_xyz
+    z = Xc[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = Xc[..., :2] / z[..., None]  # as _normalised
+    edges, faces, undecided = compiled.model_visibility(
+        V, xy, z, camera.center_world, camera.R, camera.t, FACE_INDEX, _FACE_LEN, N_KERNELS, EDGE_INDEX, EDGE_FACES,
+        EDGE_SAMPLES, _FACE_SHRINK, _EPS_S)
+    if undecided.any():
+        edges[undecided], faces[undecided] = _reference_visibility(camera, V[undecided], backend)
+    return edges, faces
+
+
+def _reference_visibility(camera: Camera, V: np.ndarray, backend: str) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`model_visibility` of the vertices ``V`` (N, 16, 3): planes and test points in
+    numpy, the hidden-point test in ``backend``."""
     n, d = _face_planes(V)
     C = camera.center_world
     # front-facing: n_j·(C − p_j) > 0
