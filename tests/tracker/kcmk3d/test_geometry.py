@@ -155,3 +155,14 @@ def test_a_face_seen_edge_on_is_left_to_the_reference():
     np.testing.assert_array_equal(new[0], ref[0])
     np.testing.assert_array_equal(new[1], ref[1])
     np.testing.assert_array_equal(e[1], ref[0][1])
+
+
+def test_the_compiled_vertices_are_synths_bit_for_bit():
+    from synth.vehicle import vertices_world_batch
+    from tracker.methods.kcmk3d.geometry import world_vertices
+
+    rng = np.random.default_rng(2)
+    for N in (1, 9, 500):
+        P = SEDAN * rng.normal(1.0, 0.1, (N, 12))
+        poses = np.column_stack([rng.normal(0, 40, (N, 2)), rng.uniform(-7, 7, N)])
+        assert np.array_equal(world_vertices(P, poses), vertices_world_batch(P, poses))

@@ -22,7 +22,7 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     numba = None
     AVAILABLE = False
 
-__all__ = ["AVAILABLE", "hidden_points", "fes_edges", "gradient_channels", "model_visibility"]
+__all__ = ["AVAILABLE", "hidden_points", "fes_edges", "gradient_channels", "model_visibility", "vertices_world"]
 
 
 def _jit(fn, inline: str = "never"):
@@ -133,6 +133,34 @@ def _fes_edges(channels, ox, oy, xy, edge_index, visible, K, dist, distort, rect
         score[n] = acc
         count[n] = cnt
     return score, count
+
+
+def _vertices_world(P, X, c, s):  # pragma: no cover - compiled
+    """:func:`synth.vehicle.vertices_world_batch` of shapes P (N, 12) at poses X (N, 3), the same
+    arithmetic (c, s: numpy's cos and sin of the yaws): (N, 16, 3) world vertices."""
+    N = P.shape[0]
+    out = np.empty((N, 16, 3))
+    xv = np.empty(16)
+    yv = np.empty(16)
+    zv = np.empty(16)
+    for n in range(N):
+        L, W1, W2, Ta, H1, H2, H3, H4, X1, X2, X3, X4 = (P[n, 0], P[n, 1], P[n, 2], P[n, 3], P[n, 4], P[n, 5],
+                                                       P[n, 6], P[n, 7], P[n, 8], P[n, 9], P[n, 10], P[n, 11])
+        hl, hw, hr = L / 2, W1 / 2, W2 / 2
+        zb, zr, zf, zbelt, zroof = Ta, Ta + H1, Ta + H2, Ta + H3, Ta + H4
+        xv[0], xv[1], xv[2], xv[3], xv[4], xv[5], xv[6], xv[7] = hl, -hl, -hl, hl, hl, -hl, -hl, hl
+        xv[8], xv[9], xv[10], xv[11], xv[12], xv[13], xv[14], xv[15] = X1, X2, X2, X1, X3, X4, X4, X3
+        yv[0], yv[1], yv[2], yv[3], yv[4], yv[5], yv[6], yv[7] = hw, hw, -hw, -hw, hw, hw, -hw, -hw
+        yv[8], yv[9], yv[10], yv[11], yv[12], yv[13], yv[14], yv[15] = hw, hw, -hw, -hw, hr, hr, -hr, -hr
+        zv[0], zv[1], zv[2], zv[3], zv[4], zv[5], zv[6], zv[7] = zb, zb, zb, zb, zf, zr, zr, zf
+        zv[8], zv[9], zv[10], zv[11], zv[12], zv[13], zv[14], zv[15] = zbelt, zbelt, zbelt, zbelt, zroof, zroof, \
+            zroof, zroof
+        for i in range(16):
+            # x_w = Rz(yaw) x_v + (x, y, 0)
+            out[n, i, 0] = c[n] * xv[i] - s[n] * yv[i] + X[n, 0]
+            out[n, i, 1] = s[n] * xv[i] + c[n] * yv[i] + X[n, 1]
+            out[n, i, 2] = zv[i]
+    return out
 
 
 def _gradient_channels(sx, sy, tau, cos_k, sin_k):  # pragma: no cover - compiled
@@ -321,17 +349,21 @@ def _model_visibility(V, xy_v, z_v, C, R, t, face_index, face_len, n_kernels, ed
             if not bounds:
                 continue
             a, b = edge_index[e, 0], edge_index[e, 1]
-            seen = 0
-            for j in range(S):
+            seen, hidden, unsure = 0, 0, 0
+            for j in range(S):  # until the majority is decided
                 w = samples[j]
                 for c in range(3):  # p = (1 − t) v_a + t v_b
                     P[c] = (1 - w) * V[n, a, c] + w * V[n, b, c]
                 h = _project_hidden(P, R, t, t1, C, Cn, normals, offsets, scale, tol_f, facing, xy_v, n,
                                     face_index, box, eps_s)
-                if h == 2:
-                    undecided[n] = True
                 seen += h == 0
+                hidden += h == 1
+                unsure += h == 2
+                if seen * 2 > S or hidden * 2 >= S:
+                    break
             edges[n, e] = seen * 2 > S
+            if not (seen * 2 > S or hidden * 2 >= S) and unsure:
+                undecided[n] = True
         for f in range(n_kernels):
             if not facing[f]:
                 continue
@@ -363,17 +395,18 @@ def _face_seen(V, n, f, face_index, face_len, shrink, P, R, t, t1, C, Cn, normal
             cen[c] += V[n, face_index[f, k], c]
     for c in range(3):
         cen[c] /= face_len[f]
-    seen = True
+    unsure = False
     for k in range(Kf + 1):
         for c in range(3):  # c + (1 − shrink)(v − c); the centroid itself last
             P[c] = cen[c] + (1 - shrink) * (V[n, face_index[f, k], c] - cen[c]) if k < Kf else cen[c]
         h = _project_hidden(P, R, t, t1, C, Cn, normals, offsets, scale, tol_f, facing, xy_v, n, face_index, box,
                             eps_s)
-        if h == 2:
-            undecided[n] = True
-        elif h == 1:
-            seen = False
-    return seen
+        if h == 1:
+            return False  # one hidden point decides it
+        unsure |= h == 2
+    if unsure:
+        undecided[n] = True
+    return True
 
 
 hidden_points = _jit(_hidden_points)
@@ -389,3 +422,4 @@ if AVAILABLE:
     _project_hidden = _jit(_project_hidden, "always")
     _face_seen = _jit(_face_seen)
 model_visibility = _jit(_model_visibility)
+vertices_world = _jit(_vertices_world)

@@ -32,7 +32,7 @@ from synth.camera import Camera
 from synth.vehicle import vertices_world_batch
 
 from . import compiled
-from .geometry import EDGE_INDEX, as_population, model_visibility, resolve_backend
+from .geometry import EDGE_INDEX, as_population, model_visibility, resolve_backend, world_vertices
 
 #: OpenCV's most channels of one image (CV_CN_MAX): more orientations are blurred one by one.
 _CV_MAX_CHANNELS = 512
@@ -247,7 +247,7 @@ def fes_scores(features: FrameFeatures, camera: Camera, shape_params: np.ndarray
     ox, oy = features.origin_px
     if resolve_backend(params.backend) == "numba":
         P, X = as_population(shape_params, poses)
-        V = vertices_world_batch(P, X)
+        V = world_vertices(P, X)
         Xc = camera.world_to_camera(V)
         if visible is None:
             visible = model_visibility(camera, P, X, "numba", vertices=V, camera_xyz=Xc)[0]

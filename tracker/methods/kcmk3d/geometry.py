@@ -31,6 +31,7 @@ __all__ = [
     "FACE_INDEX",
     "EDGE_FACES",
     "as_population",
+    "world_vertices",
     "project_models",
     "front_facing",
     "visible_edges",
@@ -83,6 +84,17 @@ def as_population(shape_params: np.ndarray, poses: np.ndarray) -> tuple[np.ndarr
     return P, X
 
 
+def world_vertices(P: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """:func:`synth.vehicle.vertices_world_batch` of shapes (N, 12) at poses (N, 3) — the same
+    numbers, compiled where numba is (:func:`.compiled.vertices_world`, a tenth of the time)."""
+    if not compiled.AVAILABLE:
+        return vertices_world_batch(P, X)
+    P = np.asarray(P, dtype=np.float64)
+    X = np.asarray(X, dtype=np.float64)
+    # the yaws' cos and sin by numpy, as vertices_world_batch takes them
+    return compiled.vertices_world(P, X, np.cos(X[:, 2]), np.sin(X[:, 2]))
+
+
 def project_models(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Project a population of models.
 
@@ -93,7 +105,7 @@ def project_models(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) 
     depth_m : (N, 16) float64 camera z of each vertex (metres)
     """
     P, X = as_population(shape_params, poses)
-    xyz_world = vertices_world_batch(P, X)
+    xyz_world = world_vertices(P, X)
     return camera.project(xyz_world)
 
 
@@ -161,7 +173,7 @@ def _hidden(camera: Camera, V: np.ndarray, normals: np.ndarray, offsets: np.ndar
 def front_facing(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> np.ndarray:
     """(N, 11) bool: kernel K_i faces the camera, n_i·(C − p_i) > 0."""
     P, X = as_population(shape_params, poses)
-    V = vertices_world_batch(P, X)
+    V = world_vertices(P, X)
     n, d = _face_planes(V)
     return (n @ camera.center_world - d)[:, :N_KERNELS] > 0
 
@@ -191,7 +203,7 @@ def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray
     recomputed that way (:func:`_reference_visibility`).
     """
     P, X = as_population(shape_params, poses)
-    V = vertices_world_batch(P, X) if vertices is None else vertices  # (N, 16, 3)
+    V = world_vertices(P, X) if vertices is None else vertices  # (N, 16, 3)
     if resolve_backend(backend) != "numba":
         return _reference_visibility(camera, V, backend)
     Xc = camera.world_to_camera(V) if camera_xyz is None else camera_xyz
