@@ -219,3 +219,18 @@ def test_channel_histograms_are_the_marginals_of_the_joint_one():
     J = qj[0, 0].reshape(8, 8, 8)
     assert qm.shape[-1] == 24 == km.n_cells
     np.testing.assert_allclose(qm[0, 0], np.concatenate([J.sum((1, 2)), J.sum((0, 2)), J.sum((0, 1))]) / 3, atol=1e-9)
+
+
+@pytest.mark.parametrize("bins", [2, 8, 13, 32])
+def test_the_compiled_bins_are_the_numpy_ones(bins):
+    # hsv_bin_image's compiled pass against the numpy integer steps it replaces
+    import cv2
+
+    from tracker.methods.kcmk3d.kernels import hsv_bin_image
+
+    img = np.random.default_rng(bins).integers(0, 256, (60, 90, 3), dtype=np.uint8)
+    hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV).astype(np.int32)
+    h = np.minimum(hsv[..., 0] * bins // 180, bins - 1)
+    ref = (h * bins + hsv[..., 1] * bins // 256) * bins + hsv[..., 2] * bins // 256
+    out = hsv_bin_image(img, bins)
+    assert out.dtype == ref.dtype and np.array_equal(out, ref)

@@ -22,7 +22,7 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     numba = None
     AVAILABLE = False
 
-__all__ = ["AVAILABLE", "hidden_points", "fes_edges", "gradient_channels", "model_visibility", "vertices_world"]
+__all__ = ["AVAILABLE", "hidden_points", "fes_edges", "gradient_channels", "model_visibility", "vertices_world", "hsv_bins"]
 
 
 def _jit(fn, inline: str = "never"):
@@ -160,6 +160,20 @@ def _vertices_world(P, X, c, s):  # pragma: no cover - compiled
             out[n, i, 0] = c[n] * xv[i] - s[n] * yv[i] + X[n, 0]
             out[n, i, 1] = s[n] * xv[i] + c[n] * yv[i] + X[n, 1]
             out[n, i, 2] = zv[i]
+    return out
+
+
+def _hsv_bins(hsv, bins):  # pragma: no cover - compiled
+    """:func:`tracker.methods.kcmk3d.kernels.hsv_bin_image` past the colour conversion: (H, W)
+    int32 joint bins of an 8-bit HSV image, the same integer arithmetic."""
+    H, W = hsv.shape[0], hsv.shape[1]
+    out = np.empty((H, W), dtype=np.int32)
+    for i in range(H):
+        for j in range(W):
+            h = min(np.int32(hsv[i, j, 0]) * bins // 180, bins - 1)
+            s = np.int32(hsv[i, j, 1]) * bins // 256
+            v = np.int32(hsv[i, j, 2]) * bins // 256
+            out[i, j] = (h * bins + s) * bins + v
     return out
 
 
@@ -423,3 +437,4 @@ if AVAILABLE:
     _face_seen = _jit(_face_seen)
 model_visibility = _jit(_model_visibility)
 vertices_world = _jit(_vertices_world)
+hsv_bins = _jit(_hsv_bins)

@@ -33,6 +33,8 @@ import numpy as np
 
 from synth.vehicle import KERNELS
 
+from . import compiled
+
 __all__ = ["KernelParams", "MAX_FACE_VERTICES", "hsv_bin_image", "face_polygons", "sample_grid", "inside_polygons",
            "roof_profile", "kernel_histograms", "kl_similarity", "kernel_cost"]
 
@@ -78,7 +80,10 @@ class KernelParams:
 def hsv_bin_image(frame_bgr: np.ndarray, bins: int = 8) -> np.ndarray:
     """(H, W) int32 joint HSV bin of every pixel, ``b = (h·n/180)·n² + (s·n/256)·n + v·n/256``
     (OpenCV's 8-bit HSV: H in [0, 180), S and V in [0, 256)); computed once per frame."""
-    hsv = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2HSV).astype(np.int32)
+    hsv = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2HSV)
+    if compiled.AVAILABLE:  # the same integers in one compiled pass
+        return compiled.hsv_bins(hsv, np.int32(bins))
+    hsv = hsv.astype(np.int32)
     h = np.minimum(hsv[..., 0] * bins // 180, bins - 1)
     s = hsv[..., 1] * bins // 256
     v = hsv[..., 2] * bins // 256
