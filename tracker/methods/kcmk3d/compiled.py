@@ -1,9 +1,15 @@
 """Compiled (numba) kernels of the fitting side, where numpy is not enough.
 
-Each kernel has a numpy twin in :mod:`.geometry` or :mod:`.fes` computing the same
-thing; the twins are tested against each other (tests/tracker/kcmk3d).  ``AVAILABLE``
+Each kernel has a numpy twin in :mod:`.geometry`, :mod:`.fes` or :mod:`.kernels` computing the
+same thing; the twins are tested against each other (tests/tracker/kcmk3d).  ``AVAILABLE``
 is False when numba is not installed — then callers use the numpy twins.  The
 kernels are compiled on first use (a few seconds, cached on disk afterwards).
+
+Bit for bit the same as their twins (docs/performance.md, "kcmk3d"): :func:`vertices_world`,
+:func:`hsv_bins` and :func:`gradient_channels` repeat the twins' arithmetic operation for
+operation (no fused multiply-add: ``fastmath`` off); :func:`model_visibility` cannot (its twin's
+projections go through BLAS), so it decides each comparison only beyond a bound on the two
+computations' difference and flags the rest for the twin (see there).
 
 Measured (docs/kcmk3d.md, "Speed"): the hidden-line test of a population and the FES
 lookups, numpy against numba.
@@ -260,6 +266,8 @@ def _point_hidden(P, px, py, e_p, C, Cn, normals, offsets, scale, tol_f, facing,
     for f in range(F):
         if not facing[f]:
             continue
+        if _outside_box(box, f, px, py, e_p):
+            continue  # outside the face's image box: no crossing (decided with the margin)
         # s* = (d − n·C) / (n·(P − C)), 0 < s* < 1 − ε
         den = normals[f, 0] * dx + normals[f, 1] * dy + normals[f, 2] * dz
         num = offsets[f] - Cn[f]
@@ -268,17 +276,12 @@ def _point_hidden(P, px, py, e_p, C, Cn, normals, offsets, scale, tol_f, facing,
         if s <= 0.0 and abs(den) > t_den:
             continue
         if abs(den) <= t_den:
-            # the image box of the face: outside it, no crossing (decided with the margin)
-            if _outside_box(box, f, px, py, e_p):
-                continue
             undecided = True
             continue
         r = abs(s) * (tol_f[f] / abs(num) + t_den / abs(den) + 1e-15)
         if s - r >= 1.0 - eps_s:
             continue
         between_sure = s + r < 1.0 - eps_s
-        if _outside_box(box, f, px, py, e_p):
-            continue
         # crossing number of the ray from p along +x
         inside = False
         open_ = False
