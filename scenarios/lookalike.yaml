@@ -1,15 +1,19 @@
 # Two look-alikes (same type, preset shape, colour and plate style; different
-# plates), seen by a low narrow-angle camera at the kerb (plates_10's position,
-# turned to the far lane).  Car 1 approaches slowly in the far lane, its front
-# plate ~60-77 px long at 640x480, and stops; a bus passing in the near lane
-# hides it completely.  Behind the bus car 2, identical but for its plate,
-# pulls in at the far lane's near end (it enters the world there, hidden by the
-# bus) and waits; as the bus moves on car 2 appears (frame ~282) three frames
-# before car 1 reappears (~285, plate 77 px, growing to ~90 px before it
-# leaves the image) -- two candidates for the one lost track, told apart by
-# the plate (motion says "less likely" for car 2, which stands 8 m behind the
-# spot car 1 was lost at).  Plates are about half as long at 320x240: render at
-# 640x480 for plate evidence (docs/plates.md).
+# plates), seen by a low telephoto camera at the kerb (3.6 m up, 34 m down the
+# road from where car 1 stops, turned to the far lane: nearly head-on, so car 1
+# is whole in the image with its plate at ~90 px).  Figures of the 640x480
+# render (ground truth).  Car 1 comes in at 8 m/s through the left border
+# (cut until frame 135), slows and stops at x = 11 m, whole and unoccluded in
+# frames 136-203 (front plate 68-80 px); a bus passing in the near lane covers
+# it from frame 204 and hides it completely in frames 252-350.  Car 2,
+# identical but for its plate, enters the world hidden behind the bus
+# (frame 279), 15 m behind car 1, and appears at frame 334 (12 m behind), 17
+# frames before car 1 (351), creeping up at 1.5 m/s: cut by the left border until
+# frame 403, its plate behind car 1 until ~488 (normal from 489, plate 75-80 px).  Car 1
+# drives off as it reappears: normal and whole in frames 371-451, plate
+# 85-93 px (90 px from ~430), then it leaves through the right border.
+# Plates are half as long at 320x240: render at 640x480 for plate evidence
+# (docs/plates.md).
 name: lookalike
 description: >-
   A car stops and is hidden by a passing bus while an identical car with another plate pulls in behind;
@@ -17,9 +21,9 @@ description: >-
 seed: 11
 duration_s: 18.0
 camera:
-  position: [30.0, -7.6, 3.2]
-  look_at: [18.0, -3.0, 0.6]
-  hfov_deg: 15.0
+  position: [48.0, -7.6, 3.6]
+  look_at: [11.15, -1.75, 0.5]
+  hfov_deg: 6.3
 road: {kind: straight, lanes_per_direction: 2}
 vehicles:
   - id: 1
@@ -28,24 +32,26 @@ vehicles:
     plate: KD-4821
     plate_style: eu
     trajectory:
-      speed_mps: 2.0
+      speed_mps: 8.0
       waypoints:
-        - {direction: east, lane: 0, at_m: 0.0}
-        - {direction: east, lane: 0, at_m: 14.0, stop_s: 4.0}
-        - {direction: east, lane: 0, at_m: 45.0, speed_mps: 3.0}
+        - {direction: east, lane: 0, at_m: -30.0}
+        - {direction: east, lane: 0, at_m: 4.0, speed_mps: 3.0}
+        - {direction: east, lane: 0, at_m: 10.0, speed_mps: 1.5}
+        - {direction: east, lane: 0, at_m: 11.0, stop_s: 4.2}
+        - {direction: east, lane: 0, at_m: 14.0, speed_mps: 4.0}
+        - {direction: east, lane: 0, at_m: 60.0}
   - id: 2
     type: sedan
     color: silver
     plate: MT-7395
     plate_style: eu
     trajectory:
-      speed_mps: 2.0
-      start_s: 7.6
+      speed_mps: 1.5
+      start_s: 9.3
       waypoints:
-        - {direction: east, lane: 0, at_m: 5.0}
-        - {direction: east, lane: 0, at_m: 6.0, stop_s: 4.0}
-        - {direction: east, lane: 0, at_m: 45.0, speed_mps: 3.0}
+        - {x: -4.0, y: -1.75}
+        - {x: 60.0, y: -1.75}
   - id: 3
     type: bus
     color: yellow
-    trajectory: {route: straight, direction: east, lane: 1, from_m: -25.0, to_m: 45.0, speed_mps: 6.0}
+    trajectory: {route: straight, direction: east, lane: 1, from_m: -26.7, to_m: 90.0, speed_mps: 6.0}
