@@ -1,5 +1,5 @@
 # Two look-alikes (same type, preset shape, colour and plate style; different
-# plates), seen by a low telephoto camera at the kerb (3.6 m up, 34 m down the
+# plates), seen by a low telephoto camera at the kerb (3.6 m up, 37 m down the
 # road from where car 1 stops, turned to the far lane: nearly head-on, so car 1
 # is whole in the image with its plate at ~90 px).  Figures of the 640x480
 # render (ground truth).  Car 1 comes in at 8 m/s through the left border
