@@ -1,6 +1,6 @@
 """kcmk3d with the plate matcher (tracker/methods/kcmk3d/reid.py, docs/plates.md §7) on the scenarios
 of total occlusion: the reappearing vehicle gets its id back; on lookalike, the look-alike with the
-other plate does not take it.  lookalike runs at 640×480 (its plates are 60–90 px there, half as long
+other plate does not take it.  lookalike runs at 640×480 (its plates are 68–93 px there, half as long
 and unreadable at 320×240); the others at the scenario tests' resolution (conftest.RESOLUTION).
 
 A claim that does not hold is a strict xfail (kcmk3d is bit-reproducible from run to run,
@@ -26,11 +26,14 @@ NEVER_BEFORE = ("kcmk3d never tracks the sedan before the sign hides it: it is a
                 "there at 320x240 (births place a preset on blobs from 10 px, fit one from 24 px); the episode is "
                 "'never tracked before', 0 scored; after the sign it is tracked, one id (measured at 320x240; with "
                 "births.min_box_px=6 the same)")
-CUT_BY_BORDER = ("kcmk3d never tracks car 1 before the bus hides it: at 640x480 its box touches the image's top "
-                 "border all the way in (kcmk3d births only from blobs clear of the border); it is born "
-                 "only after the bus (matched from frame 293) and car 2 (its box at the border, partly hidden) never; the episode "
-                 "is 'never tracked before', 0 scored (measured at 640x480)")
-XFAIL = {"total_occlusion": NOT_REBORN, "sign_occlusion": NEVER_BEFORE, "lookalike": CUT_BY_BORDER}
+NO_BLOB_AFTER = ("kcmk3d tracks car 1 before the bus (one id, frames 110-220; normal and on the car in frames "
+                 "140-210) but finds neither car after it: in frames 340-460 the blob detector gives one blob only (frames "
+                 "~370-375, the lower left of car 1 as the bus uncovers it), none on car 1 "
+                 "(stopped at the spot where it stood and crept in view before the bus, frames ~200-250: the background "
+                 "model had taken it in; it leaves at 1.5 m/s nearly head-on) nor on car 2 (1.5 m/s, nearly head-on, "
+                 "partly behind car 1), so nothing is born after the bus and no reid decision is made; the episode is "
+                 "'not found after', car 2 never tracked (measured at 640x480)")
+XFAIL = {"total_occlusion": NOT_REBORN, "sign_occlusion": NEVER_BEFORE, "lookalike": NO_BLOB_AFTER}
 
 
 def _reid(runs, scenario):
@@ -48,9 +51,9 @@ def test_the_reappearing_vehicle_gets_its_id_back(scenario_runs, scenario):
     assert r["reidentified"] == r["scored"], r["details"]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=CUT_BY_BORDER)
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=NO_BLOB_AFTER)
 def test_lookalike_the_other_plate_does_not_take_the_id(scenario_runs):
-    """Car 2 (same type, shape, colour and plate style; another plate) appears three frames before car 1
+    """Car 2 (same type, shape, colour and plate style; another plate) appears ten frames before car 1
     comes out from behind the bus: it must never carry the id car 1 had before."""
     r = _reid(scenario_runs, "lookalike")
     (episode,) = [e for e in r["details"] if e["vehicle"] == 1]
