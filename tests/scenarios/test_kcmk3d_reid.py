@@ -32,7 +32,9 @@ NO_BLOB_AFTER = ("kcmk3d tracks car 1 before the bus (one id, frames 110-220; no
                  "(stopped at the spot where it stood and crept in view before the bus, frames ~200-250: the background "
                  "model had taken it in; it leaves at 1.5 m/s nearly head-on) nor on car 2 (1.5 m/s, nearly head-on, "
                  "partly behind car 1), so nothing is born after the bus and no reid decision is made; the episode is "
-                 "'not found after', car 2 never tracked (measured at 640x480)")
+                 "'not found after', car 2 never tracked (measured at 640x480).  With -p detector.adapt_time_s=60 (the "
+                 "background takes a still car in after ~6 s, not ~1 s) car 1 is born again at frame 419 and the plate "
+                 "matcher gives it its id back (s_ssd 0.977, plate weight 0.90, F 0.975); car 2 is still never tracked")
 XFAIL = {"total_occlusion": NOT_REBORN, "sign_occlusion": NEVER_BEFORE, "lookalike": NO_BLOB_AFTER}
 
 
