@@ -1,6 +1,6 @@
 """kcmk3d with the plate matcher (tracker/methods/kcmk3d/reid.py, docs/plates.md §7) on the scenarios
 of total occlusion: the reappearing vehicle gets its id back; on lookalike, the look-alike with the
-other plate does not take it.  lookalike runs at 640×480 (its plates are 60–90 px there, half as long
+other plate does not take it.  lookalike runs at 640×480 (its plates are 68–93 px there, half as long
 and unreadable at 320×240); sign_occlusion too (its sedan's front plate grows to ~67 px before it
 leaves the image at 640×480, ~33 px at 320×240, under the 40 px where plate evidence starts; the claim
 was measured at 640×480, docs/plates.md §7); total_occlusion too (below).
@@ -26,11 +26,16 @@ from tracker.eval.matching import reid_after_total_occlusion
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
 RESOLUTION = {"total_occlusion": "640x480", "sign_occlusion": "640x480", "lookalike": "640x480"}
-CUT_BY_BORDER = ("kcmk3d never tracks car 1 before the bus hides it: at 640x480 its box touches the image's top "
-                 "border all the way in (kcmk3d births only from blobs clear of the border); it is born "
-                 "only after the bus (matched from frame 293) and car 2 (its box at the border, partly hidden) never; the episode "
-                 "is 'never tracked before', 0 scored (measured at 640x480)")
-XFAIL = {"lookalike": CUT_BY_BORDER}  # total_occlusion and sign_occlusion hold (640x480)
+NO_BLOB_AFTER = ("kcmk3d tracks car 1 before the bus (one id, frames 110-220; normal and on the car in frames "
+                 "140-210) but finds neither car after it: in frames 340-460 the blob detector gives one blob only (frames "
+                 "~370-375, the lower left of car 1 as the bus uncovers it), none on car 1 "
+                 "(stopped at the spot where it stood and crept in view before the bus, frames ~200-250: the background "
+                 "model had taken it in; it leaves at 1.5 m/s nearly head-on) nor on car 2 (1.5 m/s, nearly head-on, "
+                 "partly behind car 1), so nothing is born after the bus and no reid decision is made; the episode is "
+                 "'not found after', car 2 never tracked (measured at 640x480).  With -p detector.adapt_time_s=60 (the "
+                 "background takes a still car in after ~6 s, not ~1 s) car 1 is born again at frame 419 and the plate "
+                 "matcher gives it its id back (s_ssd 0.977, plate weight 0.90, F 0.975); car 2 is still never tracked")
+XFAIL = {"lookalike": NO_BLOB_AFTER}  # total_occlusion and sign_occlusion hold (640x480)
 
 
 def _reid(runs, scenario):
@@ -49,9 +54,9 @@ def test_the_reappearing_vehicle_gets_its_id_back(scenario_runs, scenario):
     assert r["reidentified"] == r["scored"], r["details"]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=CUT_BY_BORDER)
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=NO_BLOB_AFTER)
 def test_lookalike_the_other_plate_does_not_take_the_id(scenario_runs):
-    """Car 2 (same type, shape, colour and plate style; another plate) appears three frames before car 1
+    """Car 2 (same type, shape, colour and plate style; another plate) appears ten frames before car 1
     comes out from behind the bus: it must never carry the id car 1 had before."""
     r = _reid(scenario_runs, "lookalike")
     (episode,) = [e for e in r["details"] if e["vehicle"] == 1]
