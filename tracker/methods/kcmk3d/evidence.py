@@ -24,13 +24,7 @@ def fes_support(features: FrameFeatures, camera: Camera, v: Vehicle) -> float:
 def fg_cover(integral: np.ndarray, v: Vehicle, camera: Camera) -> float:
     """The fraction of foreground pixels in ``v``'s projected model box (``integral``: of the mask)."""
     uv, _ = project_models(camera, v.shape, v.pose)
-    b = model_boxes(uv, camera.width, camera.height)[0]
-    if not np.all(np.isfinite(b)):
-        return 0.0
-    x1, y1, x2, y2 = int(b[0]), int(b[1]), int(b[2]) + 1, int(b[3]) + 1
-    area = (x2 - x1) * (y2 - y1)
-    inside = integral[y2, x2] - integral[y1, x2] - integral[y2, x1] + integral[y1, x1]
-    return float(inside) / area if area > 0 else 0.0
+    return float(box_cover(integral, model_boxes(uv, camera.width, camera.height))[0])
 
 
 def box_cover(integral: np.ndarray, boxes_px: np.ndarray) -> np.ndarray:

@@ -33,6 +33,7 @@ import numpy as np
 from synth.camera import Camera
 from synth.vehicle import VEHICLE_TYPES, preset
 
+from ...boxes import clip_boxes
 from ...detect import pixels_per_metre
 from ...ground import GroundPlane
 from .emna import EMNASettings, ShapeAccumulator, fit_type
@@ -373,7 +374,7 @@ class ModelBirths:
 
     def _clipped(self, box: np.ndarray) -> np.ndarray:
         """A model's box (4,) clipped to the image, as a blob's box is."""
-        return np.clip(box, 0, [self.camera.width, self.camera.height] * 2)
+        return clip_boxes(box, self.camera.width, self.camera.height)[0]
 
     def _place_small(self, features: FrameFeatures, box: np.ndarray, foot_m: np.ndarray, yaw: float,
                      speed_mps: float, foreground: np.ndarray | None = None) -> Birth | None:

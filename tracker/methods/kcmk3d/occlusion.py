@@ -112,7 +112,7 @@ def scene_occlusion(states: np.ndarray, cover: np.ndarray, cover_ref: np.ndarray
     states = np.asarray(states).copy()
     c, ref = np.asarray(cover, float), np.asarray(cover_ref, float).copy()
     w = np.asarray(watched, bool)
-    h = w & ~(np.zeros_like(w) if whole_blob is None else np.asarray(whole_blob, bool))
+    h = w if whole_blob is None else w & ~np.asarray(whole_blob, bool)  # not vetoed by a whole blob
     total = h & (c < params.hidden_cover) if params.hidden_cover > 0 else np.zeros_like(w)
     drop = h & np.isfinite(ref) & (c < params.cover_drop * ref) if params.cover_drop > 0 else np.zeros_like(w)
     states[total] = TOTAL
