@@ -394,6 +394,25 @@ def test_plates_10_every_plate_reaches_90_px_unhidden():
     assert sorted(best) == sorted(v.id for v in sc.vehicles), best
 
 
+def test_plates_10_every_vehicle_is_whole_and_unhidden_for_45_frames():
+    """Table I in tracker mode needs a track on every vehicle: kcmk3d births from blobs clear
+    of the border.  Each vehicle, the van included, is whole (all 16 model vertices ≥ 3 px
+    inside the image) and no nearer vehicle's hull covers 5 % of its own in ≥ 45 frames
+    (measured with these hulls: 53 for the van, 60–136 for the others)."""
+    sc, frames = _frames("plates_10")
+    cam = sc.camera
+    clear = dict.fromkeys((v.id for v in sc.vehicles), 0)
+    for ws in frames:
+        hulls = {v.id: vehicle_hull_px(cam, v) for v in ws.vehicles}
+        dist = {v.id: math.hypot(v.pose.x - cam.center_world[0], v.pose.y - cam.center_world[1]) for v in ws.vehicles}
+        for v in ws.vehicles:
+            uv, z = cam.project(vertices_world(v.shape, v.pose), distort=False)
+            whole = bool(np.all(z > 0.1) and np.all((uv >= 3) & (uv <= [cam.width - 4, cam.height - 4])))
+            cover = max((coverage(cam, hulls[v.id], hulls[u]) for u in hulls if dist[u] < dist[v.id]), default=0.0)
+            clear[v.id] += whole and cover < 0.05
+    assert min(clear.values()) >= 45, clear
+
+
 def _box_corners_of(v) -> np.ndarray:
     from synth.world import _box_corners
     return _box_corners(v.pose.x, v.pose.y, v.pose.yaw, v.shape.length, v.shape.width, v.shape.clearance,
