@@ -398,7 +398,8 @@ def test_plates_10_every_vehicle_is_whole_and_unhidden_for_45_frames():
     """Table I in tracker mode needs a track on every vehicle: kcmk3d births from blobs clear
     of the border.  Each vehicle, the van included, is whole (all 16 model vertices ≥ 3 px
     inside the image) and no nearer vehicle's hull covers 5 % of its own in ≥ 45 frames
-    (measured with these hulls: 53 for the van, 60–136 for the others)."""
+    (measured with these hulls: 52 for the van, 97–135 for the others; the render's ground truth:
+    55 and 107–133 frames whole, clear of the border and 'normal')."""
     sc, frames = _frames("plates_10")
     cam = sc.camera
     clear = dict.fromkeys((v.id for v in sc.vehicles), 0)

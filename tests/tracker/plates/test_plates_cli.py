@@ -26,7 +26,8 @@ def test_table1_on_plates_10_identifies_every_plate_in_both_modes(plate_runs, tm
         lss = doc["modes"][mode]["methods"]["lss"]
         assert len(lss["labels"]) == 10
         assert lss["rank1"] == 1.0, (mode, lss["margins"])
-        assert lss["worst_margin"] > 0.15, (mode, lss["margins"])  # measured 0.187 / 0.176 (docs/plates.md)
+        # issue 10's target; measured +0.278 / +0.282 (gtnoise) on the 640×480 render (docs/plates.md §5)
+        assert lss["worst_margin"] >= 0.2, (mode, lss["margins"])
     assert (tmp_path / "t1" / "plates.md").read_text().startswith("# Table I")
 
 
@@ -58,3 +59,31 @@ def test_the_bench_tabulates_plates_10_in_both_modes(plate_runs, tmp_path):
     assert _plates_table(runs, ["passing"], results, [{"tracks_dir": "tracks/k"}], report, bar) == ""
     md = _plates_table(runs, ["plates_10"], [], [], tmp_path / "report2", bar)
     assert "| ground-truth | lss |" in md and "| tracker |" not in md
+
+
+@pytest.fixture(scope="module")
+def kcmk3d_table(plate_runs, tmp_path_factory):
+    """Table I on kcmk3d's own tracks of plates_10 (640×480): the whole pipeline, from the video."""
+    run = plate_runs("plates_10")
+    out = tmp_path_factory.mktemp("kcmk3d")
+    assert main(["run", str(run), "--method", "kcmk3d", "-o", str(out / "tracks")]) == 0
+    assert main(["plates", str(run), "-o", str(out / "t1"), "--tracks", str(out / "tracks")]) == 0
+    return json.loads((out / "t1" / "plates.json").read_text())["modes"]["tracker"]["methods"]["lss"]
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_table1_on_kcmk3d_tracks_identifies_every_plate_it_covers(kcmk3d_table):
+    """Tracker mode on kcmk3d's tracks: measured 9 of 10 vehicles, rank-1 100 %, worst margin +0.299."""
+    assert len(kcmk3d_table["labels"]) >= 9, kcmk3d_table["labels"]
+    assert kcmk3d_table["rank1"] == 1.0, kcmk3d_table["margins"]
+    assert kcmk3d_table["worst_margin"] >= 0.2, kcmk3d_table["margins"]
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="kcmk3d never tracks vehicle 04, the grey minivan (RGB 0.42/0.43/0.45 on the "
+                   "asphalt): the blob detector's foreground on it is only its windscreen strip and fragments of the "
+                   "lower front, and no preset fitted to a fragment reaches box IoU 0.4 (measured, docs/plates.md §7)")
+def test_table1_on_kcmk3d_tracks_covers_all_ten(kcmk3d_table):
+    assert len(kcmk3d_table["labels"]) == 10, kcmk3d_table["labels"]
