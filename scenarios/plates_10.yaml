@@ -8,7 +8,7 @@
 # frames (the van 64), whole with its box clear of the border and unoccluded
 # ("normal") in 107-133 frames (the van 55); every front plate reaches 92-99 px
 # unhidden (its longer edge, wholly in the image); the Table I views of docs/plates.md
-# are 60 and 86-92 px long.  30 s, 900 frames at 30 fps.
+# are 60-63 and 86-92 px long.  30 s, 900 frames at 30 fps.
 name: plates_10
 description: >-
   Ten vehicles with distinct plates drive toward a low narrow-angle camera beside
