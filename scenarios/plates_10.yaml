@@ -8,7 +8,9 @@
 # frames (the van 64), whole with its box clear of the border and unoccluded
 # ("normal") in 107-133 frames (the van 55); every front plate reaches 92-99 px
 # unhidden (its longer edge, wholly in the image); the Table I views of docs/plates.md
-# are 60-63 and 86-92 px long.  30 s, 900 frames at 30 fps.
+# are 60-63 and 86-92 px long.  30 s, 900 frames at 30 fps.  Vehicle 04 is given its
+# colour (blue): the grey drawn for it was the asphalt's, and the blob detector saw only
+# its windscreen (docs/plates.md §7).
 name: plates_10
 description: >-
   Ten vehicles with distinct plates drive toward a low narrow-angle camera beside
@@ -25,7 +27,7 @@ vehicles:
   - {type: sedan, plate_style: eu, trajectory: {route: straight, direction: east, lane: 1, from_m: -30.0, to_m: 45.0, speed_mps: 10.0, start_s: 0.0}}
   - {type: hatchback, plate_style: uk_rear, trajectory: {route: straight, direction: east, lane: 1, from_m: -30.0, to_m: 45.0, speed_mps: 10.0, start_s: 2.3}}
   - {type: suv, plate_style: us, trajectory: {route: straight, direction: east, lane: 1, from_m: -30.0, to_m: 45.0, speed_mps: 10.0, start_s: 4.6}}
-  - {type: minivan, plate_style: kr, trajectory: {route: straight, direction: east, lane: 1, from_m: -30.0, to_m: 45.0, speed_mps: 10.0, start_s: 7.2}}
+  - {type: minivan, color: blue, plate_style: kr, trajectory: {route: straight, direction: east, lane: 1, from_m: -30.0, to_m: 45.0, speed_mps: 10.0, start_s: 7.2}}
   - {type: van, plate_style: kr_commercial, trajectory: {route: straight, direction: east, lane: 1, from_m: -30.0, to_m: 45.0, speed_mps: 10.0, start_s: 9.7}}
   - {type: pickup, plate_style: black, trajectory: {route: straight, direction: east, lane: 1, from_m: -30.0, to_m: 45.0, speed_mps: 10.0, start_s: 13.1}}
   - {type: sedan, plate_style: eu, trajectory: {route: straight, direction: east, lane: 1, from_m: -30.0, to_m: 45.0, speed_mps: 10.0, start_s: 16.0}}

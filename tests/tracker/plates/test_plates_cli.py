@@ -73,17 +73,10 @@ def kcmk3d_table(plate_runs, tmp_path_factory):
 
 @pytest.mark.gl
 @pytest.mark.slow
-def test_table1_on_kcmk3d_tracks_identifies_every_plate_it_covers(kcmk3d_table):
-    """Tracker mode on kcmk3d's tracks: measured 9 of 10 vehicles, rank-1 100 %, worst margin +0.299."""
-    assert len(kcmk3d_table["labels"]) >= 9, kcmk3d_table["labels"]
+def test_table1_on_kcmk3d_tracks_identifies_all_ten_plates(kcmk3d_table):
+    """Tracker mode on kcmk3d's tracks, the whole pipeline: measured all 10 vehicles, rank-1 100 %,
+    worst margin +0.288 (01 against 10, the EU pair that limits ground-truth mode too).  Vehicle 04
+    was never born while its drawn colour was the asphalt's grey (docs/plates.md §7)."""
+    assert len(kcmk3d_table["labels"]) == 10, kcmk3d_table["labels"]
     assert kcmk3d_table["rank1"] == 1.0, kcmk3d_table["margins"]
     assert kcmk3d_table["worst_margin"] >= 0.2, kcmk3d_table["margins"]
-
-
-@pytest.mark.gl
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="kcmk3d never tracks vehicle 04, the grey minivan (RGB 0.42/0.43/0.45 on the "
-                   "asphalt): the blob detector's foreground on it is only its windscreen strip and fragments of the "
-                   "lower front, and no preset fitted to a fragment reaches box IoU 0.4 (measured, docs/plates.md §7)")
-def test_table1_on_kcmk3d_tracks_covers_all_ten(kcmk3d_table):
-    assert len(kcmk3d_table["labels"]) == 10, kcmk3d_table["labels"]

@@ -367,7 +367,7 @@ class KCMK3D(Method):
             refined = v.model.observe(features, v.pose, box, self.rng, fg)
             v.shape = np.asarray(v.model.shape, dtype=float)
             v.vtype = v.model.vehicle_type
-            if refined is not None:
+            if refined is not None and v.state == NORMAL:  # a partly hidden vehicle's fit may be the occluder's
                 v.kf.x[:3, 0] = refined
                 v.kf.x[2, 0] = wrap_angle(refined[2])
                 v.layout = None
