@@ -55,8 +55,14 @@ def image_scale(camera: Camera, shape: np.ndarray, pose: np.ndarray) -> tuple[fl
     f = float(camera.K[0, 0])
     z = float(np.nanmean(depth[0])) if np.any(np.isfinite(depth[0])) else 1e3
     m_per_px = max(z, 0.1) / f  # Δx ≈ z Δu / f
-    front, rear = np.nanmean(uv[0, [0, 3, 4, 7]], axis=0), np.nanmean(uv[0, [1, 2, 5, 6]], axis=0)
-    half = 0.5 * float(np.linalg.norm(front - rear)) if np.all(np.isfinite(front - rear)) else 1.0
+    # the front face's and the rear face's mean image point, over their vertices in front of the camera
+    ends = uv[0, [0, 3, 4, 7, 1, 2, 5, 6]]
+    ok = np.isfinite(ends).all(axis=1)
+    if ok[:4].any() and ok[4:].any():
+        front, rear = ends[:4][ok[:4]].mean(axis=0), ends[4:][ok[4:]].mean(axis=0)
+        half = 0.5 * float(np.linalg.norm(front - rear))
+    else:
+        half = 1.0
     return m_per_px, max(half, 1.0)
 
 
