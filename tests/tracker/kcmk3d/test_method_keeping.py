@@ -1,15 +1,18 @@
-"""kcmk3d's deaths step (step 9): support by foreground cover, and a stopped vehicle held while its
+"""kcmk3d's track keeping: the model refresh (step 7) restarts only a vehicle in the normal state;
+the deaths step (step 9): support by foreground cover, and a stopped vehicle held while its
 kernels match and its model explains edges (docs/kcmk3d-tracking.md, "Births and track keeping")."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from synth.vehicle import Pose, preset
 from tracker.methods import create_method
 from tracker.methods.kcmk3d.fes import frame_features
 from tracker.methods.kcmk3d.kalman3d import make_pose_filter
+from tracker.methods.kcmk3d.kernels import hsv_bin_image
 from tracker.methods.kcmk3d.lifecycle import silhouette_mask
-from tracker.methods.kcmk3d.occlusion import NORMAL, TOTAL
+from tracker.methods.kcmk3d.occlusion import NORMAL, PARTIAL, TOTAL
 from tracker.methods.kcmk3d.vehicles import Vehicle
 
 from _frames import background, camera, draw  # tests/tracker/kcmk3d/_frames.py
@@ -78,3 +81,27 @@ def test_a_moving_vehicle_without_foreground_under_its_model_is_totally_occluded
 def test_a_stopped_vehicle_without_foreground_is_not_called_hidden():
     # the background model takes a stopped vehicle in: no foreground, yet in view
     assert _justified(0.0, None) == NORMAL
+
+
+class _RefitOntoTheOccluder:
+    """A type/shape fit (``TrackModel.observe``) that re-places the vehicle 3.5 m sideways — what the fit
+    of a car half hidden by an untracked bus did (docs/kcmk3d-tracking.md, "The refresh restarts no
+    partly hidden vehicle")."""
+    shape = SEDAN
+    vehicle_type = "sedan"
+
+    def observe(self, features, pose, box_px, rng, foreground=None):
+        return np.asarray(pose, float) + [0.0, 3.5, 0.2]
+
+
+@pytest.mark.parametrize("state, restarted", [(NORMAL, True), (PARTIAL, False)])
+def test_the_refresh_restarts_only_a_vehicle_in_the_normal_state(state, restarted):
+    cam, m = _method_with_one_track(10.0, unsupported=0)
+    v = m.vehicles[0]
+    v.model, v.state = _RefitOntoTheOccluder(), state
+    n = m.params.kernels.n_cells
+    v.q = np.full((11, n), 1.0 / n)  # as a birth sets them (the restart renews them)
+    img = draw(background(cam), cam, preset("sedan"), Pose(*POSE))
+    m._bins = hsv_bin_image(img, m.params.kernels.bins)  # as update() sets them for the frame
+    m._refresh_models(m._models_at_prediction(), frame_features(img), np.zeros((cam.height, cam.width), bool))
+    assert (abs(v.kf.x[1, 0] - POSE[1]) > 3.0) == restarted, v.kf.x[:3, 0]
