@@ -105,3 +105,25 @@ def test_the_refresh_restarts_only_a_vehicle_in_the_normal_state(state, restarte
     m._bins = hsv_bin_image(img, m.params.kernels.bins)  # as update() sets them for the frame
     m._refresh_models(m._models_at_prediction(), frame_features(img), np.zeros((cam.height, cam.width), bool))
     assert (abs(v.kf.x[1, 0] - POSE[1]) > 3.0) == restarted, v.kf.x[:3, 0]
+
+
+@pytest.mark.parametrize("report", ["filter", "refined"])
+def test_a_track_reports_the_pose_its_parameter_names(report):
+    # refine.report: the filter's posterior, or this frame's pose refined on the FES where there is one
+    cam = camera(320, 240)
+    m = create_method("kcmk3d", cam, 10.0, {"refine.report": report})
+    v = Vehicle(id=1, kf=make_pose_filter(POSE, np.diag([0.1, 0.1, 0.01]), 0.1), shape=SEDAN.copy(), vtype="sedan")
+    v.refined = POSE + [0.3, -0.2, 0.05]
+    m.vehicles = [v]
+    (t,) = m._output()
+    want = v.refined if report == "refined" else POSE
+    assert np.allclose([t.pose.x, t.pose.y, t.pose.yaw], want), (t.pose, want)
+    assert np.allclose(t.ground_xy_m, want[:2])
+    v.refined = None  # no refined pose this frame: the filter's
+    (t,) = m._output()
+    assert np.allclose([t.pose.x, t.pose.y, t.pose.yaw], POSE)
+
+
+def test_the_report_parameter_is_checked():
+    with pytest.raises(Exception, match="report"):
+        create_method("kcmk3d", camera(320, 240), 10.0, {"refine.report": "smoothed"})

@@ -170,6 +170,8 @@ class PoseRefineParams:
     yaw_std_rad : σ of the refined yaw as a measurement (a σ of std_px / the half length in
         pixels was measured worse: a head-on vehicle, short in the image, lost its yaw)
     min_support : a fit whose mean FES support per rectangle is below this measures nothing
+    report : "filter" (a track's pose is the filter's posterior) or "refined" (where this frame
+        has a refined pose, the track reports it; the filter goes on as with "filter")
     """
 
     enabled: bool = True
@@ -184,8 +186,11 @@ class PoseRefineParams:
     std_px: float = 0.5
     yaw_std_rad: float = 0.05
     min_support: float = -0.2
+    report: str = "filter"
 
     def __post_init__(self) -> None:
+        if self.report not in ("filter", "refined"):
+            raise ValueError(f"PoseRefineParams.report: expected filter or refined, found {self.report!r}")
         if not isinstance(self.enabled, bool):
             raise ValueError(f"PoseRefineParams.enabled: expected true or false, found {self.enabled!r}")
         for name in ("sigma_px", "min_sigma_m", "max_sigma_m", "yaw_sigma_rad", "std_px", "yaw_std_rad"):

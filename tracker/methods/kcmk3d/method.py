@@ -33,7 +33,7 @@ import cv2
 import numpy as np
 
 from synth.camera import Camera
-from synth.vehicle import VehicleShape, vertices_world_batch
+from synth.vehicle import Pose, VehicleShape, vertices_world_batch
 
 from ...association import IdCounter
 from ...boxes import box_iou, px_box_from_index
@@ -271,6 +271,7 @@ class KCMK3D(Method):
             v.avg_simi = float(average_similarity(simi, at.visible[i] & v.has_q))
             kernels = v.state != TOTAL and not v.coast and m.measured.any()
             refined = None if v.coast else self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
+            v.refined = refined
             if refined is not None:
                 # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (ground_covariance)
                 measure(v.kf, refined, _pose_R(ground_covariance(self.camera, v.shape, refined, P.refine.std_px),
@@ -368,6 +369,7 @@ class KCMK3D(Method):
             v.shape = np.asarray(v.model.shape, dtype=float)
             v.vtype = v.model.vehicle_type
             if refined is not None and v.state == NORMAL:  # a partly hidden vehicle's fit may be the occluder's
+                v.refined = None
                 v.kf.x[:3, 0] = refined
                 v.kf.x[2, 0] = wrap_angle(refined[2])
                 v.layout = None
@@ -472,14 +474,16 @@ class KCMK3D(Method):
         for v in self.vehicles:
             if self.reid.hides(v):  # a candidate the matcher deferred: tentative
                 continue
-            uv, _ = project_models(self.camera, v.shape, v.pose)
+            pose = v.pose if v.refined is None or self.params.refine.report == "filter" else v.refined
+            uv, _ = project_models(self.camera, v.shape, pose)
             b = model_boxes(uv, W, H)[0]
             if not (np.all(np.isfinite(b)) and b[2] > b[0] and b[3] > b[1]):
                 continue
-            V = vertices_world_batch(v.shape[None], v.pose[None])[0]
-            out.append(Track(id=v.id, bbox=tuple(b.tolist()), ground_xy_m=tuple(v.pose[:2].tolist()),
+            V = vertices_world_batch(v.shape[None], pose[None])[0]
+            out.append(Track(id=v.id, bbox=tuple(b.tolist()), ground_xy_m=tuple(pose[:2].tolist()),
                              velocity_mps=(float(v.kf.x[3, 0]), float(v.kf.x[4, 0])),
-                             pose=v.pose_value(), shape=VehicleShape.from_array(v.shape), vertices_world=V,
+                             pose=Pose(float(pose[0]), float(pose[1]), float(wrap_angle(pose[2]))),
+                             shape=VehicleShape.from_array(v.shape), vertices_world=V,
                              occlusion=OCCLUSION_STATES[v.state], type=v.vtype))
         return out
 

@@ -36,6 +36,7 @@ class Vehicle:
     unsupported : frames in a row without a blob under the model;  model : type and shape refinement
     cover_ref : the foreground cover of its model box while in view (:func:`.occlusion.scene_occlusion`);
     coast : hidden by something untracked this frame (no image measurement)
+    refined : this frame's pose refined on the FES (step 6), None where there is none
     """
 
     id: int
@@ -52,6 +53,7 @@ class Vehicle:
     model: object = None  # its .lifecycle.TrackModel (type and shape)
     cover_ref: float = float("nan")
     coast: bool = False
+    refined: np.ndarray | None = None
 
     @property
     def pose(self) -> np.ndarray:
