@@ -9,7 +9,7 @@ from synth.vehicle import preset
 from tracker.eval import match_frames, read_ground_truth, reid_after_total_occlusion
 from tracker.io import InputError, Sequence, TrackFrame, read_tracks, write_tracks
 from tracker.methods import create_method
-from tracker.methods.kcmk3d.reid import Reidentifier, ReidSettings
+from tracker.methods.kcmk3d.reid import Reidentifier, ReidSettings, _Seen
 from tracker.plates.localise import PlateCanvas
 from tracker.plates.reid import Signature
 from tracker.track import Track
@@ -115,3 +115,23 @@ def test_the_plate_switch_is_a_parameter():
     assert parse_params(P, {"reid.matching.tau_ssd": "0.8"}).reid.matching.tau_ssd == 0.8
     with pytest.raises(ParamError, match="plate_memory_s"):
         parse_params(P, {"reid.plate_memory_s": "0"}, "kcmk3d")
+
+
+@pytest.mark.parametrize("plate_px, plates, decides", [(80.0, True, True), (50.0, True, False), (80.0, False, False)])
+def test_a_lost_track_whose_plate_could_decide_is_not_revived_on_motion(plate_px, plates, decides):
+    """kcmk3d's own revive (a birth near a coasting track's prediction, a similar shape) gives way to
+    the plate matcher where the lost track's plate alone would weigh ≥ w_decide (65 px, sharp): a
+    look-alike near the prediction is the matcher's candidate, which waits for its plate."""
+    from synth.camera import Camera
+    cam = Camera.look_at((0.0, -20.0, 6.0), (0.0, 0.0, 0.0), 640, 480, hfov_deg=40.0)
+    m = create_method("kcmk3d", cam, 10.0, {"reid.plates": str(plates).lower()})
+    v = _vehicle(1, 3.0)
+    v.lost = 1  # coasting
+    m.vehicles = [v]
+    m._frame = 12
+    seen = m.reid._seen.setdefault(1, _Seen())
+    seen.frame, seen.pose, seen.velocity_mps = 10, v.pose.copy(), np.array([10.0, 0.0])
+    seen.plate, seen.plate_px, seen.sharpness, seen.plate_frame = np.zeros(PlateCanvas().shape), plate_px, 3.0, 10
+    assert m.reid.plate_decides(v, m._frame) is decides
+    revived = m._reidentify(np.array([3.5, -2.0, 0.0]), preset("sedan").as_array())
+    assert (revived is None) is decides, revived

@@ -422,9 +422,11 @@ class KCMK3D(Method):
             self._add(birth, model, vel)
 
     def _reidentify(self, pose: np.ndarray, shape: np.ndarray) -> Vehicle | None:
-        """The lost track near ``pose`` with a similar shape (:func:`.vehicles.nearest_lost`); the plate
-        matcher (``plates``) adds its s_ssd test at :meth:`.reid.Reidentifier.step`."""
-        return nearest_lost(self.vehicles, pose, shape, self.params.reid_gate_m, self.params.tau_shape)
+        """The lost track near ``pose`` with a similar shape (:func:`.vehicles.nearest_lost`), unless
+        its plate could decide (:meth:`.reid.Reidentifier.plate_decides`): then the birth is the
+        plate matcher's candidate (:meth:`.reid.Reidentifier.step`), not revived here."""
+        v = nearest_lost(self.vehicles, pose, shape, self.params.reid_gate_m, self.params.tau_shape)
+        return None if v is not None and self.reid.plate_decides(v, self._frame) else v
 
     def take_reid_records(self) -> tuple[dict, ...]:
         return self.reid.take_records()

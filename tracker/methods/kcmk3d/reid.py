@@ -16,7 +16,9 @@ Called once per frame at the end of :meth:`KCMK3D.update` (:meth:`Reidentifier.s
    colour; best plate); one that the tracker finds again by itself is forgotten there;
 3. *birth*: kcmk3d's own test comes first (``KCMK3D._reidentify``: a birth within
    ``reid_gate_m`` of a *coasting* track's prediction, of a similar shape, revives that
-   track); every other new track is a candidate: the matcher compares it with the stored
+   track) — except where that track's plate could decide (:meth:`Reidentifier.plate_decides`:
+   a look-alike near the prediction is not revived on shape and motion, the matcher asks
+   for its plate); every other new track is a candidate: the matcher compares it with the stored
    signatures (:meth:`ReidMatcher.match`); ``accept`` gives it the old id (a coasting track
    of that id is dropped: the new model replaces it), ``reject`` keeps the new id, ``defer``
    keeps it *tentative* — tracked but not output (:meth:`Reidentifier.hides`) — and asks
@@ -38,7 +40,7 @@ from synth.camera import Camera
 from synth.vehicle import Pose, VehicleShape, vertices_world_batch
 
 from ...plates.localise import SEARCH_FRACTION, PlateCanvas, locate_plate, plate_sharpness, plate_view, to_grey, warp_plate
-from ...plates.reid import ReidMatcher, ReidParams, Signature
+from ...plates.reid import ReidMatcher, ReidParams, Signature, plate_weight
 from .occlusion import NORMAL
 
 __all__ = ["ReidSettings", "Reidentifier"]
@@ -126,6 +128,16 @@ class Reidentifier:
     def take_records(self) -> tuple[dict[str, Any], ...]:
         out, self._records = tuple(self._records), []
         return out
+
+    def plate_decides(self, v, frame: int) -> bool:
+        """Whether the lost track ``v``'s signature carries a plate that alone weighs at least
+        ``w_decide`` (:func:`~tracker.plates.reid.plate_weight`: ≥ 65 px and sharp by default) —
+        a plate the matcher would wait for (its ``defer``) rather than decide without."""
+        if not (self.active and self.settings.plates):
+            return False
+        s = self._signature(v, frame, frame / self.fps, lost=True)
+        p = self.settings.matching
+        return s.plate is not None and plate_weight(s, s, p) >= p.w_decide
 
     # -- per frame ----------------------------------------------------------------
     def step(self, vehicles: list, frame: int, frame_bgr: np.ndarray) -> list:
