@@ -120,6 +120,64 @@ def test_vertex_error_is_a_sum_over_vertices():
     assert v["by_occlusion_m"]["normal"] == pytest.approx(1.6) and v["by_occlusion_m"]["total"] is None
 
 
+def _true_vehicle():
+    from synth.vehicle import Pose, preset, vertices_world
+    shape, pose = preset("sedan"), Pose(3.0, -1.75, 0.3)
+    return shape, pose, vertices_world(shape, pose)
+
+
+def test_vertex_error_splits_into_its_pose_and_shape_parts():
+    from dataclasses import replace
+    from synth.vehicle import Pose, vertices_world
+    shape, pose, G = _true_vehicle()
+    g = gt_frame(0, [(1, A, A, "normal")])
+    g.vertices_world[0] = G
+    g = replace(g, poses=np.array([[pose.x, pose.y, pose.yaw]]), shapes=shape.as_array()[None])
+    moved = Pose(pose.x + 0.1, pose.y, pose.yaw)  # the pose 0.1 m off, the true shape
+    longer = replace(shape, length=1.1 * shape.length)  # the shape off, the true pose
+    for track_shape, track_pose, pose_part, shape_part in ((shape, moved, 1.6, 0.0), (longer, pose, 0.0, None)):
+        V = vertices_world(track_shape, track_pose)
+        tr = [TrackFrame(0, (Track(1, tuple(A), pose=track_pose, shape=track_shape, vertices_world=V),))]
+        v = vertex_error([g], tr, match_frames([g], tr))
+        e = float(np.linalg.norm(V - G, axis=1).sum())
+        assert v["pose_part_by_vehicle_m"]["1"] == pytest.approx(pose_part, abs=1e-9)
+        assert v["shape_part_by_vehicle_m"]["1"] == pytest.approx(e if shape_part is None else shape_part, abs=1e-9)
+        assert v["by_vehicle_m"]["1"] == pytest.approx(e)
+    assert e > 0.1  # the longer shape is off by more than nothing
+
+
+def test_vertex_error_by_size_bins_the_visible_box_long_side():
+    g = gt_frame(0, [(1, [0, 0, 10, 5], [0, 0, 10, 5], "normal"), (2, [50, 50, 80, 100], [50, 50, 80, 100], "normal"),
+                     (3, None, [200, 0, 300, 50], "total")])
+    g.vertices_world[:] = 0.0
+    off = np.zeros((16, 3)) + [0.1, 0, 0]
+    tr = [TrackFrame(0, tuple(Track(i, tuple(b), vertices_world=off) for i, b in
+                              ((1, [0, 0, 10, 5]), (2, [50, 50, 80, 100]), (3, [200, 0, 300, 50]))))]
+    v = vertex_error([g], tr, match_frames([g], tr))
+    assert list(v["by_size_m"]) == ["0–15 px", "40–80 px", "hidden"]  # long sides 10 and 50 px; 3 has no visible box
+    assert all(b["pairs"] == 1 and b["mean_m"] == pytest.approx(1.6) for b in v["by_size_m"].values())
+    assert v["pose_part_by_vehicle_m"] == {"1": None, "2": None, "3": None}  # no true pose and shape given
+
+
+def test_ground_truth_pose_and_shape_are_read_and_checked(tmp_path):
+    from tracker.eval.groundtruth import read_ground_truth
+    shape, pose, G = _true_vehicle()
+    veh = {"id": 1, "bbox_visible": A, "occlusion": "normal", "pose": {"x": pose.x, "y": pose.y, "yaw": pose.yaw},
+           "shape": {k: getattr(shape, k) for k in shape.__dataclass_fields__}}
+    (tmp_path / "ground_truth.jsonl").write_text(json.dumps({"frame": 0, "vehicles": [veh, {**veh, "id": 2, "pose": None,
+                                                                                             "shape": None}]}) + "\n")
+    g = read_ground_truth(tmp_path).frames[0]
+    assert np.allclose(g.poses[0], [pose.x, pose.y, pose.yaw]) and np.allclose(g.shapes[0], shape.as_array())
+    assert np.isnan(g.poses[1]).all() and np.isnan(g.shapes[1]).all()
+    bad = {**veh, "shape": {k: v for k, v in veh["shape"].items() if k != "roof_height"}}
+    (tmp_path / "ground_truth.jsonl").write_text(json.dumps({"frame": 0, "vehicles": [bad]}) + "\n")
+    with pytest.raises(EvalError, match=r"ground_truth.jsonl.*vehicles\[0\]\.shape.*roof_height"):
+        read_ground_truth(tmp_path)
+    (tmp_path / "ground_truth.jsonl").write_text(json.dumps({"frame": 0, "vehicles": [{**veh, "pose": [1, 2]}]}) + "\n")
+    with pytest.raises(EvalError, match=r"vehicles\[0\]\.pose: expected \{x, y, yaw\}"):
+        read_ground_truth(tmp_path)
+
+
 def test_vertex_error_absent_for_2d_tracks():
     gt, tr = toy()
     assert vertex_error(gt, tr, match_frames(gt, tr)) is None
@@ -383,7 +441,10 @@ FULL = {
         {"vehicle": 4, "first_frame": 8, "last_frame": 9, "id_before": None, "id_after": 2,
          "outcome": "not matched before"}]},
     "vertex_error": {"mean_per_vehicle_m": 1.23456, "vehicles": 2, "pairs": 7,
-                     "by_occlusion_m": {"normal": 0.5, "partial": None}},
+                     "by_occlusion_m": {"normal": 0.5, "partial": None},
+                     "by_vehicle_m": {"1": 0.5, "2": 1.96912}, "pose_part_by_vehicle_m": {"1": 0.4, "2": None},
+                     "shape_part_by_vehicle_m": {"1": 0.2, "2": None},
+                     "by_size_m": {"15–25 px": {"pairs": 3, "mean_m": 1.9}, "≥ 80 px": {"pairs": 4, "mean_m": 0.5}}},
     "occlusion_confusion": {"labels": ["normal", "partial", "total"], "matrix": [[3, 1, 0], [0, 2, 0], [0, 0, 1]],
                             "accuracy": 6 / 7},
     "fps": 250.04, "fps_with_decode": 99.96,
@@ -420,6 +481,20 @@ tracked on the detections of `oracle` in `runs/x/detections/oracle` — **made f
 ## Eq. 6 vertex error (sum over 16 vertices, metres)
 
 mean per vehicle 1.235 m over 2 vehicles (7 matched frames); by state: normal 0.500, partial –
+
+Per vehicle, with its pose part (the true shape at the track's pose) and its shape part (the track's shape at the true pose):
+
+| vehicle   | eq. 6 (m)   | pose part (m)   | shape part (m)   |
+|-----------|-------------|-----------------|------------------|
+| 1         | 0.500       | 0.400           | 0.200            |
+| 2         | 1.969       | –               | –                |
+
+By the vehicle's size in the image (the long side of its visible box):
+
+| size     | matched frames   | eq. 6 (m)   |
+|----------|------------------|-------------|
+| 15–25 px | 3                | 1.900       |
+| ≥ 80 px  | 4                | 0.500       |
 
 ## Occlusion classifier
 

@@ -165,6 +165,19 @@ def metrics_table(result: dict[str, Any]) -> str:
         lines += [f"mean per vehicle {v['mean_per_vehicle_m']:.3f} m over {v['vehicles']} vehicles "
                   f"({v['pairs']} matched frames); by state: "
                   + ", ".join(f"{s} {_fmt(x)}" for s, x in v["by_occlusion_m"].items()), ""]
+        pp, sp = v.get("pose_part_by_vehicle_m") or {}, v.get("shape_part_by_vehicle_m") or {}
+        if v.get("by_vehicle_m"):
+            lines += ["Per vehicle, with its pose part (the true shape at the track's pose) and its shape part "
+                      "(the track's shape at the true pose):", "",
+                      tabulate([[k, _fmt(x), _fmt(pp.get(k)), _fmt(sp.get(k))] for k, x in v["by_vehicle_m"].items()],
+                               headers=("vehicle", "eq. 6 (m)", "pose part (m)", "shape part (m)"), tablefmt="github",
+                               disable_numparse=True),
+                      ""]
+        if v.get("by_size_m"):
+            lines += ["By the vehicle's size in the image (the long side of its visible box):", "",
+                      tabulate([[lab, b["pairs"], _fmt(b["mean_m"])] for lab, b in v["by_size_m"].items()],
+                               headers=("size", "matched frames", "eq. 6 (m)"), tablefmt="github",
+                               disable_numparse=True), ""]
     else:
         lines += ["not applicable (the method outputs no 3-D vertices)", ""]
     c = result["occlusion_confusion"]

@@ -2,7 +2,8 @@
 
 Only the fields evaluation needs are read: ``id``, ``bbox_visible``,
 ``bbox_amodal``, ``occlusion``, ``visible_fraction`` and, where present,
-``vertices_world``.
+``vertices_world``, ``type``, ``pose`` and ``shape`` (the last two split eq. 6 into
+its pose and shape parts).
 """
 from __future__ import annotations
 
@@ -12,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from synth.vehicle import VehicleShape
+
 from ..io import iter_frame_objects
 from ..track import OCCLUSION_STATES
 
@@ -20,6 +23,8 @@ __all__ = ["EvalError", "GTFrame", "GroundTruth", "read_ground_truth", "GT_NAME"
 GT_NAME = "ground_truth.jsonl"
 #: Vehicle ids are 16-bit (the generator's masks are 16-bit PNGs of them).
 MAX_VEHICLE_ID = 65535
+#: The 12 shape parameters in the model's order (vehicle-model.md).
+SHAPE_FIELDS = tuple(VehicleShape.__dataclass_fields__)
 
 
 class EvalError(ValueError):
@@ -40,6 +45,8 @@ class GTFrame:
     visible_fraction : (N,) float64
     vertices_world : (N, 16, 3) float64 metres, NaN where absent
     types : (N,) the vehicle types (str, "" where absent)
+    poses : (N, 3) x_m, y_m, yaw_rad, NaN rows where absent (None: not read)
+    shapes : (N, 12) the shape parameters, NaN rows where absent (None: not read)
     """
 
     frame: int
@@ -50,6 +57,8 @@ class GTFrame:
     visible_fraction: np.ndarray
     vertices_world: np.ndarray
     types: tuple[str, ...] = ()
+    poses: np.ndarray | None = None
+    shapes: np.ndarray | None = None
 
     def scoring_boxes(self) -> np.ndarray:
         """(N, 4) the box each vehicle is matched by: visible box, amodal when totally occluded."""
@@ -97,8 +106,28 @@ def _vertices(value, where: str, field: str) -> np.ndarray:
     return np.array(value, dtype=float)
 
 
+def _pose(value, where: str, field: str) -> list[float]:
+    if value is None:
+        return [np.nan] * 3
+    if not isinstance(value, dict) or not all(_is_number(value.get(k)) for k in ("x", "y", "yaw")):
+        raise EvalError(f"{where}: {field}: expected {{x, y, yaw}} (numbers: metres, radians) or absent, "
+                        f"found {_shown(value)}")
+    return [float(value["x"]), float(value["y"]), float(value["yaw"])]
+
+
+def _shape(value, where: str, field: str) -> list[float]:
+    if value is None:
+        return [np.nan] * len(SHAPE_FIELDS)
+    if not isinstance(value, dict) or not all(_is_number(value.get(k)) for k in SHAPE_FIELDS):
+        missing = [k for k in SHAPE_FIELDS if not (isinstance(value, dict) and _is_number(value.get(k)))]
+        raise EvalError(f"{where}: {field}: expected the 12 shape parameters as numbers (metres) or absent, "
+                        f"found {_shown(value)} (missing or not numbers: {', '.join(missing[:4])})")
+    return [float(value[k]) for k in SHAPE_FIELDS]
+
+
 def _vehicle(v, where: str, j: int) -> tuple:
-    """One vehicle of a frame: (id, bbox_visible, bbox_amodal, occlusion index, visible_fraction, vertices)."""
+    """One vehicle of a frame: (id, bbox_visible, bbox_amodal, occlusion index, visible_fraction, vertices,
+    type, pose, shape)."""
     path = f"vehicles[{j}]"
     if not isinstance(v, dict):
         raise EvalError(f"{where}: {path}: expected an object with id, bbox_visible, occlusion, found {_shown(v)}")
@@ -117,7 +146,8 @@ def _vehicle(v, where: str, j: int) -> tuple:
     return (vid, _box(v["bbox_visible"], where, f"{path}.bbox_visible"),
             _box(v.get("bbox_amodal"), where, f"{path}.bbox_amodal"), OCCLUSION_STATES.index(occ),
             np.nan if frac is None else float(frac), _vertices(v.get("vertices_world"), where, f"{path}.vertices_world"),
-            v["type"] if isinstance(v.get("type"), str) else "")
+            v["type"] if isinstance(v.get("type"), str) else "", _pose(v.get("pose"), where, f"{path}.pose"),
+            _shape(v.get("shape"), where, f"{path}.shape"))
 
 
 def read_ground_truth(path: str | os.PathLike[str]) -> GroundTruth:
@@ -133,7 +163,7 @@ def read_ground_truth(path: str | os.PathLike[str]) -> GroundTruth:
     hint = f" (evaluation needs the generator's {GT_NAME})"
     for where, _, obj in iter_frame_objects(path, "vehicles", EvalError, missing_hint=hint):
         rows = [_vehicle(v, where, j) for j, v in enumerate(obj["vehicles"])]
-        ids, vis, amo, occ, frac, verts, types = (list(c) for c in zip(*rows)) if rows else ([],) * 7
+        ids, vis, amo, occ, frac, verts, types, poses, shapes = (list(c) for c in zip(*rows)) if rows else ([],) * 9
         if len(set(ids)) != len(ids):
             raise EvalError(f"{where}: a vehicle id occurs twice in frame {obj['frame']}: {sorted(ids)[:20]}")
         n = len(ids)
@@ -141,7 +171,9 @@ def read_ground_truth(path: str | os.PathLike[str]) -> GroundTruth:
             frame=obj["frame"], ids=np.array(ids, dtype=np.int64),
             bbox_visible=np.array(vis, dtype=float).reshape(n, 4), bbox_amodal=np.array(amo, dtype=float).reshape(n, 4),
             occlusion=np.array(occ, dtype=np.int64), visible_fraction=np.array(frac, dtype=float),
-            vertices_world=np.array(verts, dtype=float).reshape(n, 16, 3), types=tuple(types)))
+            vertices_world=np.array(verts, dtype=float).reshape(n, 16, 3), types=tuple(types),
+            poses=np.array(poses, dtype=float).reshape(n, 3),
+            shapes=np.array(shapes, dtype=float).reshape(n, len(SHAPE_FIELDS))))
     if not frames:
         raise EvalError(f"{path}: no frames")
     return GroundTruth(path, tuple(frames))

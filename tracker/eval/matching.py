@@ -13,6 +13,8 @@ from typing import Sequence
 
 import numpy as np
 
+from synth.vehicle import vertices_world_batch
+
 from ..io import TrackFrame
 from ..track import OCCLUSION_STATES
 from .groundtruth import GTFrame
@@ -98,35 +100,81 @@ def reid_after_total_occlusion(gt_frames: Sequence[GTFrame], track_frames: Seque
             "rate": same / len(scored) if scored else None, "details": episodes}
 
 
+#: Bins of a vehicle's size in the image (the long side of its visible box, pixels) for eq. 6.
+SIZE_BINS_PX = (0.0, 15.0, 25.0, 40.0, 80.0, np.inf)
+
+
+def _size_bin(box: np.ndarray) -> str:
+    """The label of the :data:`SIZE_BINS_PX` bin of a visible box (its long side); "hidden" when none."""
+    if not np.all(np.isfinite(box)):
+        return "hidden"
+    side = max(box[2] - box[0], box[3] - box[1])
+    k = int(np.searchsorted(SIZE_BINS_PX, side, side="right")) - 1
+    lo, hi = SIZE_BINS_PX[k], SIZE_BINS_PX[k + 1]
+    return f"≥ {lo:g} px" if not np.isfinite(hi) else f"{lo:g}–{hi:g} px"
+
+
+def _mean_or_none(values: list[float]) -> float | None:
+    return float(np.mean(values)) if values else None
+
+
 def vertex_error(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame],
                  matches: Sequence[FrameMatch]) -> dict | None:
     """Lee 2013 eq. 6: e = Σ_{i=1}^{16} ‖x_i − g_i‖ (metres, a sum over the vertices)
     for every matched pair whose track has vertices; averaged per vehicle, then
-    over vehicles.  None when no matched track carries vertices."""
+    over vehicles.  None when no matched track carries vertices.
+
+    Where the ground truth gives the vehicle's pose and shape and the track its own, eq. 6
+    is also split into its **pose part** (the true shape at the track's pose: e_pose =
+    Σ ‖V(s_true, p_track)_i − g_i‖) and its **shape part** (the track's shape at the true
+    pose: e_shape = Σ ‖V(s_track, p_true)_i − g_i‖), per vehicle; and eq. 6 is binned by
+    the vehicle's size in the image (the long side of its visible box, :data:`SIZE_BINS_PX`)."""
     per_vehicle: dict[int, list[float]] = {}
+    pose_part: dict[int, list[float]] = {}
+    shape_part: dict[int, list[float]] = {}
     per_state: dict[int, list[float]] = {s: [] for s in range(len(OCCLUSION_STATES))}
+    per_size: dict[str, list[float]] = {}
     per_frame = []
     for g, tf, fm in zip(gt_frames, track_frames, matches):
         errs = []
         for row, ti in fm.pairs.items():
-            V = tf.tracks[ti].vertices_world
+            t = tf.tracks[ti]
+            V = t.vertices_world
             G = g.vertices_world[row]
             if V is None or not np.all(np.isfinite(G)):
                 continue
             e = float(np.linalg.norm(V - G, axis=1).sum())  # eq. 6
+            vid = int(g.ids[row])
             errs.append(e)
-            per_vehicle.setdefault(int(g.ids[row]), []).append(e)
+            per_vehicle.setdefault(vid, []).append(e)
             per_state[int(g.occlusion[row])].append(e)
+            per_size.setdefault(_size_bin(g.bbox_visible[row]), []).append(e)
+            if g.poses is None or g.shapes is None or t.pose is None or t.shape is None:
+                continue
+            p_true, s_true = g.poses[row], g.shapes[row]
+            if not (np.all(np.isfinite(p_true)) and np.all(np.isfinite(s_true))):
+                continue
+            p_track = np.array([t.pose.x, t.pose.y, t.pose.yaw])
+            s_track = t.shape.as_array()
+            # V(s_true, p_track) and V(s_track, p_true): each error alone
+            Vp, Vs = vertices_world_batch(np.stack([s_true, s_track]), np.stack([p_track, p_true]))
+            pose_part.setdefault(vid, []).append(float(np.linalg.norm(Vp - G, axis=1).sum()))
+            shape_part.setdefault(vid, []).append(float(np.linalg.norm(Vs - G, axis=1).sum()))
         per_frame.append(float(np.mean(errs)) if errs else None)
     if not per_vehicle:
         return None
     means = [float(np.mean(v)) for v in per_vehicle.values()]
+    order = [lab for lab in [_size_bin(np.array([0, 0, b, 0])) for b in SIZE_BINS_PX[:-1]] + ["hidden"]
+             if lab in per_size]
     return {
         "mean_per_vehicle_m": float(np.mean(means)),
         "vehicles": len(means),
         "pairs": int(sum(len(v) for v in per_vehicle.values())),
         "by_vehicle_m": {str(k): float(np.mean(v)) for k, v in sorted(per_vehicle.items())},
         "by_occlusion_m": {OCCLUSION_STATES[s]: (float(np.mean(v)) if v else None) for s, v in per_state.items()},
+        "pose_part_by_vehicle_m": {str(k): _mean_or_none(pose_part.get(k, [])) for k in sorted(per_vehicle)},
+        "shape_part_by_vehicle_m": {str(k): _mean_or_none(shape_part.get(k, [])) for k in sorted(per_vehicle)},
+        "by_size_m": {lab: {"pairs": len(per_size[lab]), "mean_m": float(np.mean(per_size[lab]))} for lab in order},
         "per_frame_m": per_frame,
     }
 
