@@ -60,7 +60,11 @@ class RegistrationParams:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"registration 'mode': expected one of {', '.join(MODES)}, found {self.mode!r}")
-        for name in ("probe_frames", "max_corners", "min_distance_px", "min_inliers", "win_px"):
+        if int(self.win_px) < 3:  # OpenCV's calcOpticalFlowPyrLK needs a window over 2 px
+            raise ValueError(f"registration 'win_px': expected ≥ 3 (the Lucas–Kanade window), found {self.win_px!r}")
+        if int(self.max_level) < 0:
+            raise ValueError(f"registration 'max_level': expected ≥ 0 (pyramid levels above the base), found {self.max_level!r}")
+        for name in ("probe_frames", "max_corners", "min_distance_px", "min_inliers"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"registration {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
         for name in ("static_px", "quality", "ransac_px"):

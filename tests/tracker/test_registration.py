@@ -85,3 +85,14 @@ def test_off_never_registers_and_bad_modes_are_named():
     assert reg.update(a) is None and reg.update(np.roll(a, 5, axis=1)) is None
     with pytest.raises(ValueError, match="registration 'mode'"):
         RegistrationParams(mode="sometimes")
+
+
+@pytest.mark.parametrize("field, value", [("win_px", 1), ("win_px", 2), ("max_level", -1)])
+def test_a_lucas_kanade_window_opencv_refuses_is_refused_here(field, value):
+    # OpenCV's calcOpticalFlowPyrLK asserts winSize > 2 and maxLevel ≥ 0 (found by the flag fuzzer)
+    from tracker.methods.klt import KLTParams
+    with pytest.raises(ValueError, match=f"registration '{field}'"):
+        RegistrationParams(**{field: value})
+    with pytest.raises(ValueError, match=f"klt '{field}'"):
+        KLTParams(**{field: value})
+    RegistrationParams(win_px=3, max_level=0), KLTParams(win_px=3, max_level=0)

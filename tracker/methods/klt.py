@@ -111,7 +111,11 @@ class KLTParams:
     stopped_hold_s: float = 20.0
 
     def __post_init__(self) -> None:
-        for name in ("win_px", "max_points", "min_points", "min_flow_points", "min_distance_px", "reseed_every"):
+        if int(self.win_px) < 3:  # OpenCV's calcOpticalFlowPyrLK needs a window over 2 px
+            raise ValueError(f"klt 'win_px': expected ≥ 3 (the Lucas–Kanade window), found {self.win_px!r}")
+        if int(self.max_level) < 0:
+            raise ValueError(f"klt 'max_level': expected ≥ 0 (pyramid levels above the base), found {self.max_level!r}")
+        for name in ("max_points", "min_points", "min_flow_points", "min_distance_px", "reseed_every"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"klt {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
         for name in ("fb_max_px", "quality", "own_fraction", "reacquire_iou", "claim_overlap", "outlier_px"):

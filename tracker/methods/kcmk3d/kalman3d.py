@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import KalmanFilter
 
-__all__ = ["PoseMotionParams", "make_pose_filter", "wrap_angle", "measure", "measure_heading"]
+__all__ = ["PoseMotionParams", "make_pose_filter", "wrap_angle", "measure", "measure_heading", "pose_R"]
 
 
 @dataclass(frozen=True)
@@ -91,3 +91,11 @@ def measure_heading(kf: KalmanFilter, yaw_std_rad: float, min_speed_mps: float) 
     H[0, 2] = 1.0
     kf.update(np.array([[z]]), R=np.array([[yaw_std_rad ** 2]]), H=H)
     return True
+
+
+def pose_R(R_xy: np.ndarray, yaw_std_rad: float) -> np.ndarray:
+    """R of a pose measurement [x, y, yaw]: blockdiag(R_xy, σ_ψ²)."""
+    R = np.zeros((3, 3))
+    R[:2, :2] = R_xy
+    R[2, 2] = yaw_std_rad ** 2
+    return R

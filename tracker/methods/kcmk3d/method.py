@@ -47,7 +47,7 @@ from .evidence import box_cover, fes_support, fg_cover, model_boxes, scene_watch
 from .fes import FESParams, FrameFeatures, frame_features
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
-from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, wrap_angle
+from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, pose_R, wrap_angle
 from .kernels import KernelParams, hsv_bin_image
 from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify,
@@ -274,14 +274,14 @@ class KCMK3D(Method):
             v.refined = refined
             if refined is not None:
                 # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (ground_covariance)
-                measure(v.kf, refined, _pose_R(ground_covariance(self.camera, v.shape, refined, P.refine.std_px),
+                measure(v.kf, refined, pose_R(ground_covariance(self.camera, v.shape, refined, P.refine.std_px),
                                                P.refine.yaw_std_rad))
             elif kernels:
                 R_xy = ground_covariance(self.camera, v.shape, m.pose, P.pixel_std_px
                                          * (P.partial_noise_factor if v.state == PARTIAL else 1.0))
                 if P.constrained.form == "pose3d":
                     # z = [x, y, yaw];  R = blockdiag(R_xy, σ_yaw²)
-                    measure(v.kf, m.pose, _pose_R(R_xy, P.yaw_std_rad))
+                    measure(v.kf, m.pose, pose_R(R_xy, P.yaw_std_rad))
                 else:  # the 2-D form measures the position only: z = [x, y], H = [I₂ 0]
                     v.kf.update(m.pose[:2].reshape(2, 1), R=R_xy, H=_H_XY)
             blob = not v.coast and self._blob_update(i, v, at, blob_boxes)
@@ -422,9 +422,8 @@ class KCMK3D(Method):
             self._add(birth, model, vel)
 
     def _reidentify(self, pose: np.ndarray, shape: np.ndarray) -> Vehicle | None:
-        """The lost track near ``pose`` with a similar shape (:func:`.vehicles.nearest_lost`), unless
-        its plate could decide (:meth:`.reid.Reidentifier.plate_decides`): then the birth is the
-        plate matcher's candidate (:meth:`.reid.Reidentifier.step`), not revived here."""
+        """The lost track near ``pose`` with a similar shape (:func:`.vehicles.nearest_lost`), unless its plate
+        could decide (:meth:`.reid.Reidentifier.plate_decides`): then the plate matcher decides."""
         v = nearest_lost(self.vehicles, pose, shape, self.params.reid_gate_m, self.params.tau_shape)
         return None if v is not None and self.reid.plate_decides(v, self._frame) else v
 
@@ -488,14 +487,6 @@ class KCMK3D(Method):
                              shape=VehicleShape.from_array(v.shape), vertices_world=V,
                              occlusion=OCCLUSION_STATES[v.state], type=v.vtype))
         return out
-
-
-def _pose_R(R_xy: np.ndarray, yaw_std_rad: float) -> np.ndarray:
-    """R of a pose measurement [x, y, yaw]: blockdiag(R_xy, σ_ψ²)."""
-    R = np.zeros((3, 3))
-    R[:2, :2] = R_xy
-    R[2, 2] = yaw_std_rad ** 2
-    return R
 
 
 register(KCMK3D)
