@@ -40,12 +40,15 @@ def _accuracy(value: Any) -> float | None:
 
 def table2(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Table II as data: ``{"methods": [...], "rows": [{"scenario", "vehicles",
-    "<method>": {"mean_per_vehicle_m", "by_occlusion_m", "occlusion_accuracy",
-    "type_accuracy"}}...]}``; the last row pools every vehicle of every scenario
-    (the paper's overall figure: the mean over vehicles of each vehicle's mean error)."""
+    "<method>": {"mean_per_vehicle_m", "by_occlusion_m", "pose_part_m", "shape_part_m",
+    "occlusion_accuracy", "type_accuracy"}}...]}``; the last row pools every vehicle of every
+    scenario (the paper's overall figure: the mean over vehicles of each vehicle's mean error).
+    ``pose_part_m`` / ``shape_part_m``: the mean over vehicles of eq. 6's pose and shape parts
+    (:func:`tracker.eval.matching.vertex_error`; None where the results carry none)."""
     methods = methods_3d(results)
     scenarios = list(dict.fromkeys(r["scenario"] for r in results if r["method"] in methods))
-    rows, pooled = [], {m: {"vehicles": [], "states": {s: [] for s in OCCLUSION_STATES}} for m in methods}
+    rows, pooled = [], {m: {"vehicles": [], "states": {s: [] for s in OCCLUSION_STATES}, "pose": [], "shape": []}
+                        for m in methods}
     for scen in scenarios:
         row: dict[str, Any] = {"scenario": scen, "vehicles": 0}
         for r in results:
@@ -53,15 +56,20 @@ def table2(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
                 continue
             v = r.get("vertex_error")
             occ = r.get("occlusion_confusion")
+            pose = [e for e in ((v or {}).get("pose_part_by_vehicle_m") or {}).values() if e is not None]
+            shape = [e for e in ((v or {}).get("shape_part_by_vehicle_m") or {}).values() if e is not None]
             row[r["method"]] = {
                 "mean_per_vehicle_m": v["mean_per_vehicle_m"] if v else None,
                 "by_occlusion_m": v["by_occlusion_m"] if v else {s: None for s in OCCLUSION_STATES},
+                "pose_part_m": _mean(pose), "shape_part_m": _mean(shape),
                 "occlusion_accuracy": occ["accuracy"] if occ else None,
                 "type_accuracy": _accuracy(r.get("type_accuracy")),
             }
             if v:
                 row["vehicles"] = max(row["vehicles"], v["vehicles"])
                 pooled[r["method"]]["vehicles"] += list(v["by_vehicle_m"].values())
+                pooled[r["method"]]["pose"] += pose
+                pooled[r["method"]]["shape"] += shape
                 for s, e in v["by_occlusion_m"].items():
                     if e is not None:
                         pooled[r["method"]]["states"][s].append(e)
@@ -72,6 +80,7 @@ def table2(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
         # per state: the mean over the scenarios' state means (each already a mean over its pairs)
         total[m] = {"mean_per_vehicle_m": float(np.mean(p["vehicles"])) if p["vehicles"] else None,
                     "by_occlusion_m": {s: (float(np.mean(e)) if e else None) for s, e in p["states"].items()},
+                    "pose_part_m": _mean(p["pose"]), "shape_part_m": _mean(p["shape"]),
                     "occlusion_accuracy": _mean([row.get(m, {}).get("occlusion_accuracy") for row in rows]),
                     "type_accuracy": _mean([row.get(m, {}).get("type_accuracy") for row in rows])}
     return {"methods": methods, "rows": rows + [total] if rows else []}
@@ -84,8 +93,8 @@ def _mean(values: Sequence[float | None]) -> float | None:
 
 def table2_markdown(results: Sequence[dict[str, Any]]) -> str:
     """Two GitHub-markdown tables: eq. 6 per scenario and method (the paper's Table II
-    layout), then per method the error by occlusion state and the two accuracies; ''
-    when no method wrote vertices."""
+    layout), then per method the error by occlusion state, its pose and shape parts and the
+    two accuracies; '' when no method wrote vertices."""
     t = table2(results)
     if not t["methods"]:
         return ""
@@ -93,9 +102,10 @@ def table2_markdown(results: Sequence[dict[str, Any]]) -> str:
     head = ["scenario", "vehicles", *(f"{m} eq. 6 (m)" for m in ms)]
     body = [[row["scenario"], str(row["vehicles"]),
              *(_f(row.get(m, {}).get("mean_per_vehicle_m")) for m in ms)] for row in t["rows"]]
-    head2 = ["scenario", "method", *(f"eq. 6 {s} (m)" for s in OCCLUSION_STATES), "occlusion accuracy",
-             "type accuracy"]
+    head2 = ["scenario", "method", *(f"eq. 6 {s} (m)" for s in OCCLUSION_STATES), "pose part (m)", "shape part (m)",
+             "occlusion accuracy", "type accuracy"]
     body2 = [[row["scenario"], m, *(_f(row[m]["by_occlusion_m"].get(s)) for s in OCCLUSION_STATES),
+              _f(row[m]["pose_part_m"]), _f(row[m]["shape_part_m"]),
               _f(row[m]["occlusion_accuracy"]), _f(row[m]["type_accuracy"])]
              for row in t["rows"] for m in ms if m in row]
     return "\n\n".join([tabulate(body, headers=head, tablefmt="github", disable_numparse=True),
