@@ -127,3 +127,40 @@ def test_a_track_reports_the_pose_its_parameter_names(report):
 def test_the_report_parameter_is_checked():
     with pytest.raises(Exception, match="report"):
         create_method("kcmk3d", camera(320, 240), 10.0, {"refine.report": "smoothed"})
+
+
+def _justify_all(m, cam):
+    at = m._models_at_prediction()
+    found = [(None, np.zeros(11)) for _ in m.vehicles]  # no kernel matched: eq. 5 says total
+    m._justify(at, found, np.zeros((cam.height, cam.width), bool), np.zeros((0, 4)))
+    return at
+
+
+def test_a_vehicle_only_the_image_border_cuts_is_reported_unoccluded():
+    # eq. 5 reads kernels outside the image as unseen; the ground truth's occlusion is by something in front
+    cam, m = _method_with_one_track(10.0, unsupported=0)
+    v = m.vehicles[0]
+    at = _justify_all(m, cam)
+    assert not v.cut_only, at.boxes  # wholly inside the image
+    v.state = TOTAL
+    assert m._output()[0].occlusion == "total"
+    v.kf.x[0, 0] = -8.0  # near the camera: the left and bottom borders cut the model
+    at = _justify_all(m, cam)
+    b = at.boxes[0]
+    assert b[0] < 2 or b[1] < 2 or b[2] > cam.width - 3 or b[3] > cam.height - 3, b
+    assert v.cut_only
+    assert m._output()[0].occlusion == "normal"
+
+
+def test_a_cut_vehicle_that_another_model_hides_keeps_its_state():
+    cam, m = _method_with_one_track(10.0, unsupported=0)
+    v = m.vehicles[0]
+    v.kf.x[0, 0] = -8.0  # cut by the border, as above
+    front = Vehicle(id=2, kf=make_pose_filter(np.array([-13.0, -4.8, 0.0]), np.diag([0.1, 0.1, 0.01]), 0.1),
+                    shape=preset("truck").as_array(), vtype="truck")  # between the camera and the car
+    m.vehicles = [v, front]
+    at = _justify_all(m, cam)
+    assert at.n_v[0] > 0 and at.occluded[0].any(), (at.n_v, at.boxes.round(0).tolist())
+    assert not v.cut_only
+    v.state = TOTAL
+    assert [t.occlusion for t in m._output() if t.id == 1] == ["total"]

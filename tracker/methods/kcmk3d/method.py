@@ -253,8 +253,11 @@ class KCMK3D(Method):
                                      self.camera.width, self.camera.height, P.hold_speed_mps, P.occlusion.seen_blob_ratio)
         states, coast, ref = scene_occlusion(states, box_cover(cv2.integral(fg.astype(np.uint8)), at.boxes),
                                              np.array([v.cover_ref for v in self.vehicles]), watched, P.occlusion, whole)
-        for v, c, r in zip(self.vehicles, coast, ref):
-            v.coast, v.cover_ref = bool(c), float(r)
+        b, W, H = at.boxes, self.camera.width, self.camera.height
+        cut = ~((b[:, 0] >= 2) & (b[:, 1] >= 2) & (b[:, 2] <= W - 3) & (b[:, 3] <= H - 3))
+        cut_only = cut & ~((at.n_v > 0) | at.occluded.any(axis=1))
+        for v, c, r, k in zip(self.vehicles, coast, ref, cut_only):
+            v.coast, v.cover_ref, v.cut_only = bool(c), float(r), bool(k)
         return states
 
     def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray,
@@ -485,7 +488,7 @@ class KCMK3D(Method):
                              velocity_mps=(float(v.kf.x[3, 0]), float(v.kf.x[4, 0])),
                              pose=Pose(float(pose[0]), float(pose[1]), float(wrap_angle(pose[2]))),
                              shape=VehicleShape.from_array(v.shape), vertices_world=V,
-                             occlusion=OCCLUSION_STATES[v.state], type=v.vtype))
+                             occlusion=OCCLUSION_STATES[NORMAL if v.cut_only else v.state], type=v.vtype))
         return out
 
 

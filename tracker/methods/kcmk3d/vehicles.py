@@ -37,6 +37,8 @@ class Vehicle:
     cover_ref : the foreground cover of its model box while in view (:func:`.occlusion.scene_occlusion`);
     coast : hidden by something untracked this frame (no image measurement)
     refined : this frame's pose refined on the FES (step 6), None where there is none
+    cut_only : the image border cuts its model and no tracked model hides it this frame: what eq. 5
+        reads as hidden is outside the image, not behind anything (reported normal)
     """
 
     id: int
@@ -54,6 +56,7 @@ class Vehicle:
     cover_ref: float = float("nan")
     coast: bool = False
     refined: np.ndarray | None = None
+    cut_only: bool = False
 
     @property
     def pose(self) -> np.ndarray:
