@@ -104,14 +104,17 @@ def reid_after_total_occlusion(gt_frames: Sequence[GTFrame], track_frames: Seque
 SIZE_BINS_PX = (0.0, 15.0, 25.0, 40.0, 80.0, np.inf)
 
 
+#: Their labels, in order: "0–15 px", …, "≥ 80 px".
+SIZE_LABELS = tuple(f"{lo:g}–{hi:g} px" if np.isfinite(hi) else f"≥ {lo:g} px"
+                    for lo, hi in zip(SIZE_BINS_PX[:-1], SIZE_BINS_PX[1:]))
+
+
 def _size_bin(box: np.ndarray) -> str:
-    """The label of the :data:`SIZE_BINS_PX` bin of a visible box (its long side); "hidden" when none."""
+    """The :data:`SIZE_LABELS` label of a visible box's long side; "hidden" when there is no visible box."""
     if not np.all(np.isfinite(box)):
         return "hidden"
     side = max(box[2] - box[0], box[3] - box[1])
-    k = int(np.searchsorted(SIZE_BINS_PX, side, side="right")) - 1
-    lo, hi = SIZE_BINS_PX[k], SIZE_BINS_PX[k + 1]
-    return f"≥ {lo:g} px" if not np.isfinite(hi) else f"{lo:g}–{hi:g} px"
+    return SIZE_LABELS[int(np.searchsorted(SIZE_BINS_PX, side, side="right")) - 1]
 
 
 def _mean_or_none(values: list[float]) -> float | None:
@@ -164,8 +167,7 @@ def vertex_error(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFrame
     if not per_vehicle:
         return None
     means = [float(np.mean(v)) for v in per_vehicle.values()]
-    order = [lab for lab in [_size_bin(np.array([0, 0, b, 0])) for b in SIZE_BINS_PX[:-1]] + ["hidden"]
-             if lab in per_size]
+    order = [lab for lab in SIZE_LABELS + ("hidden",) if lab in per_size]
     return {
         "mean_per_vehicle_m": float(np.mean(means)),
         "vehicles": len(means),

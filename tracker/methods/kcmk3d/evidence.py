@@ -12,7 +12,7 @@ from .fes import FrameFeatures, fes_scores
 from .geometry import project_models
 from .vehicles import Vehicle
 
-__all__ = ["box_cover", "fes_support", "fg_cover", "model_boxes", "scene_watch"]
+__all__ = ["box_cover", "boxes_inside", "fes_support", "fg_cover", "model_boxes", "scene_watch"]
 
 
 def fes_support(features: FrameFeatures, camera: Camera, v: Vehicle) -> float:
@@ -51,6 +51,12 @@ def model_boxes(uv: np.ndarray, width: int, height: int) -> np.ndarray:
     return np.concatenate([lo, hi], axis=1)
 
 
+def boxes_inside(boxes_px: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(T,) bool: the (T, 4) boxes (clipped to the image, :func:`model_boxes`) keep 2 px from every border."""
+    b = np.asarray(boxes_px, float).reshape(-1, 4)
+    return (b[:, 0] >= 2) & (b[:, 1] >= 2) & (b[:, 2] <= width - 3) & (b[:, 3] <= height - 3)
+
+
 def scene_watch(boxes_px: np.ndarray, blob_boxes_px: np.ndarray, speed_mps: np.ndarray, tracked_hidden: np.ndarray,
                 width: int, height: int, min_speed_mps: float, seen_ratio: float) -> tuple[np.ndarray, np.ndarray]:
     """What :func:`.occlusion.scene_occlusion` needs besides the cover, (T,) bool each:
@@ -62,8 +68,8 @@ def scene_watch(boxes_px: np.ndarray, blob_boxes_px: np.ndarray, speed_mps: np.n
     vehicle in full view whose model slid off it still has its whole blob beside the model (a
     vehicle going behind something keeps only the blob of the part still in view)."""
     b = np.asarray(boxes_px, float).reshape(-1, 4)
-    inside = (b[:, 0] >= 2) & (b[:, 1] >= 2) & (b[:, 2] <= width - 3) & (b[:, 3] <= height - 3)
-    watched = inside & (np.asarray(speed_mps) >= min_speed_mps) & ~np.asarray(tracked_hidden, bool)
+    watched = boxes_inside(b, width, height) & (np.asarray(speed_mps) >= min_speed_mps) & \
+        ~np.asarray(tracked_hidden, bool)
     blobs = np.asarray(blob_boxes_px, float).reshape(-1, 4)
     whole = np.zeros(len(b), bool)
     if len(blobs) and len(b):

@@ -43,7 +43,7 @@ from .. import register
 from ..base import Method
 from .constrained import ConstrainedParams
 from .emna import EMNASettings, PoseRefineParams, fit_pose, refine_pose
-from .evidence import box_cover, fes_support, fg_cover, model_boxes, scene_watch
+from .evidence import box_cover, boxes_inside, fes_support, fg_cover, model_boxes, scene_watch
 from .fes import FESParams, FrameFeatures, frame_features
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
@@ -249,13 +249,13 @@ class KCMK3D(Method):
         vis = at.visible & np.array([v.has_q for v in self.vehicles])
         states = justify(average_similarity(simi, vis), at.n_v, P.occlusion)
         speed = np.array([math.hypot(v.kf.x[3, 0], v.kf.x[4, 0]) for v in self.vehicles])
-        watched, whole = scene_watch(at.boxes, blob_boxes, speed, (at.n_v > 0) | at.occluded.any(axis=1),
-                                     self.camera.width, self.camera.height, P.hold_speed_mps, P.occlusion.seen_blob_ratio)
+        tracked_hidden = (at.n_v > 0) | at.occluded.any(axis=1)
+        W, H = self.camera.width, self.camera.height
+        watched, whole = scene_watch(at.boxes, blob_boxes, speed, tracked_hidden, W, H, P.hold_speed_mps,
+                                     P.occlusion.seen_blob_ratio)
         states, coast, ref = scene_occlusion(states, box_cover(cv2.integral(fg.astype(np.uint8)), at.boxes),
                                              np.array([v.cover_ref for v in self.vehicles]), watched, P.occlusion, whole)
-        b, W, H = at.boxes, self.camera.width, self.camera.height
-        cut = ~((b[:, 0] >= 2) & (b[:, 1] >= 2) & (b[:, 2] <= W - 3) & (b[:, 3] <= H - 3))
-        cut_only = cut & ~((at.n_v > 0) | at.occluded.any(axis=1))
+        cut_only = ~boxes_inside(at.boxes, W, H) & ~tracked_hidden  # only the border cuts it
         for v, c, r, k in zip(self.vehicles, coast, ref, cut_only):
             v.coast, v.cover_ref, v.cut_only = bool(c), float(r), bool(k)
         return states
