@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from synth.vehicle import KERNELS
-from tracker.methods.kcmk3d.kernels import (KernelParams, face_polygons, hsv_bin_image, inside_polygons,
+from tracker.methods.kcmk3d.kernels import (KernelParams, face_areas_px2, face_polygons, hsv_bin_image, inside_polygons,
                                             kernel_cost, kernel_histograms, kl_similarity, roof_profile,
                                             sample_grid)
 
@@ -22,6 +22,19 @@ def test_face_polygons_follow_the_kernel_table_and_pad_with_the_last_vertex():
     for k, face in enumerate(KERNELS):
         np.testing.assert_array_equal(P[k, :len(face)], uv[list(face)])
         np.testing.assert_array_equal(P[k, len(face):], np.repeat(uv[[face[-1]]], 6 - len(face), axis=0))
+
+
+def test_face_areas_are_the_projected_polygons_areas():
+    uv = np.random.default_rng(3).uniform(0, 100, (2, 16, 2))
+    A = face_areas_px2(uv)
+    assert A.shape == (2, 11)
+    for b in range(2):
+        for k, face in enumerate(KERNELS):
+            expected = abs(cv2.contourArea(uv[b, list(face)].astype(np.float32), oriented=True))
+            assert A[b, k] == pytest.approx(expected, rel=1e-4, abs=1e-2)  # cv2 sums in float32
+    sq = np.zeros((16, 2))
+    sq[list(KERNELS[0])[:4]] = SQUARE  # a 20 px square face
+    assert face_areas_px2(sq)[0] == pytest.approx(400.0)
 
 
 @pytest.mark.parametrize("pt, inside", [

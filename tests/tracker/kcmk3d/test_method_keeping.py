@@ -129,10 +129,15 @@ def test_the_report_parameter_is_checked():
         create_method("kcmk3d", camera(320, 240), 10.0, {"refine.report": "smoothed"})
 
 
-def _justify_all(m, cam):
+def _justify_all(m, cam, simi: float = 0.0, fg: np.ndarray | None = None):
+    """Step 5 with every kernel's similarity ``simi`` (0: no kernel matched, eq. 5 says total) and the
+    foreground ``fg`` (None: none); each vehicle's ``state`` set from it as step 6 does."""
     at = m._models_at_prediction()
-    found = [(None, np.zeros(11)) for _ in m.vehicles]  # no kernel matched: eq. 5 says total
-    m._justify(at, found, np.zeros((cam.height, cam.width), bool), np.zeros((0, 4)))
+    found = [(None, np.full(11, simi)) for _ in m.vehicles]
+    fg = np.zeros((cam.height, cam.width), bool) if fg is None else fg
+    states = m._justify(at, found, fg, np.zeros((0, 4)))
+    for v, s in zip(m.vehicles, states):
+        v.state = int(s)
     return at
 
 
@@ -142,7 +147,7 @@ def test_a_vehicle_only_the_image_border_cuts_is_reported_unoccluded():
     v = m.vehicles[0]
     at = _justify_all(m, cam)
     assert not v.cut_only, at.boxes  # wholly inside the image
-    v.state = TOTAL
+    v.reported = TOTAL
     assert m._output()[0].occlusion == "total"
     v.kf.x[0, 0] = -8.0  # near the camera: the left and bottom borders cut the model
     at = _justify_all(m, cam)
@@ -162,5 +167,21 @@ def test_a_cut_vehicle_that_another_model_hides_keeps_its_state():
     at = _justify_all(m, cam)
     assert at.n_v[0] > 0 and at.occluded[0].any(), (at.n_v, at.boxes.round(0).tolist())
     assert not v.cut_only
-    v.state = TOTAL
+    v.reported = TOTAL
     assert [t.occlusion for t in m._output() if t.id == 1] == ["total"]
+
+
+@pytest.mark.parametrize("x_m, weighed, reported", [
+    (POSE[0], PARTIAL, "partial"),  # kernels of 60-320 px²: eq. 5 on them
+    (80.0, PARTIAL, "normal"),  # every kernel under 20 px²: their similarity says nothing of occlusion
+])
+def test_a_small_vehicles_low_similarity_weakens_its_measurement_but_is_not_reported_as_occlusion(x_m, weighed,
+                                                                                                  reported):
+    cam, m = _method_with_one_track(10.0, unsupported=0)
+    v = m.vehicles[0]
+    v.kf.x[0, 0] = x_m
+    v.has_q[:] = True
+    fg = silhouette_mask(cam, SEDAN, v.pose)  # in view: its foreground under the model
+    at = _justify_all(m, cam, simi=0.5, fg=fg)  # α2 < avg.simi ≤ α1, nothing hides it
+    assert at.n_v[0] == 0
+    assert v.state == weighed and m._output()[0].occlusion == reported

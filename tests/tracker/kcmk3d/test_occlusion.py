@@ -7,7 +7,7 @@ from synth.camera import Camera
 from synth.vehicle import KERNELS, Pose, preset, vertices_world
 from tracker.methods.kcmk3d.geometry import face_visibility
 from tracker.methods.kcmk3d.occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity,
-                                              hidden_by_others, justify, rays_blocked)
+                                              hidden_by_others, justify, measured_similarity, rays_blocked)
 
 # α1 = 0.6, α2 = 0.2, β1 = 3, β2 = 5 (the paper's)
 CASES = [
@@ -49,6 +49,34 @@ def test_eq4_average_over_the_visible_kernels_only():
     vis = np.array([[True, True, False, False], [False, False, False, False]])
     np.testing.assert_allclose(average_similarity(simi, vis), [0.6, 0.0])
     assert justify(average_similarity(simi, vis)[1], 0) == TOTAL  # no visible kernel
+
+
+@pytest.mark.parametrize("n_v, state", [(0, NORMAL), (2, NORMAL), (3, PARTIAL), (4, PARTIAL), (5, TOTAL)])
+def test_eq5_without_a_measured_similarity_reads_n_v_alone(n_v, state):
+    assert justify(np.nan, n_v) == state
+
+
+def test_eq4_counts_only_the_kernels_large_enough_to_measure():
+    p = OcclusionParams(min_kernel_px2=20.0)
+    simi = np.array([[0.9, 0.3, 0.5], [0.3, 0.4, 0.9], [0.3, 0.4, 0.9]])
+    vis = np.array([[True, True, True], [True, True, False], [False, False, False]])
+    area = np.array([[50.0, 5.0, 20.0], [19.9, 3.0, 100.0], [50.0, 50.0, 50.0]])
+    a = measured_similarity(simi, vis, area, p)
+    # row 0: kernels 0 and 2 (≥ 20 px²): (0.9 + 0.5) / 2; row 1: visible, none large enough: NaN;
+    # row 2: nothing visible: 0 (total)
+    np.testing.assert_allclose(a[[0, 2]], [0.7, 0.0])
+    assert np.isnan(a[1])
+    np.testing.assert_array_equal(justify(a, [0, 0, 0], p), [NORMAL, NORMAL, TOTAL])
+    # the paper's eq. 4 (every visible kernel): row 1 is 0.35, partial
+    paper = measured_similarity(simi, vis, area, OcclusionParams(min_kernel_px2=0.0))
+    np.testing.assert_allclose(paper, [1.7 / 3, 0.35, 0.0])
+    np.testing.assert_array_equal(justify(paper, [0, 0, 0]), [PARTIAL, PARTIAL, TOTAL])
+
+
+def test_min_kernel_area_is_checked():
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="min_kernel_px2"):
+            OcclusionParams(min_kernel_px2=bad)
 
 
 def test_thresholds_are_checked():

@@ -36,7 +36,7 @@ from synth.vehicle import KERNELS
 from . import compiled
 
 __all__ = ["KernelParams", "MAX_FACE_VERTICES", "hsv_bin_image", "face_polygons", "sample_grid", "inside_polygons",
-           "roof_profile", "kernel_histograms", "kl_similarity", "kernel_cost"]
+           "face_areas_px2", "roof_profile", "kernel_histograms", "kl_similarity", "kernel_cost"]
 
 #: The most vertices of a face (K8, K9 are hexagons); shorter faces are padded.
 MAX_FACE_VERTICES = max(len(f) for f in KERNELS)
@@ -95,6 +95,14 @@ def face_polygons(uv_px: np.ndarray) -> np.ndarray:
     order of :data:`synth.vehicle.KERNELS`; a four-sided face repeats its last vertex (a
     zero-length edge changes neither the inside test nor the distance to the boundary)."""
     return np.asarray(uv_px, dtype=np.float64)[..., _FACE_INDEX, :]
+
+
+def face_areas_px2(uv_px: np.ndarray) -> np.ndarray:
+    """(..., 16, 2) projected model vertices → (..., 11) areas (px²) of the face polygons K1..K11."""
+    P = face_polygons(uv_px)
+    x, y = P[..., 0], P[..., 1]
+    # shoelace: A = ½ |Σ_i x_i y_{i+1} − x_{i+1} y_i|  (a repeated vertex adds nothing)
+    return 0.5 * np.abs(np.sum(x * np.roll(y, -1, axis=-1) - np.roll(x, -1, axis=-1) * y, axis=-1))
 
 
 def sample_grid(polys: np.ndarray, active: np.ndarray, width: int, height: int,

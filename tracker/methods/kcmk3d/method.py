@@ -9,7 +9,7 @@ Per frame (:meth:`KCMK3D.update`, one function per step of the paper's Figure 3)
 3. the frame's FES channels and the background subtraction's foreground and blobs;
 4. constrained multiple-kernel tracking (eq. 1–3) of the unhidden visible kernels from the
    prediction (:mod:`.kernel_pose`, either form of :mod:`.constrained`);
-5. occlusion justification (eq. 4–5) from avg.simi and N_v;
+5. occlusion justification (eq. 4–5) from avg.simi and N_v (the reported state: over kernels ≥ 20 px²);
 6. correction by state: where nothing occludes the vehicle, the kernels' pose refined on
    the FES (a small local EMNA_global: the fitted 3-D model of this frame) is the measurement;
    else normal — Kalman update from the kernels; partial — from the non-occluded kernels with
@@ -48,10 +48,10 @@ from .fes import FESParams, FrameFeatures, frame_features
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, pose_R, wrap_angle
-from .kernels import KernelParams, hsv_bin_image
+from .kernels import KernelParams, face_areas_px2, hsv_bin_image
 from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify,
-                        scene_occlusion)
+                        measured_similarity, scene_occlusion)
 from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, footprints, misplaced_track, nearest_lost, place_on_box
 
@@ -241,23 +241,28 @@ class KCMK3D(Method):
         """Step 5: eq. 4 avg.simi over the visible kernels with a reference, eq. 5 with N_v; then
         occlusion by what no model stands for, from the foreground under the moving models that lie
         inside the image, that no tracked model hides and that no whole blob explains
-        (:func:`.evidence.scene_watch`, :func:`.occlusion.scene_occlusion`)."""
+        (:func:`.evidence.scene_watch`, :func:`.occlusion.scene_occlusion`).  Returns the states that
+        weigh the measurements (eq. 4 over every visible kernel: a low similarity makes them weak, whatever
+        its cause); ``Vehicle.reported`` is eq. 5 on the kernels large enough to say occlusion."""
         P = self.params
         if not self.vehicles:
             return np.zeros(0, np.int64)
         simi = np.array([s for _, s in found])
         vis = at.visible & np.array([v.has_q for v in self.vehicles])
         states = justify(average_similarity(simi, vis), at.n_v, P.occlusion)
+        reported = justify(measured_similarity(simi, vis, face_areas_px2(at.uv), P.occlusion), at.n_v, P.occlusion)
         speed = np.array([math.hypot(v.kf.x[3, 0], v.kf.x[4, 0]) for v in self.vehicles])
         tracked_hidden = (at.n_v > 0) | at.occluded.any(axis=1)
         W, H = self.camera.width, self.camera.height
         watched, whole = scene_watch(at.boxes, blob_boxes, speed, tracked_hidden, W, H, P.hold_speed_mps,
                                      P.occlusion.seen_blob_ratio)
-        states, coast, ref = scene_occlusion(states, box_cover(cv2.integral(fg.astype(np.uint8)), at.boxes),
-                                             np.array([v.cover_ref for v in self.vehicles]), watched, P.occlusion, whole)
+        cover = box_cover(cv2.integral(fg.astype(np.uint8)), at.boxes)
+        ref0 = np.array([v.cover_ref for v in self.vehicles])
+        states, coast, ref = scene_occlusion(states, cover, ref0, watched, P.occlusion, whole)
+        reported = scene_occlusion(reported, cover, ref0, watched, P.occlusion, whole)[0]
         cut_only = ~boxes_inside(at.boxes, W, H) & ~tracked_hidden  # only the border cuts it
-        for v, c, r, k in zip(self.vehicles, coast, ref, cut_only):
-            v.coast, v.cover_ref, v.cut_only = bool(c), float(r), bool(k)
+        for v, c, r, k, rep in zip(self.vehicles, coast, ref, cut_only, reported):
+            v.coast, v.cover_ref, v.cut_only, v.reported = bool(c), float(r), bool(k), int(rep)
         return states
 
     def _correct(self, at: _Frame, found: list, states: np.ndarray, blob_boxes: np.ndarray,
@@ -407,7 +412,7 @@ class KCMK3D(Method):
             v = self._reidentify(birth.pose, np.asarray(model.shape, float))
             if v is not None:
                 v.kf = make_pose_filter(birth.pose, v.kf.R, self.dt, self.params.motion, velocity_mps=vel)
-                v.lost, v.state, v.unsupported = 0, NORMAL, 0
+                v.lost, v.state, v.reported, v.unsupported = 0, NORMAL, NORMAL, 0
                 v.layout = None
                 self._renew_references(v, self._visible_now(v) & ~v.has_q)
                 continue
@@ -488,7 +493,7 @@ class KCMK3D(Method):
                              velocity_mps=(float(v.kf.x[3, 0]), float(v.kf.x[4, 0])),
                              pose=Pose(float(pose[0]), float(pose[1]), float(wrap_angle(pose[2]))),
                              shape=VehicleShape.from_array(v.shape), vertices_world=V,
-                             occlusion=OCCLUSION_STATES[NORMAL if v.cut_only else v.state], type=v.vtype))
+                             occlusion=OCCLUSION_STATES[NORMAL if v.cut_only else v.reported], type=v.vtype))
         return out
 
 

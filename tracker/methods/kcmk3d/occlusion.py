@@ -18,6 +18,15 @@ and where both the partial and the total row hold (α2 < avg.simi ≤ α1 with
 N_v ≥ β2) the total row wins, as the thresholds are ordered.  No visible kernel
 (K_v = 0) gives avg.simi = 0: total.
 
+Eq. 4 counts a visible kernel only where its projected area holds enough pixels for its
+histogram to say anything (``min_kernel_px2``): below about 20 px² the K-L similarity of an
+unoccluded kernel to its reference is as low as that of a hidden one (measured on
+highway_multi at 640×480: median 0.53 unoccluded against 0.70 partly hidden under 5 px², 0.87
+against 0.79 at 40–80 px²).  A vehicle whose visible kernels are all smaller has no avg.simi
+(NaN): its appearance says nothing, and eq. 5 reads N_v alone,
+
+    normal : N_v < β1;   partial : β1 ≤ N_v < β2;   total : N_v ≥ β2.
+
 Hidden vertices: a point P of one model is hidden by another model when the
 segment from the camera centre C to P crosses one of that model's faces F
 before P — X(s) = C + s (P − C) meets F's plane n_F·X = d_F at
@@ -27,6 +36,7 @@ stay straight).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +47,7 @@ from synth.vehicle import BOTTOM_FACE, KERNELS, N_KERNELS
 from .kernels import inside_polygons
 
 __all__ = ["OcclusionParams", "NORMAL", "PARTIAL", "TOTAL", "average_similarity", "justify", "scene_occlusion",
-           "rays_blocked",
+           "rays_blocked", "measured_similarity",
            "hidden_by_others", "kernel_test_points"]
 
 NORMAL, PARTIAL, TOTAL = 0, 1, 2  # indices into tracker.track.OCCLUSION_STATES
@@ -51,7 +61,9 @@ class OcclusionParams:
     """The thresholds of eq. 5 (the paper's values by default), and of occlusion by what no model
     stands for (:func:`scene_occlusion`): ``hidden_cover`` (total below it, 0: off) and
     ``cover_drop`` (partial below this fraction of the track's own cover, 0: off), not where a
-    blob of ``seen_blob_ratio`` of the model box's area touches it (:func:`.evidence.scene_watch`)."""
+    blob of ``seen_blob_ratio`` of the model box's area touches it (:func:`.evidence.scene_watch`).
+    ``min_kernel_px2``: the projected area (px²) a visible kernel needs to count in eq. 4 (0: every
+    visible kernel counts, the paper's eq. 4)."""
 
     alpha1: float = 0.6
     alpha2: float = 0.2
@@ -61,11 +73,15 @@ class OcclusionParams:
     cover_drop: float = 0.7
     cover_rate: float = 0.2
     seen_blob_ratio: float = 0.7
+    min_kernel_px2: float = 20.0
 
     def __post_init__(self) -> None:
         for name in ("hidden_cover", "cover_drop", "cover_rate", "seen_blob_ratio"):
             if not 0 <= float(getattr(self, name)) <= 1:
                 raise ValueError(f"occlusion {name!r}: expected a fraction in [0, 1], found {getattr(self, name)!r}")
+        if not (math.isfinite(float(self.min_kernel_px2)) and float(self.min_kernel_px2) >= 0):
+            raise ValueError(f"occlusion 'min_kernel_px2': expected a finite area ≥ 0 (px²), found "
+                             f"{self.min_kernel_px2!r}")
         if not 0 <= self.alpha2 < self.alpha1 <= 1:
             raise ValueError(f"occlusion 'alpha1', 'alpha2': expected 0 ≤ α2 < α1 ≤ 1, found α1 = {self.alpha1!r}, "
                              f"α2 = {self.alpha2!r}")
@@ -82,13 +98,26 @@ def average_similarity(simi: np.ndarray, visible: np.ndarray) -> np.ndarray:
         return np.where(k_v > 0, total / np.maximum(k_v, 1), 0.0)
 
 
+def measured_similarity(simi: np.ndarray, visible: np.ndarray, areas_px2: np.ndarray,
+                        params: OcclusionParams = OcclusionParams()) -> np.ndarray:
+    """Eq. 4 over the visible kernels of at least ``min_kernel_px2`` (``areas_px2``, the same shape
+    as ``visible``); NaN where kernels are visible but none is that large (no appearance evidence),
+    0 where none is visible (total)."""
+    visible = np.asarray(visible, bool)
+    big = visible & (np.asarray(areas_px2, float) >= params.min_kernel_px2)
+    a = average_similarity(simi, big)
+    return np.where(~big.any(-1) & visible.any(-1), np.nan, a)
+
+
 def justify(avg_simi: np.ndarray, n_v: np.ndarray, params: OcclusionParams = OcclusionParams()) -> np.ndarray:
     """Eq. 5: the occlusion state (:data:`NORMAL`, :data:`PARTIAL`, :data:`TOTAL`) of each
-    (avg.simi, N_v) pair, broadcast; int64."""
+    (avg.simi, N_v) pair, broadcast; int64.  A NaN avg.simi (no kernel large enough to measure,
+    :func:`measured_similarity`) leaves the state to N_v."""
     a = np.asarray(avg_simi, dtype=np.float64)
     n = np.asarray(n_v)
-    total = (a <= params.alpha2) | (n >= params.beta2)  # avg.simi ≤ α2 or N_v ≥ β2
-    normal = (a > params.alpha1) & (n < params.beta1)  # avg.simi > α1 and N_v < β1
+    seen = ~np.isnan(a)
+    total = (seen & (a <= params.alpha2)) | (n >= params.beta2)  # avg.simi ≤ α2 or N_v ≥ β2
+    normal = (~seen | (a > params.alpha1)) & (n < params.beta1)  # avg.simi > α1 and N_v < β1
     return np.where(total, TOTAL, np.where(normal, NORMAL, PARTIAL)).astype(np.int64)
 
 

@@ -39,6 +39,8 @@ class Vehicle:
     refined : this frame's pose refined on the FES (step 6), None where there is none
     cut_only : the image border cuts its model and no tracked model hides it this frame: what eq. 5
         reads as hidden is outside the image, not behind anything (reported normal)
+    reported : the occlusion state it reports this frame (eq. 5 on the kernels large enough to
+        measure, :meth:`.method.KCMK3D._justify`); ``state`` weighs its measurements
     """
 
     id: int
@@ -57,6 +59,7 @@ class Vehicle:
     coast: bool = False
     refined: np.ndarray | None = None
     cut_only: bool = False
+    reported: int = 0
 
     @property
     def pose(self) -> np.ndarray:
