@@ -47,7 +47,7 @@ from .evidence import box_cover, boxes_inside, fes_support, fg_cover, model_boxe
 from .fes import FESParams, FrameFeatures, frame_features
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
-from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, pose_R, wrap_angle
+from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, pose_R, predict_pose, wrap_angle
 from .kernels import KernelParams, face_areas_px2, hsv_bin_image
 from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify,
@@ -191,9 +191,9 @@ class KCMK3D(Method):
         return features, det.mask > 0, px_box_from_index(det.bbox_px).reshape(-1, 4)
 
     def _predict(self) -> None:
-        """Step 1: x⁻ = F x;  P⁻ = F P Fᵀ + Q for every track."""
+        """Step 1: every track's motion prediction (x⁻ = F x, P⁻ = F P Fᵀ + Q; :func:`.kalman3d.predict_pose`)."""
         for v in self.vehicles:
-            v.kf.predict()
+            predict_pose(v.kf, self.dt, self.params.motion)
             v.kf.x[2, 0] = wrap_angle(v.kf.x[2, 0])
 
     def _models_at_prediction(self) -> _Frame:
@@ -293,7 +293,7 @@ class KCMK3D(Method):
                 else:  # the 2-D form measures the position only: z = [x, y], H = [I₂ 0]
                     v.kf.update(m.pose[:2].reshape(2, 1), R=R_xy, H=_H_XY)
             blob = not v.coast and self._blob_update(i, v, at, blob_boxes)
-            measure_heading(v.kf, P.heading_std_rad, P.min_heading_speed_mps)
+            measure_heading(v.kf, P.heading_std_rad, P.min_heading_speed_mps, P.motion.heading)
             v.lost = 0 if (kernels or blob or refined is not None) else v.lost + 1
             if blob:  # the silhouette confirms the pose: the kernels' references are renewed there
                 self._renew_references(v, at.visible[i] & ~at.occluded[i])
