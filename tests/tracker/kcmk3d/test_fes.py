@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 
 from synth.vehicle import Pose, preset, sample_shape, vertices_world_batch
-from tracker.methods.kcmk3d.fes import FESParams, fes_scores, frame_features
+from tracker.methods.kcmk3d.fes import FESParams, edge_support, fes_scores, frame_features
+from tracker.methods.kcmk3d.lifecycle import BirthParams
 
-from _frames import frame  # tests/tracker/kcmk3d/_frames.py (pytest puts this folder on sys.path)
+from _frames import background, camera, draw, frame  # tests/tracker/kcmk3d/_frames.py (on sys.path)
 
 TRUE_POSE = np.array([-1.0, -1.8, 0.15])
 
@@ -80,6 +81,8 @@ def test_bad_parameters_and_frames_are_named():
         FESParams(sigma_px=0)
     with pytest.raises(ValueError, match="backend"):
         FESParams(backend="gpu")
+    with pytest.raises(ValueError, match="outline_min_support"):
+        FESParams(outline_min_support=float("nan"))
     with pytest.raises(ValueError, match="frame"):
         frame_features(np.zeros((4, 4, 2), np.uint8))
 
@@ -119,3 +122,30 @@ def test_the_compiled_channels_are_the_numpy_ones_bit_for_bit(scene, tau, K):
         b = frame_features(frame_in, FESParams(backend="numba", grad_threshold=tau, n_orientations=K)).channels
         assert a.dtype == b.dtype == np.float32 and a.shape == b.shape
         assert np.array_equal(a, b)
+
+
+def _mean_support(feats, cam, shape, pose):
+    s, n = fes_scores(feats, cam, shape, pose, with_count=True)
+    return float(s[0] / n[0])
+
+
+def test_a_black_cars_outline_is_supported_where_its_inner_edges_are_not():
+    # a black car shows its outline against the road and little of its inner edges
+    shape = preset("suv")
+    cam = camera()
+    img = draw(background(cam), cam, shape, Pose(*TRUE_POSE), colour=(10, 10, 10))
+    feats = frame_features(img)
+    P = shape.as_array()
+    every = _mean_support(feats, cam, P, TRUE_POSE)
+    both = edge_support(feats, cam, P, TRUE_POSE)
+    assert both > every + 0.3, (both, every)
+    assert both > BirthParams().min_support  # a birth's bar
+    aside = TRUE_POSE + [0.0, 8.0, 0.0]  # the same model on bare road
+    assert edge_support(feats, cam, P, aside) < BirthParams().min_support - 0.5  # well under the bar
+
+
+def test_edge_support_is_at_least_the_support_of_every_edge(scene):
+    cam, img, shape = scene
+    feats = frame_features(img)
+    for pose in (TRUE_POSE, TRUE_POSE + [0.5, 0.3, 0.1], TRUE_POSE + [0.0, 8.0, 0.0]):
+        assert edge_support(feats, cam, shape, pose) >= _mean_support(feats, cam, shape, pose) - 1e-12

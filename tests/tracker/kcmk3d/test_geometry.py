@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 import pytest
 
 from synth.camera import Camera
 from synth.vehicle import EDGES, KERNEL_NAMES, Pose, VEHICLE_TYPES, preset, vertices_world
-from tracker.methods.kcmk3d.geometry import face_visibility, front_facing, model_visibility, project_models, \
-    visible_edges
+from tracker.methods.kcmk3d.geometry import EDGE_FACES, EDGE_INDEX, face_visibility, front_facing, model_visibility, \
+    outline_edges, project_models, visible_edges
 
 SEDAN = preset("sedan").as_array()
 
@@ -166,3 +167,20 @@ def test_the_compiled_vertices_are_synths_bit_for_bit():
         P = SEDAN * rng.normal(1.0, 0.1, (N, 12))
         poses = np.column_stack([rng.normal(0, 40, (N, 2)), rng.uniform(-7, 7, N)])
         assert np.array_equal(world_vertices(P, poses), vertices_world_batch(P, poses))
+
+
+@pytest.mark.parametrize("pose", [(-1.0, -1.8, 0.15), (10.0, 2.0, 2.0), (3.0, -6.0, -1.2)])
+def test_the_outline_edges_hold_the_silhouettes_extreme_points(pose):
+    # every corner of the projected model's convex hull lies on an edge between a face turned to
+    # the camera and one turned away; an edge between two faces turned to it is inside the outline
+    cam = Camera.look_at((-20.0, -9.0, 7.0), (30.0, 0.0, 0.0), 640, 480, hfov_deg=50.0)
+    shape = preset("sedan").as_array()
+    X = np.array(pose)
+    out = outline_edges(cam, shape, X)[0]
+    uv, _ = project_models(cam, shape, X)
+    hull = cv2.convexHull(uv[0].astype(np.float32), returnPoints=False).ravel()
+    ends = set(EDGE_INDEX[out].ravel().tolist())
+    assert set(hull.tolist()) <= ends, (hull, ends)
+    facing = np.concatenate([front_facing(cam, shape, X)[0], [False]])  # the bottom faces the road
+    both = (EDGE_FACES & facing[None]).sum(axis=1) == 2
+    assert not (out & both).any() and out.sum() >= 6

@@ -29,7 +29,7 @@ import numpy as np
 from synth.camera import Camera
 from synth.vehicle import VEHICLE_TYPES, preset
 
-from .fes import FrameFeatures, fes_scores
+from .fes import FrameFeatures, edge_support, fes_scores
 
 __all__ = ["EMNASettings", "PAPER_SETTINGS", "Fit", "emna_global", "valid_shapes", "shape_prior_sigma",
            "fit_pose", "fit_shape_pose", "fit_type", "ShapeAccumulator", "PoseRefineParams", "refine_pose"]
@@ -212,12 +212,11 @@ def refine_pose(features: FrameFeatures, camera: Camera, shape_params: np.ndarra
                 rng: np.random.Generator) -> tuple[np.ndarray, float]:
     """A local refinement of ``pose0`` (3,) on the FES, the shape known: EMNA_global from
     N(pose0, diag(σ_xy², σ_xy², σ_ψ²)).  Returns the refined pose and its mean support per
-    rectangle (FES / rectangles; −inf with none)."""
+    rectangle (FES / rectangles over all its edges or its outline alone: :func:`.fes.edge_support`)."""
     P = np.asarray(shape_params, dtype=np.float64)
     fit = emna_global(lambda X: fes_scores(features, camera, P, X), np.asarray(pose0, float),
                       np.array([sigma_xy_m, sigma_xy_m, sigma_yaw_rad]), params.settings, rng)
-    s, n = fes_scores(features, camera, P, fit.x, with_count=True)
-    return fit.x, (float(s[0] / n[0]) if n[0] > 0 else -np.inf)
+    return fit.x, edge_support(features, camera, P, fit.x)
 
 
 def fit_shape_pose(features: FrameFeatures, camera: Camera, shape0: np.ndarray, pose0: np.ndarray,

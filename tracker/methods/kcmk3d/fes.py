@@ -23,6 +23,7 @@ numba kernel of :mod:`.compiled` (``backend``; measured in docs/kcmk3d.md).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -32,12 +33,12 @@ from synth.camera import Camera
 from synth.vehicle import vertices_world_batch
 
 from . import compiled
-from .geometry import EDGE_INDEX, as_population, model_visibility, resolve_backend, world_vertices
+from .geometry import EDGE_INDEX, as_population, model_visibility, outline_edges, resolve_backend, world_vertices
 
 #: OpenCV's most channels of one image (CV_CN_MAX): more orientations are blurred one by one.
 _CV_MAX_CHANNELS = 512
 
-__all__ = ["FESParams", "FrameFeatures", "frame_features", "fes_scores", "rectangle_samples"]
+__all__ = ["FESParams", "FrameFeatures", "frame_features", "fes_scores", "rectangle_samples", "edge_support"]
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,8 @@ class FESParams:
         many, each weighted by (its rectangles / samples), so the sum is unchanged in
         expectation
     g_floor, g_ref : a rectangle adds log((g_r + g_floor) / g_ref)
+    outline_min_support : :func:`edge_support` takes the outline's mean support per rectangle
+        where it is at least this (a dark vehicle's outline seen clearly; 10, above any mean: never)
     backend : "auto" (numba where installed), "numba" or "numpy"
     """
 
@@ -65,12 +68,16 @@ class FESParams:
     max_rects_per_edge: int = 32
     g_floor: float = 1.0
     g_ref: float = 8.0
+    outline_min_support: float = 0.5
     backend: str = "auto"
 
     def __post_init__(self) -> None:
         for name in ("sigma_px", "rect_length_px", "g_floor", "g_ref"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"FESParams.{name}: expected > 0, found {getattr(self, name)!r}")
+        if not math.isfinite(float(self.outline_min_support)):
+            raise ValueError(f"FESParams.outline_min_support: expected a finite number, found "
+                             f"{self.outline_min_support!r}")
         if not self.grad_threshold >= 0:
             raise ValueError(f"FESParams.grad_threshold: expected ≥ 0, found {self.grad_threshold!r}")
         for name in ("n_orientations", "max_rects_per_edge"):
@@ -263,3 +270,22 @@ def fes_scores(features: FrameFeatures, camera: Camera, shape_params: np.ndarray
         uv = uv - np.array([ox, oy], dtype=np.float64)
         score, count = _lookup_numpy(features.channels, uv, k, w, params)
     return (score, count) if with_count else score
+
+
+def edge_support(features: FrameFeatures, camera: Camera, shape_params: np.ndarray, pose: np.ndarray) -> float:
+    """How well one model's edges are seen: the mean FES per rectangle over all its visible edges,
+    or over the visible edges of its outline alone where that is at least
+    ``outline_min_support`` and higher; −inf with no rectangle.
+
+    A dark or road-coloured vehicle shows its outline against the road but little of its inner
+    edges (the black SUV of turning at its true pose and shape, 640×480: −0.53 over all edges,
+    +0.95 over the outline; a sedan 1.38 and 1.47; bare road −1.8 and −1.7).  The outline alone
+    must be seen clearly: with any outline counted, a preset misplaced on the blob of sign_occlusion's
+    grey car was born at +0.06."""
+    P, X = as_population(shape_params, pose)
+    visible = model_visibility(camera, P, X, features.params.backend)[0]
+    s, n = fes_scores(features, camera, P, X, visible=visible, with_count=True)
+    so, no = fes_scores(features, camera, P, X, visible=visible & outline_edges(camera, P, X), with_count=True)
+    every = float(s[0] / n[0]) if n[0] > 0 else -np.inf
+    outline = float(so[0] / no[0]) if no[0] > 0 else -np.inf
+    return max(every, outline) if outline >= features.params.outline_min_support else every

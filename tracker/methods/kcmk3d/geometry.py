@@ -37,6 +37,7 @@ __all__ = [
     "visible_edges",
     "face_visibility",
     "model_visibility",
+    "outline_edges",
     "resolve_backend",
 ]
 
@@ -176,6 +177,15 @@ def front_facing(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) ->
     V = world_vertices(P, X)
     n, d = _face_planes(V)
     return (n @ camera.center_world - d)[:, :N_KERNELS] > 0
+
+
+def outline_edges(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """(N, 26) bool: the edges of the model's outline seen from the camera — those between a face
+    turned to the camera and one turned away, n_j·(C − p_j) > 0 for exactly one of their two faces."""
+    P, X = as_population(shape_params, poses)
+    n, d = _face_planes(world_vertices(P, X))
+    facing = (n @ camera.center_world - d) > 0  # (N, 12)
+    return (facing[:, None, :] & EDGE_FACES[None]).sum(axis=-1) == 1
 
 
 def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray,

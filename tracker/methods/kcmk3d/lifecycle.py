@@ -37,7 +37,7 @@ from ...boxes import clip_boxes
 from ...detect import pixels_per_metre
 from ...ground import GroundPlane
 from .emna import EMNASettings, ShapeAccumulator, fit_type
-from .fes import FrameFeatures, fes_scores
+from .fes import FrameFeatures, edge_support, fes_scores
 from .geometry import FACE_INDEX, project_models
 from .vehicles import footprint_overlap, footprints, place_types_on_box
 
@@ -366,8 +366,7 @@ class ModelBirths:
         best = max(types, key=scores.__getitem__)
         X = poses[best][0]
         Pb = preset(best).as_array()
-        s, n = fes_scores(features, self.camera, Pb, X, with_count=True)
-        support = float(s[0] / n[0]) if n[0] > 0 else -np.inf
+        support = edge_support(features, self.camera, Pb, X)  # all its edges, or its outline alone
         if support < P.min_support or _iou(self._clipped(model_boxes(self.camera, Pb, X[None])[0]), box) < P.min_iou:
             return None
         return Birth(X, float(speed_mps), best, scores, support, box.copy())
