@@ -75,6 +75,11 @@ def test_the_heading_is_not_measured_below_the_speed():
     assert kf.x[2, 0] == 0.2
 
 
+def test_an_unknown_heading_form_is_an_error():
+    with pytest.raises(ValueError, match="form"):
+        measure_heading(_filter(CT), 0.1, 2.0, "velocity")
+
+
 def test_the_motion_settings_are_checked():
     with pytest.raises(ValueError, match="turn_model"):
         PoseMotionParams(turn_model="bicycle")

@@ -149,6 +149,8 @@ def measure_heading(kf: KalmanFilter, yaw_std_rad: float, min_speed_mps: float, 
     H = ∂h/∂x = [0, 0, 1, v_y / s², −v_x / s², 0] (s = |v|), the residual y = −wrap(h(x)).
 
     Returns whether it was applied."""
+    if form not in _HEADINGS:
+        raise ValueError(f"measure_heading 'form': expected one of {_HEADINGS}, found {form!r}")
     vx, vy = float(kf.x[3, 0]), float(kf.x[4, 0])
     s2 = vx * vx + vy * vy
     if math.sqrt(s2) < min_speed_mps:
