@@ -149,7 +149,9 @@ class Camera:
             raise CameraError(f"camera 'K': expected an upper-triangular matrix with K[2] = [0, 0, 1], found {K.tolist()}")
         if K[0, 0] <= 0 or K[1, 1] <= 0 or abs(np.linalg.det(K)) < 1e-9:
             raise CameraError(f"camera 'K': singular or non-positive focal length (fx = {K[0, 0]:g}, fy = {K[1, 1]:g})")
-        if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+        with np.errstate(over="ignore", invalid="ignore"):  # a huge entry: not a rotation, said below
+            not_rotation = not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0
+        if not_rotation:
             raise CameraError(f"camera 'R': expected a rotation (R Rᵀ = I, det R = +1), found {R.tolist()}")
         for name, arr in (("K", K), ("R", R), ("t", t), ("dist", dist)):
             arr.setflags(write=False)

@@ -1,5 +1,6 @@
 """The calibrated camera: analytic projection, OpenCV agreement, back-projection, JSON."""
 import json
+import warnings
 
 import cv2
 import numpy as np
@@ -364,3 +365,12 @@ def test_load_errors_name_the_camera_file(tmp_path):
 def test_any_field_of_view_inside_0_180_is_accepted(hfov):
     K = intrinsics_from_fov(64, 48, hfov)
     assert K[0, 0] == pytest.approx(32.0 / np.tan(np.radians(hfov) / 2.0))
+
+
+def test_a_rotation_with_huge_entries_is_a_camera_error_without_a_numpy_warning():
+    # found by the reader fuzzer: R Rᵀ overflowed before the check said what was wrong
+    K = np.array([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(CameraError, match="'R'"):
+            Camera(K=K, R=np.full((3, 3), 1e200), t=np.zeros(3), width=640, height=480)
