@@ -1,15 +1,17 @@
 """EMNA_global: pose refinement, shape over a track's frames, type by presets."""
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
-from synth.vehicle import VehicleShape, preset, sample_shape, vertices_world_batch
+from synth.vehicle import Pose, VehicleShape, preset, sample_shape, vertices_world_batch
 from tracker.methods.kcmk3d.emna import PAPER_SETTINGS, EMNASettings, PoseRefineParams, ShapeAccumulator, \
     emna_global, fit_pose, fit_type, refine_pose, valid_shapes
-from tracker.methods.kcmk3d.fes import frame_features
+from tracker.methods.kcmk3d.fes import frame_features, neutral_where
+from tracker.methods.kcmk3d.lifecycle import silhouette_mask
 
-from _frames import sequence  # tests/tracker/kcmk3d/_frames.py
+from _frames import background, camera, draw, sequence  # tests/tracker/kcmk3d/_frames.py
 
 
 def eq6(P, X, P_true, X_true) -> float:
@@ -107,6 +109,31 @@ def test_the_per_frame_refinement_pulls_a_pose_a_few_pixels_off_back(sedan_track
         assert support > rp.min_support  # a painted vehicle's edges support the fit
 
 
+def test_a_partly_hidden_vehicle_is_refined_on_what_the_vehicle_in_front_leaves():
+    """refine.occluded=mask: a van in front hides half of a sedan.  On the raw frame the van's edges
+    pull the sedan's refinement metres away; with the van's silhouette neutral the sedan is found."""
+    cam = camera()
+    sedan, van = preset("sedan"), preset("van")
+    X_sedan, X_van = np.array([-1.0, -1.8, 0.15]), np.array([-3.5, -4.2, 0.15])
+    img = draw(draw(background(cam), cam, sedan, Pose(*X_sedan)), cam, van, Pose(*X_van), colour=(40, 150, 60))
+    F = frame_features(img)
+    P = sedan.as_array()
+    hidden = silhouette_mask(cam, P, X_sedan) & silhouette_mask(cam, van.as_array(), X_van)
+    assert 0.4 < hidden.sum() / silhouette_mask(cam, P, X_sedan).sum() < 0.6
+    mask = cv2.dilate(silhouette_mask(cam, van.as_array(), X_van).astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+    rp = PoseRefineParams()
+    raw, masked = [], []
+    for k, off in enumerate(([0.4, -0.3, 0.05], [-0.4, 0.3, -0.05], [0.3, 0.3, 0.0])):
+        start = X_sedan + np.array(off)
+        x, _ = refine_pose(F, cam, P, start, 0.4, 0.08, rp, np.random.default_rng(k))
+        raw.append(eq6(P, x, P, X_sedan))
+        x, support = refine_pose(neutral_where(F, mask), cam, P, start, 0.4, 0.08, rp, np.random.default_rng(k))
+        masked.append(eq6(P, x, P, X_sedan))
+        assert masked[-1] < eq6(P, start, P, X_sedan) / 5, (masked, raw)
+        assert support > rp.min_support
+    assert min(raw) > 2 * max(masked), (raw, masked)  # without the mask the van decides
+
+
 def test_refinement_parameters_are_validated():
     assert PoseRefineParams().settings.n_drawn == PoseRefineParams().n_drawn
     with pytest.raises(ValueError, match="std_px"):
@@ -117,3 +144,11 @@ def test_refinement_parameters_are_validated():
         PoseRefineParams(enabled="yes")
     with pytest.raises(ValueError, match="n_kept"):
         PoseRefineParams(n_drawn=4, n_kept=8)
+    with pytest.raises(ValueError, match="occluded"):
+        PoseRefineParams(occluded="ignore")
+    with pytest.raises(ValueError, match="occluder_margin_px"):
+        PoseRefineParams(occluder_margin_px=-1)
+    with pytest.raises(ValueError, match="max_hidden_fraction"):
+        PoseRefineParams(max_hidden_fraction=1.5)
+    with pytest.raises(ValueError, match="retry_sigma_m"):
+        PoseRefineParams(retry_sigma_m=-0.1)

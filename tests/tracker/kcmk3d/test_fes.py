@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from synth.vehicle import Pose, preset, sample_shape, vertices_world_batch
-from tracker.methods.kcmk3d.fes import FESParams, edge_support, fes_scores, frame_features
+from tracker.methods.kcmk3d.fes import FESParams, edge_support, fes_scores, frame_features, neutral_where, \
+    visible_rectangles
 from tracker.methods.kcmk3d.lifecycle import BirthParams
 
 from _frames import background, camera, draw, frame  # tests/tracker/kcmk3d/_frames.py (on sys.path)
@@ -149,3 +150,41 @@ def test_edge_support_is_at_least_the_support_of_every_edge(scene):
     feats = frame_features(img)
     for pose in (TRUE_POSE, TRUE_POSE + [0.5, 0.3, 0.1], TRUE_POSE + [0.0, 8.0, 0.0]):
         assert edge_support(feats, cam, shape, pose) >= _mean_support(feats, cam, shape, pose) - 1e-12
+
+
+def test_neutral_pixels_add_neither_support_nor_cost(scene):
+    cam, img, P = scene
+    for backend in ("numpy", "numba"):
+        if backend == "numba":
+            pytest.importorskip("numba")
+        F = frame_features(img, FESParams(backend=backend))
+        uv, _ = cam.project(vertices_world_batch(P[None], TRUE_POSE[None])[0])
+        x1, y1 = np.floor(uv.min(axis=0)).astype(int) - 6
+        x2, y2 = np.ceil(uv.max(axis=0)).astype(int) + 6
+        mask = np.zeros((cam.height, cam.width), bool)
+        mask[y1:y2, x1:x2] = True
+        Fn = neutral_where(F, mask)
+        assert np.array_equal(F.channels, frame_features(img, FESParams(backend=backend)).channels)  # a copy
+        s, n = fes_scores(Fn, cam, P, TRUE_POSE, with_count=True)
+        assert n[0] > 50 and abs(s[0]) < 1e-4  # every rectangle under the mask adds log 1
+        far = TRUE_POSE + [0.0, 8.0, 0.0]  # a model away from the mask scores as before
+        np.testing.assert_allclose(fes_scores(Fn, cam, P, far), fes_scores(F, cam, P, far), rtol=1e-12)
+        # a crop: the frame's mask is cut at the crop's origin
+        small = F.crop((x1 - 40, y1 - 40, x2 + 40, y2 + 40))
+        np.testing.assert_allclose(fes_scores(neutral_where(small, mask), cam, P, TRUE_POSE), s, atol=1e-9)
+    with pytest.raises(ValueError, match="mask"):
+        neutral_where(F, mask[:-1])
+
+
+def test_visible_rectangles_are_the_rectangles_outside_the_mask(scene):
+    cam, img, P = scene
+    F = frame_features(img)
+    none = np.zeros((cam.height, cam.width), bool)
+    _, n = fes_scores(F, cam, P, TRUE_POSE, with_count=True)
+    assert visible_rectangles(cam, P, TRUE_POSE, none) == pytest.approx(n[0])  # nothing hidden: every one
+    assert visible_rectangles(cam, P, TRUE_POSE, ~none) == 0  # all hidden
+    uv, _ = cam.project(vertices_world_batch(P[None], TRUE_POSE[None])[0])
+    left = none.copy()
+    left[:, : int(np.median(uv[:, 0]))] = True  # the left half of the image
+    assert 0.2 * n[0] < visible_rectangles(cam, P, TRUE_POSE, left) < 0.8 * n[0]
+    assert visible_rectangles(cam, P, TRUE_POSE + [0.0, -60.0, 0.0], none) == 0  # out of the image

@@ -185,3 +185,39 @@ def test_a_small_vehicles_low_similarity_weakens_its_measurement_but_is_not_repo
     at = _justify_all(m, cam, simi=0.5, fg=fg)  # α2 < avg.simi ≤ α1, nothing hides it
     assert at.n_v[0] == 0
     assert v.state == weighed and m._output()[0].occlusion == reported
+
+
+@pytest.mark.parametrize("occluded, offset, refined_near", [
+    ("skip", [-0.4, 0.3, -0.05], None),  # a third hidden at the prediction: not refined
+    ("mask", [-0.4, 0.3, -0.05], True),  # refined on what it shows beside the van
+    ("mask", [0.4, -0.3, 0.05], None),  # three quarters hidden at the prediction: over max_hidden_fraction
+])
+def test_a_partly_hidden_vehicle_is_refined_only_with_the_occluders_masked(occluded, offset, refined_near):
+    # refine.occluded: a sedan partly behind a tracked van — not refined (skip), or refined on the FES with
+    # the van's pixels neutral (mask), which lands it near its true pose (without the mask the van pulls it off)
+    cam = camera()
+    sedan, van = preset("sedan"), preset("van")
+    X_sedan, X_van = np.array([-1.0, -1.8, 0.15]), np.array([-3.5, -4.2, 0.15])
+    img = draw(draw(background(cam), cam, sedan, Pose(*X_sedan)), cam, van, Pose(*X_van), colour=(40, 150, 60))
+    m = create_method("kcmk3d", cam, 10.0, {"refine.occluded": occluded})
+    start = X_sedan + np.array(offset)
+    v = Vehicle(id=1, kf=make_pose_filter(start, np.diag([0.1, 0.1, 0.01]), 0.1), shape=sedan.as_array(),
+                vtype="sedan")
+    front = Vehicle(id=2, kf=make_pose_filter(X_van, np.diag([0.1, 0.1, 0.01]), 0.1), shape=van.as_array(),
+                    vtype="van")
+    v.state = front.state = PARTIAL
+    m.vehicles = [v, front]
+    at = m._models_at_prediction()
+    assert at.n_v[0] > 0 and at.n_v[1] == 0, at.n_v  # the van hides the sedan, not the other way round
+    refined = m._refined_pose(0, v, at, frame_features(img), start)
+    if refined_near is None:
+        assert refined is None
+    else:
+        assert refined is not None
+        assert np.hypot(*(refined[:2] - X_sedan[:2])) < 0.15 and abs(refined[2] - X_sedan[2]) < 0.05, refined
+        assert m._refined_pose(1, front, at, frame_features(img), X_van) is not None  # nothing hides the van
+
+
+def test_the_occluded_parameter_is_checked():
+    with pytest.raises(Exception, match="occluded"):
+        create_method("kcmk3d", camera(320, 240), 10.0, {"refine.occluded": "ignore"})

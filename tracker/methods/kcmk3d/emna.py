@@ -172,6 +172,20 @@ class PoseRefineParams:
     min_support : a fit whose mean FES support per rectangle is below this measures nothing
     report : "filter" (a track's pose is the filter's posterior) or "refined" (where this frame
         has a refined pose, the track reports it; the filter goes on as with "filter")
+    occluded : a vehicle that other tracked models partly hide: "skip" (not refined) or "mask"
+        (refined on the FES with the pixels of the models in front of it neutral: a rectangle
+        there adds log 1 = 0, :func:`.fes.neutral_where`)
+    occluder_margin_px : the models in front are widened by this many pixels (their fitted
+        outline is a pixel or two off, and their own edges must not pull the hidden vehicle's)
+    max_hidden_fraction : with ``occluded=mask``, a vehicle whose predicted silhouette is more than
+        this fraction under the models in front is not refined (what is left in view no longer
+        fixes the pose: a model may slide under the mask at no cost)
+    min_visible_rects : with ``occluded=mask``, a partly hidden vehicle is refined only where the
+        FES rectangles of its visible edges outside the models in front number at least this (what a
+        small vehicle shows beside its occluder is a few pixels of edge)
+    retry_sigma_m : a refined fit refused for its support is searched once more with this spread of
+        the position (metres; 0: no retry) — the filter's own spread has collapsed while its
+        prediction ran off (a birth's velocity wrong by half)
     """
 
     enabled: bool = True
@@ -187,10 +201,27 @@ class PoseRefineParams:
     yaw_std_rad: float = 0.05
     min_support: float = -0.2
     report: str = "filter"
+    occluded: str = "skip"
+    occluder_margin_px: int = 2
+    max_hidden_fraction: float = 0.5
+    min_visible_rects: float = 30.0
+    retry_sigma_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.report not in ("filter", "refined"):
             raise ValueError(f"PoseRefineParams.report: expected filter or refined, found {self.report!r}")
+        if not 0 <= float(self.max_hidden_fraction) <= 1:
+            raise ValueError(f"PoseRefineParams.max_hidden_fraction: expected a number in [0, 1], found "
+                             f"{self.max_hidden_fraction!r}")
+        if not float(self.min_visible_rects) >= 0:
+            raise ValueError(f"PoseRefineParams.min_visible_rects: expected ≥ 0, found {self.min_visible_rects!r}")
+        if not float(self.retry_sigma_m) >= 0:
+            raise ValueError(f"PoseRefineParams.retry_sigma_m: expected ≥ 0, found {self.retry_sigma_m!r}")
+        if self.occluded not in ("skip", "mask"):
+            raise ValueError(f"PoseRefineParams.occluded: expected skip or mask, found {self.occluded!r}")
+        m = self.occluder_margin_px
+        if isinstance(m, bool) or not isinstance(m, int) or m < 0:
+            raise ValueError(f"PoseRefineParams.occluder_margin_px: expected an int ≥ 0, found {m!r}")
         if not isinstance(self.enabled, bool):
             raise ValueError(f"PoseRefineParams.enabled: expected true or false, found {self.enabled!r}")
         for name in ("sigma_px", "min_sigma_m", "max_sigma_m", "yaw_sigma_rad", "std_px", "yaw_std_rad"):

@@ -38,7 +38,8 @@ from .geometry import EDGE_INDEX, as_population, model_visibility, outline_edges
 #: OpenCV's most channels of one image (CV_CN_MAX): more orientations are blurred one by one.
 _CV_MAX_CHANNELS = 512
 
-__all__ = ["FESParams", "FrameFeatures", "frame_features", "fes_scores", "rectangle_samples", "edge_support"]
+__all__ = ["FESParams", "FrameFeatures", "frame_features", "fes_scores", "rectangle_samples", "edge_support",
+           "neutral_where", "visible_rectangles"]
 
 
 @dataclass(frozen=True)
@@ -163,6 +164,36 @@ def frame_features(frame_bgr: np.ndarray, params: FESParams = FESParams()) -> Fr
         c = np.abs(gx * np.cos(theta[k]) + gy * np.sin(theta[k])) * strong
         channels[..., k] = cv2.GaussianBlur(c, (0, 0), params.sigma_px)
     return FrameFeatures(channels, params)
+
+
+def neutral_where(features: FrameFeatures, mask: np.ndarray) -> FrameFeatures:
+    """The features with the pixels of ``mask`` ((H, W) bool over the whole frame) neutral: every
+    channel there is g_ref − g_floor, so a rectangle centred there adds log((g_ref − g_floor +
+    g_floor) / g_ref) = 0 — neither support nor cost (what another model hides says nothing of the
+    vehicle behind it).  A copy: ``features`` is unchanged."""
+    W, H = features.frame_size
+    mask = np.asarray(mask, dtype=bool)
+    if mask.shape != (H, W):
+        raise ValueError(f"neutral_where: expected a ({H}, {W}) mask of the frame, found shape {mask.shape}")
+    ox, oy = features.origin_px
+    sub = mask[oy:oy + features.height, ox:ox + features.width]
+    channels = features.channels.copy()
+    channels[sub] = np.float32(features.params.g_ref - features.params.g_floor)
+    return FrameFeatures(channels, features.params, features.origin_px, features.frame_size)
+
+
+def visible_rectangles(camera: Camera, shape_params: np.ndarray, pose: np.ndarray, mask: np.ndarray,
+                       params: FESParams = FESParams()) -> float:
+    """The FES rectangles of one model's visible edges whose centres fall inside the image and
+    outside ``mask`` ((H, W) bool: what other models hide) — how much edge the vehicle shows."""
+    uv, _, w = rectangle_samples(camera, shape_params, pose, params)
+    uv, w = uv.reshape(-1, 2), w.reshape(-1)
+    H, W = mask.shape
+    with np.errstate(invalid="ignore"):
+        c, r = np.rint(uv[:, 0]), np.rint(uv[:, 1])
+        live = (w > 0) & np.isfinite(c) & np.isfinite(r) & (c >= 0) & (r >= 0) & (c <= W - 1) & (r <= H - 1)
+    c, r = c[live].astype(np.int64), r[live].astype(np.int64)
+    return float(w[live][~mask[r, c]].sum())
 
 
 def _pixels(camera: Camera, xy_n: np.ndarray) -> np.ndarray:

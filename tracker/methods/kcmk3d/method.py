@@ -44,7 +44,7 @@ from ..base import Method
 from .constrained import ConstrainedParams
 from .emna import EMNASettings, PoseRefineParams, fit_pose, refine_pose
 from .evidence import box_cover, boxes_inside, fes_support, fg_cover, model_boxes, scene_watch
-from .fes import FESParams, FrameFeatures, frame_features
+from .fes import FESParams, FrameFeatures, frame_features, neutral_where, visible_rectangles
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, pose_R, predict_pose, wrap_angle
@@ -281,9 +281,11 @@ class KCMK3D(Method):
             refined = None if v.coast else self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
             v.refined = refined
             if refined is not None:
-                # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (ground_covariance)
-                measure(v.kf, refined, pose_R(ground_covariance(self.camera, v.shape, refined, P.refine.std_px),
-                                               P.refine.yaw_std_rad))
+                # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (ground_covariance);
+                # σ × partial_noise_factor where other models hide part of the vehicle (refine.occluded=mask)
+                k = P.partial_noise_factor if (at.n_v[i] > 0 or at.occluded[i].any()) else 1.0
+                measure(v.kf, refined, pose_R(ground_covariance(self.camera, v.shape, refined, k * P.refine.std_px),
+                                               k * P.refine.yaw_std_rad))
             elif kernels:
                 R_xy = ground_covariance(self.camera, v.shape, m.pose, P.pixel_std_px
                                          * (P.partial_noise_factor if v.state == PARTIAL else 1.0))
@@ -302,10 +304,14 @@ class KCMK3D(Method):
                       start: np.ndarray) -> np.ndarray | None:
         """The pose refined on the FES from ``start`` (the fitted 3-D model of this frame,
         :func:`.emna.refine_pose`), searched over the filter's predicted spread; None where the
-        vehicle is occluded (a vertex or kernel another model hides, or total), its model is
-        not inside the image or the refined fit explains no edges (support < ``refine.min_support``)."""
+        vehicle is totally occluded, partly hidden by another model (a vertex or kernel it hides)
+        with ``refine.occluded=skip``, its model is not inside the image or the refined fit explains
+        no edges (support < ``refine.min_support``).  With ``refine.occluded=mask`` a partly hidden
+        vehicle is refined on the FES with the pixels of the models in front of it neutral
+        (:meth:`_occluder_mask`)."""
         rp = self.params.refine
-        if not rp.enabled or v.state == TOTAL or at.n_v[i] > 0 or at.occluded[i].any():
+        hidden = at.n_v[i] > 0 or at.occluded[i].any()
+        if not rp.enabled or v.state == TOTAL or (hidden and rp.occluded == "skip"):
             return None
         uv = at.uv[i]
         W, H = self.camera.width, self.camera.height
@@ -319,8 +325,36 @@ class KCMK3D(Method):
         s_xy = float(np.clip(max(rp.sigma_px * m_per_px, math.sqrt(0.5 * (Pp[0, 0] + Pp[1, 1]))),
                              rp.min_sigma_m, rp.max_sigma_m))
         s_yaw = float(np.clip(math.sqrt(Pp[2, 2]), rp.yaw_sigma_rad, 0.3))
+        if hidden:
+            mask = self._occluder_mask(i, at)
+            sil = silhouette_mask(self.camera, v.shape, at.poses[i])
+            if (mask & sil).sum() > rp.max_hidden_fraction * max(int(sil.sum()), 1) \
+                    or visible_rectangles(self.camera, v.shape, start, mask, self.params.fes) < rp.min_visible_rects:
+                return None
+            features = neutral_where(features, mask)
         pose, support = refine_pose(features, self.camera, v.shape, start, s_xy, s_yaw, rp, self.rng)
+        if support < rp.min_support and rp.retry_sigma_m > s_xy:  # lost: a wider search, once
+            pose, support = refine_pose(features, self.camera, v.shape, start, rp.retry_sigma_m, s_yaw, rp, self.rng)
         return pose if support >= rp.min_support else None
+
+    def _occluder_mask(self, i: int, at: _Frame) -> np.ndarray:
+        """(H, W) bool: the silhouettes of the other tracked models that hide part of track ``i`` (a
+        vertex or a kernel's test point: :func:`.occlusion.hidden_by_others`, one model at a time),
+        widened by ``refine.occluder_margin_px``."""
+        front = []
+        for j in range(len(self.vehicles)):
+            if j == i or box_iou(at.boxes[i], at.boxes[j])[0, 0] <= 0:
+                continue
+            hidden, kernels = hidden_by_others(self.camera, at.V[i], at.visible[i], at.V[j][None])
+            if hidden.any() or kernels.any():
+                front.append(j)
+        if not front:
+            return np.zeros((self.camera.height, self.camera.width), bool)
+        mask = silhouette_mask(self.camera, np.stack([self.vehicles[j].shape for j in front]), at.poses[front])
+        m = self.params.refine.occluder_margin_px
+        if m > 0:
+            mask = cv2.dilate(mask.astype(np.uint8), np.ones((2 * m + 1, 2 * m + 1), np.uint8)) > 0
+        return mask
 
     def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
         """Measurement selection: the blob that best overlaps the model's predicted box, when no
