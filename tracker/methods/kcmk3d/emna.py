@@ -173,15 +173,15 @@ class PoseRefineParams:
     report : "filter" (a track's pose is the filter's posterior) or "refined" (where this frame
         has a refined pose, the track reports it; the filter goes on as with "filter")
     occluded : a vehicle that other tracked models partly hide: "skip" (not refined) or "mask"
-        (refined on the FES with the pixels of the models in front of it neutral: a rectangle
+        (refined on the FES with the pixels of the tracked models in front of it neutral: a rectangle
         there adds log 1 = 0, :func:`.fes.neutral_where`)
-    occluder_margin_px : the models in front are widened by this many pixels (their fitted
+    occluder_margin_px : those models are widened by this many pixels (their fitted
         outline is a pixel or two off, and their own edges must not pull the hidden vehicle's)
     max_hidden_fraction : with ``occluded=mask``, a vehicle whose predicted silhouette is more than
-        this fraction under the models in front is not refined (what is left in view no longer
+        this fraction under those models is not refined (what is left in view no longer
         fixes the pose: a model may slide under the mask at no cost)
     min_visible_rects : with ``occluded=mask``, a partly hidden vehicle is refined only where the
-        FES rectangles of its visible edges outside the models in front number at least this (what a
+        FES rectangles of its visible edges outside those models number at least this (what a
         small vehicle shows beside its occluder is a few pixels of edge)
     retry_sigma_m : a refined fit refused for its support is searched once more with this spread of
         the position (metres; 0: no retry) — the filter's own spread has collapsed while its

@@ -307,7 +307,7 @@ class KCMK3D(Method):
         vehicle is totally occluded, partly hidden by another model (a vertex or kernel it hides)
         with ``refine.occluded=skip``, its model is not inside the image or the refined fit explains
         no edges (support < ``refine.min_support``).  With ``refine.occluded=mask`` a partly hidden
-        vehicle is refined on the FES with the pixels of the models in front of it neutral
+        vehicle is refined on the FES with the pixels of the tracked models in front of it neutral
         (:meth:`_occluder_mask`)."""
         rp = self.params.refine
         hidden = at.n_v[i] > 0 or at.occluded[i].any()
@@ -338,16 +338,12 @@ class KCMK3D(Method):
         return pose if support >= rp.min_support else None
 
     def _occluder_mask(self, i: int, at: _Frame) -> np.ndarray:
-        """(H, W) bool: the silhouettes of the other tracked models that hide part of track ``i`` (a
-        vertex or a kernel's test point: :func:`.occlusion.hidden_by_others`, one model at a time),
-        widened by ``refine.occluder_margin_px``."""
-        front = []
-        for j in range(len(self.vehicles)):
-            if j == i or box_iou(at.boxes[i], at.boxes[j])[0, 0] <= 0:
-                continue
-            hidden, kernels = hidden_by_others(self.camera, at.V[i], at.visible[i], at.V[j][None])
-            if hidden.any() or kernels.any():
-                front.append(j)
+        """(H, W) bool: the silhouettes of the other tracked models in front of track ``i`` (their
+        mean camera depth smaller) whose boxes touch its box, widened by ``refine.occluder_margin_px``:
+        what they hide of it, and their own edges beside it, which would pull its fit."""
+        z = self.camera.world_to_camera(at.V)[..., 2].mean(axis=1)  # (T,) mean depth of each model
+        front = [j for j in range(len(self.vehicles))
+                 if j != i and z[j] < z[i] and box_iou(at.boxes[i], at.boxes[j])[0, 0] > 0]
         if not front:
             return np.zeros((self.camera.height, self.camera.width), bool)
         mask = silhouette_mask(self.camera, np.stack([self.vehicles[j].shape for j in front]), at.poses[front])
