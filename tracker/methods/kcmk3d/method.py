@@ -42,9 +42,9 @@ from ...track import OCCLUSION_STATES, Track
 from .. import register
 from ..base import Method
 from .constrained import ConstrainedParams
-from .emna import EMNASettings, PoseRefineParams, fit_pose, refine_pose
+from .emna import EMNASettings, PoseRefineParams, fit_pose
 from .evidence import box_cover, boxes_inside, fes_support, fg_cover, model_boxes, scene_watch
-from .fes import FESParams, FrameFeatures, frame_features, neutral_where, visible_rectangles
+from .fes import FESParams, FrameFeatures, frame_features
 from .lifecycle import Birth, ModelBirths, SmallBirthParams, TrackModel, silhouette_mask
 from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, pose_R, predict_pose, wrap_angle
@@ -52,6 +52,7 @@ from .kernels import KernelParams, face_areas_px2, hsv_bin_image
 from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify,
                         measured_similarity, scene_occlusion)
+from .refinement import models_in_front, occluder_mask, refine_track_pose
 from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, footprints, misplaced_track, nearest_lost, place_on_box
 
@@ -302,55 +303,21 @@ class KCMK3D(Method):
 
     def _refined_pose(self, i: int, v: Vehicle, at: _Frame, features: FrameFeatures,
                       start: np.ndarray) -> np.ndarray | None:
-        """The pose refined on the FES from ``start`` (the fitted 3-D model of this frame,
-        :func:`.emna.refine_pose`), searched over the filter's predicted spread; None where the
-        vehicle is totally occluded, partly hidden by another model (a vertex or kernel it hides)
-        with ``refine.occluded=skip``, its model is not inside the image or the refined fit explains
-        no edges (support < ``refine.min_support``).  With ``refine.occluded=mask`` a partly hidden
-        vehicle is refined on the FES with the pixels of the tracked models in front of it neutral
-        (:meth:`_occluder_mask`)."""
+        """The pose refined on the FES from ``start`` (:func:`.refinement.refine_track_pose`); None where
+        the vehicle is totally occluded or partly hidden by another model (a vertex or kernel it hides)
+        with ``refine.occluded=skip``.  With ``refine.occluded=mask`` a partly hidden vehicle is refined
+        with the pixels of the tracked models in front of it neutral."""
         rp = self.params.refine
         hidden = at.n_v[i] > 0 or at.occluded[i].any()
         if not rp.enabled or v.state == TOTAL or (hidden and rp.occluded == "skip"):
             return None
-        uv = at.uv[i]
-        W, H = self.camera.width, self.camera.height
-        if not np.all(np.isfinite(uv)) or uv[:, 0].min() < 1 or uv[:, 1].min() < 1 or uv[:, 0].max() > W - 2 \
-                or uv[:, 1].max() > H - 2:
-            return None
-        m_per_px, _ = image_scale(self.camera, v.shape, start)
-        Pp = v.kf.P
-        # σ_xy = clip(max(s_px · z / f, √(½(P⁻_xx + P⁻_yy))), σ_min, σ_max)
-        # σ_ψ = clip(√P⁻_ψψ, σ_ψ,min, 0.3)
-        s_xy = float(np.clip(max(rp.sigma_px * m_per_px, math.sqrt(0.5 * (Pp[0, 0] + Pp[1, 1]))),
-                             rp.min_sigma_m, rp.max_sigma_m))
-        s_yaw = float(np.clip(math.sqrt(Pp[2, 2]), rp.yaw_sigma_rad, 0.3))
+        mask = None
         if hidden:
-            mask = self._occluder_mask(i, at)
-            sil = silhouette_mask(self.camera, v.shape, at.poses[i])
-            if (mask & sil).sum() > rp.max_hidden_fraction * max(int(sil.sum()), 1) \
-                    or visible_rectangles(self.camera, v.shape, start, mask, self.params.fes) < rp.min_visible_rects:
-                return None
-            features = neutral_where(features, mask)
-        pose, support = refine_pose(features, self.camera, v.shape, start, s_xy, s_yaw, rp, self.rng)
-        if support < rp.min_support and rp.retry_sigma_m > s_xy:  # lost: a wider search, once
-            pose, support = refine_pose(features, self.camera, v.shape, start, rp.retry_sigma_m, s_yaw, rp, self.rng)
-        return pose if support >= rp.min_support else None
-
-    def _occluder_mask(self, i: int, at: _Frame) -> np.ndarray:
-        """(H, W) bool: the silhouettes of the other tracked models in front of track ``i`` (their
-        mean camera depth smaller) whose boxes touch its box, widened by ``refine.occluder_margin_px``:
-        what they hide of it, and their own edges beside it, which would pull its fit."""
-        z = self.camera.world_to_camera(at.V)[..., 2].mean(axis=1)  # (T,) mean depth of each model
-        front = [j for j in range(len(self.vehicles))
-                 if j != i and z[j] < z[i] and box_iou(at.boxes[i], at.boxes[j])[0, 0] > 0]
-        if not front:
-            return np.zeros((self.camera.height, self.camera.width), bool)
-        mask = silhouette_mask(self.camera, np.stack([self.vehicles[j].shape for j in front]), at.poses[front])
-        m = self.params.refine.occluder_margin_px
-        if m > 0:
-            mask = cv2.dilate(mask.astype(np.uint8), np.ones((2 * m + 1, 2 * m + 1), np.uint8)) > 0
-        return mask
+            front = models_in_front(self.camera, at.V, at.boxes, i)
+            shapes = np.stack([self.vehicles[j].shape for j in front]) if front else np.zeros((0, 12))
+            mask = occluder_mask(self.camera, shapes, at.poses[front], rp.occluder_margin_px)
+        return refine_track_pose(self.camera, features, v.shape, start, v.kf.P, at.uv[i], at.poses[i], mask, rp,
+                                 self.params.fes, self.rng)
 
     def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
         """Measurement selection: the blob that best overlaps the model's predicted box, when no
