@@ -16,11 +16,17 @@ default) and detections made once per scenario by ``tracker detect``
 accepts detections tracks — the anchor trackers (tracker/anchors/) among them.
 The report then has the mean HOTA and IDF1 (method × source), one table per
 source and, for oracle levels, a plot of IDF1 against the noise level.
+
+A method may be named with parameters, ``NAME:KEY=VALUE[,KEY=VALUE…]`` (the ``-p`` of
+``tracker run``), so one bench compares variants of a method: ``--methods kcmk3d
+kcmk3d:constrained.form=kernel2d pf3d`` (the paper's Table II, both kernel forms).  The
+result is named as given; its files use the name with ``:`` and ``,`` as ``_``.
 """
 from __future__ import annotations
 
 import datetime as _dt
 import json
+import re
 import shlex
 import shutil
 import subprocess
@@ -41,15 +47,38 @@ from synth.outputs import OutputDir
 
 from .io import RUN_JSON, InputError
 from .methods import ParamError, get_method, method_names
+from .methods.base import parse_params
 from .provenance import command_line, run_metadata
 from .runner import detect_sequence, track_sequence
 from .sources import ORACLE_LEVELS, DetectionSource, parse_sources
 
-__all__ = ["BenchError", "run_bench", "ensure_rendered", "render_command", "synth_command"]
+__all__ = ["BenchError", "run_bench", "ensure_rendered", "render_command", "synth_command", "method_spec"]
 
 
 class BenchError(InputError):
     """A scenario cannot be rendered or found."""
+
+
+def method_spec(spec: str) -> tuple[str, dict[str, str]]:
+    """``NAME`` or ``NAME:KEY=VALUE[,KEY=VALUE…]`` → (the registered method, its parameter overrides),
+    checked: an unknown method, a malformed pair or a parameter the method refuses is a BenchError."""
+    name, sep, rest = str(spec).partition(":")
+    overrides: dict[str, str] = {}
+    for pair in rest.split(",") if sep else ():
+        key, eq, value = pair.partition("=")
+        if not eq or not key.strip() or not value.strip():
+            raise BenchError(f"--methods {spec!r}: expected NAME:KEY=VALUE[,KEY=VALUE...], found {pair!r}")
+        overrides[key.strip()] = value.strip()
+    try:
+        parse_params(get_method(name).Params, overrides, name)
+    except ParamError as exc:  # unknown, an anchor whose library is missing, or a parameter it refuses
+        raise BenchError(f"--methods {spec!r}: {exc}") from None
+    return name, overrides
+
+
+def _file_name(key: str) -> str:
+    """A result's name as a path component: ``:`` and ``,`` (a method's parameters) as ``_``."""
+    return re.sub(r"[^A-Za-z0-9._+=-]", "_", key)
 
 
 def synth_command() -> list[str]:
@@ -128,7 +157,7 @@ def run_bench(scenarios: Sequence[str] | None, methods: Sequence[str] | None, ru
         if not scenarios:
             raise BenchError(f"{scenario_dir}: no scenario files (*.yaml)")
     sources, methods = _select(methods, detectors)
-    pairs = [(src, m) for src in sources for m in methods if src.takes(get_method(m))]
+    pairs = [(src, m) for src in sources for m in methods if src.takes(get_method(method_spec(m)[0]))]
     meta = run_metadata(command or command_line(None, "tracker"))
     meta["detection_sources"] = [s.name for s in sources]
     t0 = time.perf_counter()
@@ -191,12 +220,14 @@ def _bench_scenario(scen: str, sources, pairs, runs_dir: Path, scenario_dir: Pat
             detect_sequence(run_dir, src.detector, tmp / dets_rel, src.overrides)
         for m in (m for s, m in pairs if s is src):
             key = m if src.own else f"{m}+{src.label}"  # as `tracker run --detections` names it
-            f = result_files(scen, key, overlays, dets_rel)
+            f = result_files(scen, _file_name(key), overlays, dets_rel)
             tdir = tmp / f["tracks_dir"]
             bar.set_postfix_str(f"{scen}/{key}: tracking")
+            name, overrides = method_spec(m)
             # run.json, metrics.json and metrics.md name the final places, not the partial directory
             try:
-                res = track_sequence(run_dir, m, tdir, detections=None if dets_rel is None else tmp / dets_rel,
+                res = track_sequence(run_dir, name, tdir, overrides,
+                                     detections=None if dets_rel is None else tmp / dets_rel,
                                      detections_as=None if dets_rel is None else out_dir / dets_rel)
             except ParamError as exc:  # the method refuses this video (kalman2d: a moving camera)
                 refused.append({"scenario": scen, "method": key, "reason": str(exc)})
@@ -205,6 +236,8 @@ def _bench_scenario(scen: str, sources, pairs, runs_dir: Path, scenario_dir: Pat
             bar.set_postfix_str(f"{scen}/{key}: scoring")
             r = evaluate(run_dir, tdir)
             r["scenario"], r["detections_source"] = scen, src.name
+            if overrides:  # a variant: named as given (run.json keeps the method and its parameters)
+                r["method"] = m
             r["tracks"] = str(out_dir / f["tracks_dir"])
             write_metrics(r, tdir)
             results.append(r)
@@ -336,17 +369,19 @@ def _select(methods: Sequence[str] | None, detectors: str | Sequence[str] | None
     except ParamError as exc:
         raise BenchError(str(exc)) from None
     for m in methods or ():
-        try:
-            get_method(m)
-        except ParamError as exc:  # unknown, or an anchor whose library is missing: say how to install it
-            raise BenchError(str(exc)) from None
-    names = list(methods) if methods else method_names()
-    runnable = [m for m in names if any(s.takes(get_method(m)) for s in sources)]
+        method_spec(m)  # unknown, an anchor whose library is missing (say how to install it), bad parameters
+    names = list(dict.fromkeys(methods)) if methods else method_names()
+    files = [_file_name(m) for m in names]
+    if len(set(files)) < len(files):
+        raise BenchError(f"--methods {' '.join(names)}: two of them would share the files of one name "
+                         f"({', '.join(sorted({f for f in files if files.count(f) > 1}))})")
+    runnable = [m for m in names if any(s.takes(get_method(method_spec(m)[0])) for s in sources)]
     if methods:
         for m in names:
             if m not in runnable:
                 need = ("tracks given detections only: add a detection source, e.g. --detectors own,mog2"
-                        if get_method(m).needs_detections else "has its own detector only: add own to --detectors")
+                        if get_method(method_spec(m)[0]).needs_detections
+                        else "has its own detector only: add own to --detectors")
                 raise BenchError(f"method {m!r} cannot run on --detectors {','.join(s.name for s in sources)}: "
                                  f"it {need}")
     if not runnable:

@@ -230,7 +230,7 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="every method × scenario: one report with table, plots and overlay videos")
     b.add_argument("--scenarios", nargs="+", help="scenario names (default: every scenarios/*.yaml)")
     b.add_argument("--methods", nargs="+",
-                   help="method names (default: every registered method that can run on the --detectors)")
+                   help="NAME or NAME:KEY=VALUE[,KEY=VALUE...] (a variant); default: all that run on the --detectors")
     b.add_argument("--detectors", default="own", metavar="SOURCES",
                    help="what the methods track, comma-separated: own (each method's own detector; default), a "
                         "detector (mog2, …: `tracker detect` once per scenario, tracked by every method that takes "

@@ -56,3 +56,36 @@ def test_a_method_that_refuses_the_video_is_reported_not_fatal(passing_run, tmp_
     md = (index.parent / "index.md").read_text()
     assert "## Runs a method refused" in md and "syn / kalman2d" in md
     assert not (index.parent / "tracks" / "syn" / "kalman2d" / "tracks.jsonl").exists()
+
+
+def test_a_method_with_parameters_is_a_variant_of_its_own(passing_run, tmp_path):
+    # --methods NAME:KEY=VALUE,...: one bench compares variants of a method (Table II's two kernel forms)
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    shutil.copytree(passing_run, runs / "syn")
+    variant = "kalman2d:gate_chi2=5,group_overlap=0.4"
+    index = run_bench(["syn"], ["kalman2d", variant], runs, tmp_path / "report", scenario_dir=tmp_path,
+                      overlays=False)
+    report = index.parent
+    rows = json.loads((report / "bench.json").read_text())["results"]
+    assert [r["method"] for r in rows] == ["kalman2d", variant]
+    run = json.loads((report / "tracks" / "syn" / "kalman2d_gate_chi2=5_group_overlap=0.4" / "run.json").read_text())
+    assert run["method"] == "kalman2d"
+    assert run["parameters"]["gate_chi2"] == 5 and run["parameters"]["group_overlap"] == 0.4
+    default = json.loads((report / "tracks" / "syn" / "kalman2d" / "run.json").read_text())["parameters"]
+    assert default["gate_chi2"] != 5 and default["group_overlap"] != 0.4
+    assert f"| {variant} " in (report / "index.md").read_text()
+
+
+@pytest.mark.parametrize("spec, match", [
+    ("kalman2d:gate_chi2", "expected NAME:KEY=VALUE"),
+    ("kalman2d:", "expected NAME:KEY=VALUE"),
+    ("kalman2d:no_such=1", "no_such"),
+    ("kalman2d:gate_chi2=-1", "gate_chi2"),
+    ("nosuchmethod:x=1", "nosuchmethod"),
+])
+def test_a_bad_method_spec_is_named_before_any_work(tmp_path, spec, match):
+    with pytest.raises(BenchError, match=match):
+        run_bench(["syn"], [spec], tmp_path / "runs", tmp_path / "report", scenario_dir=tmp_path)
+    assert not (tmp_path / "report").exists() and not (tmp_path / "runs").exists()
+
