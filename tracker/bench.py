@@ -46,8 +46,7 @@ from synth import interrupts
 from synth.outputs import OutputDir
 
 from .io import RUN_JSON, InputError
-from .methods import ParamError, get_method, method_names
-from .methods.base import parse_params
+from .methods import ParamError, get_method, method_names, parse_params
 from .provenance import command_line, run_metadata
 from .runner import detect_sequence, track_sequence
 from .sources import ORACLE_LEVELS, DetectionSource, parse_sources

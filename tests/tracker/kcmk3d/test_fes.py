@@ -152,26 +152,27 @@ def test_edge_support_is_at_least_the_support_of_every_edge(scene):
         assert edge_support(feats, cam, shape, pose) >= _mean_support(feats, cam, shape, pose) - 1e-12
 
 
-def test_neutral_pixels_add_neither_support_nor_cost(scene):
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_neutral_pixels_add_neither_support_nor_cost(scene, backend):
+    if backend == "numba":
+        pytest.importorskip("numba")
     cam, img, P = scene
-    for backend in ("numpy", "numba"):
-        if backend == "numba":
-            pytest.importorskip("numba")
-        F = frame_features(img, FESParams(backend=backend))
-        uv, _ = cam.project(vertices_world_batch(P[None], TRUE_POSE[None])[0])
-        x1, y1 = np.floor(uv.min(axis=0)).astype(int) - 6
-        x2, y2 = np.ceil(uv.max(axis=0)).astype(int) + 6
-        mask = np.zeros((cam.height, cam.width), bool)
-        mask[y1:y2, x1:x2] = True
-        Fn = neutral_where(F, mask)
-        assert np.array_equal(F.channels, frame_features(img, FESParams(backend=backend)).channels)  # a copy
-        s, n = fes_scores(Fn, cam, P, TRUE_POSE, with_count=True)
-        assert n[0] > 50 and abs(s[0]) < 1e-4  # every rectangle under the mask adds log 1
-        far = TRUE_POSE + [0.0, 8.0, 0.0]  # a model away from the mask scores as before
-        np.testing.assert_allclose(fes_scores(Fn, cam, P, far), fes_scores(F, cam, P, far), rtol=1e-12)
-        # a crop: the frame's mask is cut at the crop's origin
-        small = F.crop((x1 - 40, y1 - 40, x2 + 40, y2 + 40))
-        np.testing.assert_allclose(fes_scores(neutral_where(small, mask), cam, P, TRUE_POSE), s, atol=1e-9)
+    F = frame_features(img, FESParams(backend=backend))
+    before = F.channels.copy()
+    uv, _ = cam.project(vertices_world_batch(P[None], TRUE_POSE[None])[0])
+    x1, y1 = np.floor(uv.min(axis=0)).astype(int) - 6
+    x2, y2 = np.ceil(uv.max(axis=0)).astype(int) + 6
+    mask = np.zeros((cam.height, cam.width), bool)
+    mask[y1:y2, x1:x2] = True
+    Fn = neutral_where(F, mask)
+    assert np.array_equal(F.channels, before)  # a copy: the frame's features are unchanged
+    s, n = fes_scores(Fn, cam, P, TRUE_POSE, with_count=True)
+    assert n[0] > 50 and abs(s[0]) < 1e-4  # every rectangle under the mask adds log 1
+    far = TRUE_POSE + [0.0, 8.0, 0.0]  # a model away from the mask scores as before
+    np.testing.assert_allclose(fes_scores(Fn, cam, P, far), fes_scores(F, cam, P, far), rtol=1e-12)
+    # a crop: the frame's mask is cut at the crop's origin
+    small = F.crop((x1 - 40, y1 - 40, x2 + 40, y2 + 40))
+    np.testing.assert_allclose(fes_scores(neutral_where(small, mask), cam, P, TRUE_POSE), s, atol=1e-9)
     with pytest.raises(ValueError, match="mask"):
         neutral_where(F, mask[:-1])
 

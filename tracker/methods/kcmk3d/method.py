@@ -145,6 +145,11 @@ class _Frame:
     n_v: np.ndarray  # (T,) visible vertices other tracked models hide
     boxes: np.ndarray  # (T, 4) projected model boxes (px)
 
+    @property
+    def hidden(self) -> np.ndarray:
+        """(T,) bool: another tracked model hides a vertex or a kernel of the track."""
+        return (self.n_v > 0) | self.occluded.any(axis=1)
+
 
 class KCMK3D(Method):
     name = "kcmk3d"
@@ -253,15 +258,14 @@ class KCMK3D(Method):
         states = justify(average_similarity(simi, vis), at.n_v, P.occlusion)
         reported = justify(measured_similarity(simi, vis, face_areas_px2(at.uv), P.occlusion), at.n_v, P.occlusion)
         speed = np.array([math.hypot(v.kf.x[3, 0], v.kf.x[4, 0]) for v in self.vehicles])
-        tracked_hidden = (at.n_v > 0) | at.occluded.any(axis=1)
         W, H = self.camera.width, self.camera.height
-        watched, whole = scene_watch(at.boxes, blob_boxes, speed, tracked_hidden, W, H, P.hold_speed_mps,
+        watched, whole = scene_watch(at.boxes, blob_boxes, speed, at.hidden, W, H, P.hold_speed_mps,
                                      P.occlusion.seen_blob_ratio)
         cover = box_cover(cv2.integral(fg.astype(np.uint8)), at.boxes)
         ref0 = np.array([v.cover_ref for v in self.vehicles])
         states, coast, ref = scene_occlusion(states, cover, ref0, watched, P.occlusion, whole)
         reported = scene_occlusion(reported, cover, ref0, watched, P.occlusion, whole)[0]
-        cut_only = ~boxes_inside(at.boxes, W, H) & ~tracked_hidden  # only the border cuts it
+        cut_only = ~boxes_inside(at.boxes, W, H) & ~at.hidden  # only the border cuts it
         for v, c, r, k, rep in zip(self.vehicles, coast, ref, cut_only, reported):
             v.coast, v.cover_ref, v.cut_only, v.reported = bool(c), float(r), bool(k), int(rep)
         return states
@@ -284,7 +288,7 @@ class KCMK3D(Method):
             if refined is not None:
                 # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (ground_covariance);
                 # σ × partial_noise_factor where other models hide part of the vehicle (refine.occluded=mask)
-                k = P.partial_noise_factor if (at.n_v[i] > 0 or at.occluded[i].any()) else 1.0
+                k = P.partial_noise_factor if at.hidden[i] else 1.0
                 measure(v.kf, refined, pose_R(ground_covariance(self.camera, v.shape, refined, k * P.refine.std_px),
                                                k * P.refine.yaw_std_rad))
             elif kernels:
@@ -308,14 +312,12 @@ class KCMK3D(Method):
         with ``refine.occluded=skip``.  With ``refine.occluded=mask`` a partly hidden vehicle is refined
         with the pixels of the tracked models in front of it neutral."""
         rp = self.params.refine
-        hidden = at.n_v[i] > 0 or at.occluded[i].any()
-        if not rp.enabled or v.state == TOTAL or (hidden and rp.occluded == "skip"):
+        if not rp.enabled or v.state == TOTAL or (at.hidden[i] and rp.occluded == "skip"):
             return None
-        mask = None
-        if hidden:
-            front = models_in_front(self.camera, at.V, at.boxes, i)
-            shapes = np.stack([self.vehicles[j].shape for j in front]) if front else np.zeros((0, 12))
-            mask = occluder_mask(self.camera, shapes, at.poses[front], rp.occluder_margin_px)
+        front = models_in_front(self.camera, at.V, at.boxes, i) if at.hidden[i] else None
+        mask = None if front is None else occluder_mask(
+            self.camera, np.array([self.vehicles[j].shape for j in front]).reshape(-1, 12), at.poses[front],
+            rp.occluder_margin_px)
         return refine_track_pose(self.camera, features, v.shape, start, v.kf.P, at.uv[i], at.poses[i], mask, rp,
                                  self.params.fes, self.rng)
 
@@ -363,7 +365,7 @@ class KCMK3D(Method):
         (:class:`.lifecycle.TrackModel`); a refined pose restarts the position, the references
         are renewed there."""
         for i, v in enumerate(self.vehicles):
-            if at.n_v[i] > 0 or at.occluded[i].any() or v.state == TOTAL or v.lost > 0:
+            if at.hidden[i] or v.state == TOTAL or v.lost > 0:
                 continue
             box = at.boxes[i]
             if v.avg_simi < self.params.refit_simi and not self.params.refine.enabled:  # degraded: EMNA_global
