@@ -12,7 +12,7 @@ from tracker.methods.kcmk3d.fes import frame_features
 from tracker.methods.kcmk3d.kalman3d import make_pose_filter
 from tracker.methods.kcmk3d.kernels import hsv_bin_image
 from tracker.methods.kcmk3d.lifecycle import silhouette_mask
-from tracker.methods.kcmk3d.occlusion import NORMAL, PARTIAL, TOTAL
+from tracker.methods.kcmk3d.occlusion import NORMAL, PARTIAL, TOTAL, hidden_fractions
 from tracker.methods.kcmk3d.vehicles import Vehicle
 
 from _frames import background, camera, draw  # tests/tracker/kcmk3d/_frames.py
@@ -21,9 +21,9 @@ SEDAN = preset("sedan").as_array()
 POSE = np.array([2.0, -1.8, 0.0])
 
 
-def _method_with_one_track(speed_mps: float, unsupported: int):
+def _method_with_one_track(speed_mps: float, unsupported: int, params: dict | None = None):
     cam = camera(320, 240)
-    m = create_method("kcmk3d", cam, 10.0, None)
+    m = create_method("kcmk3d", cam, 10.0, params)
     v = Vehicle(id=1, kf=make_pose_filter(POSE, np.diag([0.1, 0.1, 0.01]), 0.1,
                                           velocity_mps=np.array([speed_mps, 0.0])),
                 shape=SEDAN.copy(), vtype="sedan")
@@ -171,13 +171,15 @@ def test_a_cut_vehicle_that_another_model_hides_keeps_its_state():
     assert [t.occlusion for t in m._output() if t.id == 1] == ["total"]
 
 
-@pytest.mark.parametrize("x_m, weighed, reported", [
-    (POSE[0], PARTIAL, "partial"),  # kernels of 60-320 px²: eq. 5 on them
-    (80.0, PARTIAL, "normal"),  # every kernel under 20 px²: their similarity says nothing of occlusion
+@pytest.mark.parametrize("x_m, weighed, reported, report", [
+    (POSE[0], PARTIAL, "partial", "eq5"),  # kernels of 60-320 px²: eq. 5 on them
+    (80.0, PARTIAL, "normal", "eq5"),  # every kernel under 20 px²: their similarity says nothing of occlusion
+    (POSE[0], PARTIAL, "normal", "silhouette"),  # nothing in front of it: reported normal whatever avg.simi > α2
+    (80.0, PARTIAL, "normal", "silhouette"),
 ])
 def test_a_small_vehicles_low_similarity_weakens_its_measurement_but_is_not_reported_as_occlusion(x_m, weighed,
-                                                                                                  reported):
-    cam, m = _method_with_one_track(10.0, unsupported=0)
+                                                                                                  reported, report):
+    cam, m = _method_with_one_track(10.0, unsupported=0, params={"occlusion.report": report})
     v = m.vehicles[0]
     v.kf.x[0, 0] = x_m
     v.has_q[:] = True
@@ -185,6 +187,24 @@ def test_a_small_vehicles_low_similarity_weakens_its_measurement_but_is_not_repo
     at = _justify_all(m, cam, simi=0.5, fg=fg)  # α2 < avg.simi ≤ α1, nothing hides it
     assert at.n_v[0] == 0
     assert v.state == weighed and m._output()[0].occlusion == reported
+
+
+@pytest.mark.parametrize("report, reported", [("silhouette", "partial"), ("eq5", "total")])
+def test_a_vehicle_half_behind_a_van_is_reported_from_the_silhouettes(report, reported):
+    # the van hides 6 of the car's visible vertices (eq. 5: N_v ≥ β2, total) and half its silhouette
+    cam, m = _method_with_one_track(10.0, unsupported=0, params={"occlusion.report": report})
+    car = m.vehicles[0]
+    van = Vehicle(id=2, kf=make_pose_filter(np.array([-4.29, -4.91, 0.0]), np.diag([0.1, 0.1, 0.01]), 0.1,
+                                            velocity_mps=np.array([10.0, 0.0])), shape=preset("van").as_array(),
+                  vtype="van")
+    m.vehicles = [car, van]
+    car.has_q[:] = van.has_q[:] = True  # both have reference histograms
+    fg = silhouette_mask(cam, SEDAN, car.pose) | silhouette_mask(cam, van.shape, van.pose)  # both in view
+    at = _justify_all(m, cam, simi=0.9, fg=fg)
+    assert at.n_v.tolist() == [6, 0]
+    h = hidden_fractions(cam, [car.shape, van.shape], [car.pose, van.pose])
+    assert 0.4 < h[0] < 0.6 and h[1] == 0, h
+    assert [t.occlusion for t in m._output()] == [reported, "normal"]
 
 
 @pytest.mark.parametrize("occluded, offset, refined_near, min_rects", [

@@ -1,13 +1,15 @@
-"""Occlusion justification: eq. 4 and eq. 5 on hand-made inputs, and the vertices another
-vehicle's model hides."""
+"""Occlusion justification: eq. 4 and eq. 5 on hand-made inputs, the vertices another
+vehicle's model hides, and the reported state from the silhouettes."""
 import numpy as np
 import pytest
 
 from synth.camera import Camera
 from synth.vehicle import KERNELS, Pose, preset, vertices_world
 from tracker.methods.kcmk3d.geometry import face_visibility
+from tracker.methods.kcmk3d.lifecycle import silhouette_mask
 from tracker.methods.kcmk3d.occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity,
-                                              hidden_by_others, justify, measured_similarity, rays_blocked)
+                                              hidden_by_others, hidden_fractions, justify, measured_similarity,
+                                              rays_blocked, report_base, silhouette_states)
 
 # α1 = 0.6, α2 = 0.2, β1 = 3, β2 = 5 (the paper's)
 CASES = [
@@ -175,3 +177,64 @@ def test_scene_watch_needs_motion_a_model_in_view_and_no_whole_blob():
     assert whole.tolist() == [True, True, False, True, True]
     watched, whole = scene_watch(boxes, blobs[2:], speed, hidden, 320, 240, 3.0, 0.7)
     assert not whole.any()
+
+
+def _pair(*models):
+    """(M, 12) shapes and (M, 3) poses of (x, y, kind) models."""
+    return (np.array([preset(k).as_array() for _, _, k in models]),
+            np.array([[x, y, 0.0] for x, y, _ in models]))
+
+
+def test_the_hidden_fraction_is_the_share_of_the_silhouette_under_the_models_in_front():
+    shapes, poses = _pair((0.5, 4.0, "sedan"), (0.0, 0.0, "van"))  # the sedan behind the van
+    h = hidden_fractions(CAMERA, shapes, poses)
+    # the same on whole-frame masks, another path: |S_sedan ∩ S_van| / |S_sedan|
+    sil = [silhouette_mask(CAMERA, shapes[i], poses[i]) for i in range(2)]
+    want = (sil[0] & sil[1]).sum() / sil[0].sum()
+    assert 0.15 < want < 0.97, want  # partly hidden
+    assert h[0] == pytest.approx(want, abs=1e-12) and h[1] == 0.0  # nothing is in front of the van
+    assert silhouette_states(h).tolist() == [PARTIAL, NORMAL]
+
+
+def test_a_model_wholly_behind_a_truck_is_totally_hidden_and_apart_ones_are_not():
+    shapes, poses = _pair((0.0, 8.0, "hatchback"), (0.0, 0.0, "truck"), (-9.0, 0.0, "sedan"))
+    h = hidden_fractions(CAMERA, shapes, poses)
+    assert h[0] >= 0.97 and h[1] == 0.0 and h[2] == 0.0, h
+    assert silhouette_states(h).tolist() == [TOTAL, NORMAL, NORMAL]
+    assert hidden_fractions(CAMERA, shapes[:1], poses[:1]).tolist() == [0.0]  # alone
+    assert hidden_fractions(CAMERA, np.zeros((0, 12)), np.zeros((0, 3))).shape == (0,)
+
+
+def test_a_model_the_border_cuts_counts_only_its_pixels_in_the_image():
+    # the sedan's silhouette runs off the left border; what the van hides of it is counted in the image
+    shapes, poses = _pair((-16.0, 4.0, "sedan"), (-16.5, 0.0, "van"))
+    sil = [silhouette_mask(CAMERA, shapes[i], poses[i]) for i in range(2)]
+    assert sil[0][:, 0].any(), "the sedan should reach the left border"
+    h = hidden_fractions(CAMERA, shapes, poses)
+    assert h[0] == pytest.approx((sil[0] & sil[1]).sum() / sil[0].sum(), abs=1e-12)
+
+
+@pytest.mark.parametrize("h, state", [(0.0, NORMAL), (0.15, NORMAL), (0.1501, PARTIAL), (0.9699, PARTIAL),
+                                      (0.97, TOTAL), (1.0, TOTAL)])
+def test_silhouette_states_at_their_bounds(h, state):
+    assert silhouette_states(np.array([h])).tolist() == [state]
+    assert silhouette_states([h], OcclusionParams(partial_hidden=0.5, total_hidden=1.0)).tolist() == \
+        [PARTIAL if 0.5 < h < 1.0 else (TOTAL if h == 1.0 else NORMAL)]
+
+
+def test_the_reported_base_is_total_without_a_similarity_or_eq5_itself():
+    a = np.array([0.1, 0.2, 0.5, 0.9, np.nan, 0.9])
+    n_v = np.array([0, 0, 0, 0, 0, 6])
+    assert report_base(a, n_v).tolist() == [TOTAL, TOTAL, NORMAL, NORMAL, NORMAL, NORMAL]  # N_v: the silhouettes say it
+    eq5 = OcclusionParams(report="eq5")
+    assert report_base(a, n_v, eq5).tolist() == justify(a, n_v, eq5).tolist() == [TOTAL, TOTAL, PARTIAL, NORMAL,
+                                                                                  NORMAL, TOTAL]
+
+
+def test_report_parameters_are_checked():
+    with pytest.raises(ValueError, match="report"):
+        OcclusionParams(report="paper")
+    with pytest.raises(ValueError, match="partial_hidden"):
+        OcclusionParams(partial_hidden=0.9, total_hidden=0.5)
+    with pytest.raises(ValueError, match="partial_hidden"):
+        OcclusionParams(total_hidden=1.5)

@@ -9,7 +9,7 @@ Per frame (:meth:`KCMK3D.update`, one function per step of the paper's Figure 3)
 3. the frame's FES channels and the background subtraction's foreground and blobs;
 4. constrained multiple-kernel tracking (eq. 1–3) of the unhidden visible kernels from the
    prediction (:mod:`.kernel_pose`, either form of :mod:`.constrained`);
-5. occlusion justification (eq. 4–5) from avg.simi and N_v (the reported state: over kernels ≥ 20 px²);
+5. occlusion justification (eq. 4–5) from avg.simi and N_v (the reported state: from the silhouettes, :mod:`.occlusion`);
 6. correction by state: where nothing occludes the vehicle, the kernels' pose refined on
    the FES (a small local EMNA_global: the fitted 3-D model of this frame) is the measurement;
    else normal — Kalman update from the kernels; partial — from the non-occluded kernels with
@@ -22,8 +22,7 @@ Per frame (:meth:`KCMK3D.update`, one function per step of the paper's Figure 3)
 8. births from the foreground no model explains (:mod:`.lifecycle`), each first offered to
    re-identification of the lost (totally occluded) tracks: shape similarity and the motion
    prediction (the plate matcher plugs in at :meth:`KCMK3D._reidentify`);
-9. deaths: tracks gone from the image, lost too long, or without a blob under their model.
-"""
+9. deaths: tracks gone from the image, lost too long, or without a blob under their model."""
 from __future__ import annotations
 
 import math
@@ -50,8 +49,8 @@ from .geometry import face_visibility, project_models
 from .kalman3d import PoseMotionParams, make_pose_filter, measure, measure_heading, pose_R, predict_pose, wrap_angle
 from .kernels import KernelParams, face_areas_px2, hsv_bin_image
 from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
-from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, justify,
-                        measured_similarity, scene_occlusion)
+from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, hidden_fractions,
+                        justify, measured_similarity, report_base, scene_occlusion, silhouette_states)
 from .refinement import models_in_front, occluder_mask, refine_track_pose
 from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, footprints, misplaced_track, nearest_lost, place_on_box
@@ -256,7 +255,7 @@ class KCMK3D(Method):
         simi = np.array([s for _, s in found])
         vis = at.visible & np.array([v.has_q for v in self.vehicles])
         states = justify(average_similarity(simi, vis), at.n_v, P.occlusion)
-        reported = justify(measured_similarity(simi, vis, face_areas_px2(at.uv), P.occlusion), at.n_v, P.occlusion)
+        reported = report_base(measured_similarity(simi, vis, face_areas_px2(at.uv), P.occlusion), at.n_v, P.occlusion)
         speed = np.array([math.hypot(v.kf.x[3, 0], v.kf.x[4, 0]) for v in self.vehicles])
         W, H = self.camera.width, self.camera.height
         watched, whole = scene_watch(at.boxes, blob_boxes, speed, at.hidden, W, H, P.hold_speed_mps,
@@ -477,12 +476,14 @@ class KCMK3D(Method):
         self.vehicles = keep
 
     def _output(self) -> list[Track]:
-        W, H = self.camera.width, self.camera.height
+        W, H, P = self.camera.width, self.camera.height, self.params
+        poses = [v.pose if v.refined is None or P.refine.report == "filter" else v.refined for v in self.vehicles]
+        seen = (silhouette_states(hidden_fractions(self.camera, [v.shape for v in self.vehicles], poses), P.occlusion)
+                if P.occlusion.report == "silhouette" else np.zeros(len(poses), np.int64))  # what the models in front hide
         out = []
-        for v in self.vehicles:
+        for v, pose, s in zip(self.vehicles, poses, seen):
             if self.reid.hides(v):  # a candidate the matcher deferred: tentative
                 continue
-            pose = v.pose if v.refined is None or self.params.refine.report == "filter" else v.refined
             uv, _ = project_models(self.camera, v.shape, pose)
             b = model_boxes(uv, W, H)[0]
             if not (np.all(np.isfinite(b)) and b[2] > b[0] and b[3] > b[1]):
@@ -492,7 +493,7 @@ class KCMK3D(Method):
                              velocity_mps=(float(v.kf.x[3, 0]), float(v.kf.x[4, 0])),
                              pose=Pose(float(pose[0]), float(pose[1]), float(wrap_angle(pose[2]))),
                              shape=VehicleShape.from_array(v.shape), vertices_world=V,
-                             occlusion=OCCLUSION_STATES[NORMAL if v.cut_only else v.reported], type=v.vtype))
+                             occlusion=OCCLUSION_STATES[NORMAL if v.cut_only else max(v.reported, int(s))], type=v.vtype))
         return out
 
 

@@ -27,6 +27,17 @@ against 0.79 at 40–80 px²).  A vehicle whose visible kernels are all smaller 
 
     normal : N_v < β1;   partial : β1 ≤ N_v < β2;   total : N_v ≥ β2.
 
+The state a track *reports* is, with ``report="silhouette"`` (the default), read from the models'
+silhouettes as the ground truth's rule reads it from the render: h, the fraction of the model's
+silhouette (inside the image) that the silhouettes of the tracked models in front of it (mean camera
+depth smaller, boxes touching) cover,
+
+    total : h ≥ h_total;   partial : h > h_partial;   normal : otherwise,
+
+raised to total where avg.simi ≤ α2 (no kernel left to see) and by occlusion by what no model
+stands for; ``report="eq5"`` reports eq. 5 itself (docs/kcmk3d-tracking.md, "Occlusion reported
+from the silhouettes").  Either way eq. 5 is the state that weighs the measurements.
+
 Hidden vertices: a point P of one model is hidden by another model when the
 segment from the camera centre C to P crosses one of that model's faces F
 before P — X(s) = C + s (P − C) meets F's plane n_F·X = d_F at
@@ -39,21 +50,26 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from synth.camera import Camera
 from synth.vehicle import BOTTOM_FACE, KERNELS, N_KERNELS
 
+from ...boxes import box_iou
+from .geometry import FACE_INDEX, project_models
 from .kernels import inside_polygons
 
 __all__ = ["OcclusionParams", "NORMAL", "PARTIAL", "TOTAL", "average_similarity", "justify", "scene_occlusion",
            "rays_blocked", "measured_similarity",
-           "hidden_by_others", "kernel_test_points"]
+           "hidden_by_others", "kernel_test_points", "hidden_fractions", "report_base",
+           "silhouette_states", "REPORTS"]
 
 NORMAL, PARTIAL, TOTAL = 0, 1, 2  # indices into tracker.track.OCCLUSION_STATES
 _FACES = tuple(KERNELS) + (BOTTOM_FACE,)
 _FACE_INDEX = np.array([list(f) + [f[-1]] * (6 - len(f)) for f in _FACES], dtype=np.intp)  # (12, 6)
 _EPS_S = 1e-4
+REPORTS = ("silhouette", "eq5")
 
 
 @dataclass(frozen=True)
@@ -63,7 +79,9 @@ class OcclusionParams:
     ``cover_drop`` (partial below this fraction of the track's own cover, 0: off), not where a
     blob of ``seen_blob_ratio`` of the model box's area touches it (:func:`.evidence.scene_watch`).
     ``min_kernel_px2``: the projected area (px²) a visible kernel needs to count in eq. 4 (0: every
-    visible kernel counts, the paper's eq. 4)."""
+    visible kernel counts, the paper's eq. 4).  ``report``: the state a track reports — "silhouette"
+    (h, the fraction of its silhouette under the tracked models in front: total from
+    ``total_hidden``, partial above ``partial_hidden``) or "eq5" (eq. 5 itself)."""
 
     alpha1: float = 0.6
     alpha2: float = 0.2
@@ -74,8 +92,16 @@ class OcclusionParams:
     cover_rate: float = 0.2
     seen_blob_ratio: float = 0.7
     min_kernel_px2: float = 20.0
+    report: str = "silhouette"
+    partial_hidden: float = 0.15
+    total_hidden: float = 0.97
 
     def __post_init__(self) -> None:
+        if self.report not in REPORTS:
+            raise ValueError(f"occlusion 'report': expected one of {', '.join(REPORTS)}, found {self.report!r}")
+        if not 0 <= float(self.partial_hidden) < float(self.total_hidden) <= 1:
+            raise ValueError(f"occlusion 'partial_hidden', 'total_hidden': expected 0 ≤ partial < total ≤ 1, found "
+                             f"{self.partial_hidden!r}, {self.total_hidden!r}")
         for name in ("hidden_cover", "cover_drop", "cover_rate", "seen_blob_ratio"):
             if not 0 <= float(getattr(self, name)) <= 1:
                 raise ValueError(f"occlusion {name!r}: expected a fraction in [0, 1], found {getattr(self, name)!r}")
@@ -119,6 +145,65 @@ def justify(avg_simi: np.ndarray, n_v: np.ndarray, params: OcclusionParams = Occ
     total = (seen & (a <= params.alpha2)) | (n >= params.beta2)  # avg.simi ≤ α2 or N_v ≥ β2
     normal = (~seen | (a > params.alpha1)) & (n < params.beta1)  # avg.simi > α1 and N_v < β1
     return np.where(total, TOTAL, np.where(normal, NORMAL, PARTIAL)).astype(np.int64)
+
+
+def report_base(avg_simi: np.ndarray, n_v: np.ndarray, params: OcclusionParams = OcclusionParams()) -> np.ndarray:
+    """The reported state before the scene's occluders (:func:`scene_occlusion`) and, with
+    ``report="silhouette"``, before the silhouettes (:func:`silhouette_states`) raise it:
+    eq. 5 (``report="eq5"``), or total where the measured avg.simi ≤ α2 (a NaN: normal), else normal."""
+    if params.report == "eq5":
+        return justify(avg_simi, n_v, params)
+    a = np.asarray(avg_simi, dtype=np.float64)
+    return np.where(~np.isnan(a) & (a <= params.alpha2), TOTAL, NORMAL).astype(np.int64)
+
+
+def silhouette_states(hidden: np.ndarray, params: OcclusionParams = OcclusionParams()) -> np.ndarray:
+    """The state of each hidden fraction h of a silhouette: total where h ≥ ``total_hidden``, partial
+    where h > ``partial_hidden``, else normal (int64)."""
+    h = np.asarray(hidden, dtype=np.float64)
+    return np.where(h >= params.total_hidden, TOTAL, np.where(h > params.partial_hidden, PARTIAL, NORMAL)).astype(np.int64)
+
+
+def _fill_in_box(uv: np.ndarray, depth: np.ndarray, x0: int, y0: int, w: int, h: int) -> np.ndarray:
+    """(h, w) bool: the pixels of the box at (x0, y0) that the projected models ``uv`` (M, 16, 2)
+    cover (every face filled; a model with a vertex behind the camera covers nothing)."""
+    mask = np.zeros((h, w), np.uint8)
+    for n in range(len(uv)):
+        if not np.all(depth[n] > 0.1):
+            continue
+        pts = np.round((uv[n] - (x0, y0)) * 4).astype(np.int32)  # 2 bits of sub-pixel precision
+        for f in range(FACE_INDEX.shape[0]):  # one fill per face: fillPoly of several is even-odd
+            cv2.fillPoly(mask, [pts[FACE_INDEX[f]]], 1, lineType=cv2.LINE_8, shift=2)
+    return mask.astype(bool)
+
+
+def hidden_fractions(camera: Camera, shapes: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """(T,) the fraction h of each model's silhouette inside the image that the silhouettes of the
+    models in front of it — mean camera depth smaller, boxes touching — cover (``shapes`` (T, 12), ``poses`` (T, 3)):
+    h = |S_i ∩ ∪_{j in front} S_j| / |S_i|, 0 where nothing is in front or S_i is empty."""
+    shapes, poses = np.asarray(shapes, float).reshape(-1, 12), np.asarray(poses, float).reshape(-1, 3)
+    T = len(poses)
+    h = np.zeros(T)
+    if T < 2:
+        return h
+    uv, depth = project_models(camera, shapes, poses)
+    with np.errstate(invalid="ignore"):
+        lo = np.clip(np.floor(np.nanmin(uv, axis=1)), 0, [camera.width, camera.height]).astype(int)
+        hi = np.clip(np.ceil(np.nanmax(uv, axis=1)) + 1, 0, [camera.width, camera.height]).astype(int)
+    boxes = np.concatenate([lo, hi - 1], axis=1).astype(float)
+    z = depth.mean(axis=1)
+    for i in range(T):  # the tracks of a frame (a handful)
+        front = [j for j in range(T) if j != i and z[j] < z[i] and box_iou(boxes[i], boxes[j])[0, 0] > 0]
+        if not front or np.any(hi[i] <= lo[i]):
+            continue
+        # one canvas that holds every model drawn whole (a polygon cut by the canvas fills a few pixels
+        # otherwise): the box of the track and those in front, inside the image
+        (x0, y0), (x1, y1) = lo[[i] + front].min(axis=0), hi[[i] + front].max(axis=0)
+        own = _fill_in_box(uv[i:i + 1], depth[i:i + 1], x0, y0, x1 - x0, y1 - y0)
+        n = int(own.sum())
+        if n:
+            h[i] = (own & _fill_in_box(uv[front], depth[front], x0, y0, x1 - x0, y1 - y0)).sum() / n
+    return h
 
 
 def scene_occlusion(states: np.ndarray, cover: np.ndarray, cover_ref: np.ndarray, watched: np.ndarray,
