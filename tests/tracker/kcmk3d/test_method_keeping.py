@@ -207,20 +207,23 @@ def test_a_vehicle_half_behind_a_van_is_reported_from_the_silhouettes(report, re
     assert [t.occlusion for t in m._output()] == [reported, "normal"]
 
 
-@pytest.mark.parametrize("occluded, offset, refined_near, min_rects", [
-    ("skip", [-0.4, 0.3, -0.05], None, 30),  # a third hidden at the prediction: not refined
-    ("mask", [-0.4, 0.3, -0.05], True, 30),  # refined on what it shows beside the van
-    ("mask", [0.4, -0.3, 0.05], None, 30),  # three quarters hidden at the prediction: over max_hidden_fraction
-    ("mask", [-0.4, 0.3, -0.05], None, 200),  # 111 rectangles in view: under min_visible_rects
+@pytest.mark.parametrize("occluded, offset, refined_near, min_rects, max_hidden", [
+    ("skip", [-0.4, 0.3, -0.05], None, 30, 0.5),  # a third hidden at the prediction: not refined
+    ("mask", [-0.4, 0.3, -0.05], True, 30, 0.5),  # refined on what it shows beside the van
+    ("mask", [-0.4, 0.3, -0.05], None, 30, 0.15),  # a third hidden: over a max_hidden_fraction of 0.15
+    ("mask", [0.4, -0.3, 0.05], None, 30, 0.5),  # three quarters hidden at the prediction: over max_hidden_fraction
+    ("mask", [-0.4, 0.3, -0.05], None, 200, 0.5),  # 111 rectangles in view: under min_visible_rects
 ])
-def test_a_partly_hidden_vehicle_is_refined_only_with_the_occluders_masked(occluded, offset, refined_near, min_rects):
+def test_a_partly_hidden_vehicle_is_refined_only_with_the_occluders_masked(occluded, offset, refined_near, min_rects,
+                                                                           max_hidden):
     # refine.occluded: a sedan partly behind a tracked van — not refined (skip), or refined on the FES with
     # the van's pixels neutral (mask), which lands it near its true pose (without the mask the van pulls it off)
     cam = camera()
     sedan, van = preset("sedan"), preset("van")
     X_sedan, X_van = np.array([-1.0, -1.8, 0.15]), np.array([-3.5, -4.2, 0.15])
     img = draw(draw(background(cam), cam, sedan, Pose(*X_sedan)), cam, van, Pose(*X_van), colour=(40, 150, 60))
-    m = create_method("kcmk3d", cam, 10.0, {"refine.occluded": occluded, "refine.min_visible_rects": min_rects})
+    m = create_method("kcmk3d", cam, 10.0, {"refine.occluded": occluded, "refine.min_visible_rects": min_rects,
+                                            "refine.max_hidden_fraction": max_hidden})
     start = X_sedan + np.array(offset)
     v = Vehicle(id=1, kf=make_pose_filter(start, np.diag([0.1, 0.1, 0.01]), 0.1), shape=sedan.as_array(),
                 vtype="sedan")

@@ -179,7 +179,8 @@ class PoseRefineParams:
         outline is a pixel or two off, and their own edges must not pull the hidden vehicle's)
     max_hidden_fraction : with ``occluded=mask``, a vehicle whose predicted silhouette is more than
         this fraction under those models is not refined (what is left in view no longer
-        fixes the pose: a model may slide under the mask at no cost)
+        fixes the pose: a model may slide under the mask at no cost; 0.15 by default: a vehicle
+        barely behind the one it follows, docs/kcmk3d-tracking.md)
     min_visible_rects : with ``occluded=mask``, a partly hidden vehicle is refined only where the
         FES rectangles of its visible edges outside those models number at least this (what a
         small vehicle shows beside its occluder is a few pixels of edge)
@@ -201,9 +202,9 @@ class PoseRefineParams:
     yaw_std_rad: float = 0.05
     min_support: float = -0.2
     report: str = "filter"
-    occluded: str = "skip"
+    occluded: str = "mask"
     occluder_margin_px: int = 2
-    max_hidden_fraction: float = 0.5
+    max_hidden_fraction: float = 0.15
     min_visible_rects: float = 30.0
     retry_sigma_m: float = 0.0
 
