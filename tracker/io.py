@@ -25,7 +25,7 @@ from synth.run.layout import CAMERA_JSON as CAMERA_NAME
 from synth.run.layout import RUN_JSON, TRACKS_JSONL, TRACKS_MOT
 from synth.run.layout import VIDEO_MP4 as VIDEO_NAME
 
-from .track import Track, TrackFormatError
+from .track import Track, TrackFormatError, claims_visible_box
 
 __all__ = [
     "InputError", "Sequence", "TrackFrame", "write_tracks", "read_tracks",
@@ -146,8 +146,9 @@ def write_tracks(out_dir: Path, frames: SequenceT[TrackFrame], run_info: dict[st
         for tf in frames:
             fj.write({"frame": tf.frame, "tracks": [t.to_json_dict() for t in tf.tracks],
                       **({"reid": list(tf.reid)} if tf.reid else {})})
-            # MOTChallenge rows in the ground truth's pixel convention (synth.run.boxes)
-            fm.writelines(r + "\n" for r in track_rows(tf.frame, tf.tracks))
+            # MOTChallenge rows in the ground truth's pixel convention (synth.run.boxes), of the boxes
+            # a method claims visible (not those of the vehicles it says are totally hidden)
+            fm.writelines(r + "\n" for r in track_rows(tf.frame, [t for t in tf.tracks if claims_visible_box(t)]))
     write_json(out_dir / RUN_JSON, run_info)
 
 

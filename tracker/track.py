@@ -15,7 +15,7 @@ import numpy as np
 
 from synth.vehicle import SHAPE_PARAMETERS, VEHICLE_TYPES, Pose, VehicleShape
 
-__all__ = ["Track", "OCCLUSION_STATES", "TrackFormatError"]
+__all__ = ["Track", "OCCLUSION_STATES", "TrackFormatError", "claims_visible_box"]
 
 #: The occlusion classes of the ground truth and of Lee 2013 §3.2, in order.
 OCCLUSION_STATES: tuple[str, ...] = ("normal", "partial", "total")
@@ -168,3 +168,10 @@ class Track:
                    ground_xy_m=data.get("ground_xy_m"), velocity_mps=data.get("velocity_mps"),
                    pose=pose, shape=shape, vertices_world=data.get("vertices_world"),
                    occlusion=data.get("occlusion"), type=data.get("type"))
+
+
+def claims_visible_box(track: Track) -> bool:
+    """Whether a track's box is a claim that the vehicle shows there: every track but one whose method
+    says the vehicle is totally hidden (``occlusion == "total"``: its box is where the method predicts
+    the hidden vehicle).  The box metrics and tracks.txt take these only (docs/evaluation.md)."""
+    return track.occlusion != "total"

@@ -73,6 +73,23 @@ def test_totally_occluded_vehicle_is_dont_care():
     assert m["FP"] == 1
 
 
+def test_a_track_that_says_its_vehicle_is_totally_hidden_claims_no_box():
+    # frame 1: the method says vehicle 1 is totally hidden, with its predicted box elsewhere (FP's place);
+    # frame 2: it says so of a vehicle that shows — a miss, not a hit
+    gt = [gt_frame(0, [(1, A, A, "normal")]), gt_frame(1, [(1, None, A, "total")]), gt_frame(2, [(1, A, A, "normal")])]
+    tr = [TrackFrame(0, (Track(1, tuple(A), occlusion="normal"),)), TrackFrame(1, (Track(1, tuple(FP), occlusion="total"),)),
+          TrackFrame(2, (Track(1, tuple(A), occlusion="total"),))]
+    m = trackeval_metrics(sequence_data(gt, tr))
+    assert (m["gt_dets"], m["TP"], m["FP"], m["FN"]) == (2, 1, 0, 1)
+    # the same boxes without the claim: a false positive in frame 1, a hit in frame 2
+    plain = trackeval_metrics(sequence_data(gt, frames_of([[(1, A)], [(1, FP)], [(1, A)]])))
+    assert (plain["TP"], plain["FP"], plain["FN"]) == (2, 1, 0)
+    # the total split scores the predicted box of the hidden vehicle
+    at_a = [tr[0], TrackFrame(1, (Track(1, tuple(A), occlusion="total"),)), tr[2]]
+    assert trackeval_metrics(sequence_data(gt, at_a, scope=("total",)))["TP"] == 1
+    assert trackeval_metrics(sequence_data(gt, tr, scope=("total",)))["TP"] == 0
+
+
 def test_split_by_state_scores_only_that_state():
     gt = [gt_frame(0, [(1, A, A, "normal"), (2, B, B, "partial")]),
           gt_frame(1, [(1, A, A, "normal"), (2, B, B, "partial")])]

@@ -103,6 +103,14 @@ def test_tracks_round_trip(tmp_path):
     assert (tmp_path / "tracks.txt").read_text().splitlines()[1].startswith("1,2,6.500,6.500,15.000,25.000,")
 
 
+def test_tracks_txt_leaves_out_the_tracks_a_method_says_are_totally_hidden(tmp_path):
+    frames = [TrackFrame(0, (Track(1, (0, 0, 10, 10), occlusion="total"), Track(2, (5, 5, 20, 30), occlusion="partial"),
+                             Track(3, (40, 40, 50, 50))))]
+    write_tracks(tmp_path, frames, {"method": "x"})
+    assert [t.occlusion for t in read_tracks(tmp_path)[0].tracks] == ["total", "partial", None]  # tracks.jsonl: all
+    assert [r.split(",")[1] for r in (tmp_path / "tracks.txt").read_text().splitlines()] == ["2", "3"]
+
+
 @pytest.mark.parametrize("lines, message", [
     (['{"frame": 0, "tracks": []}', '{"frame": 2, "tracks": []}'], r":2: 'frame': expected 1"),
     (['{"frame": 0, "tracks": [{"id": 1}]}'], r":1: track: missing field 'bbox'"),

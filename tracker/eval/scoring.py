@@ -13,6 +13,13 @@ Which ground-truth boxes are scored (docs/evaluation.md):
   (Hungarian on IoU ≥ 0.5, as MOTChallenge treats distractors) is removed
   before scoring, so reporting a hidden vehicle where it is is never a false
   positive, and missing it is never a miss.
+
+Which track boxes are scored: every track's, except — where the scope leaves totally occluded
+vehicles out — a track whose own ``occlusion`` is ``"total"``: a method that says it sees
+nothing of the vehicle claims no visible box (its box is where it predicts the hidden vehicle,
+scored in the ``total`` split); it is neither a false positive where it is wrong nor a hit
+where a part of the vehicle shows (a miss).  tracks.txt leaves those rows out too
+(:func:`tracker.io.write_tracks`), so TrackEval reads the same boxes.
 """
 from __future__ import annotations
 
@@ -25,7 +32,7 @@ from scipy.optimize import linear_sum_assignment
 
 from ..association import box_iou
 from ..io import TrackFrame
-from ..track import OCCLUSION_STATES
+from ..track import OCCLUSION_STATES, claims_visible_box
 from .groundtruth import GTFrame
 
 with contextlib.redirect_stdout(io.StringIO()):  # TrackEval prints about optional datasets on import
@@ -53,15 +60,17 @@ def sequence_data(gt_frames: Sequence[GTFrame], track_frames: Sequence[TrackFram
     don't care too (0 keeps every visible one).
     """
     scope_codes = [OCCLUSION_STATES.index(s) for s in scope]
+    claims_box = (lambda t: True) if "total" in scope else claims_visible_box
     gt_ids_t, tr_ids_t, sims = [], [], []
     for g, tf in zip(gt_frames, track_frames):
+        tracks = [t for t in tf.tracks if claims_box(t)]
         boxes = g.scoring_boxes()
         has_box = np.all(np.isfinite(boxes), axis=1)
         in_scope = np.isin(g.occlusion, scope_codes) & has_box
         in_scope &= ~(g.visible_fraction < min_visible_fraction)
         dont_care = has_box & ~in_scope
-        tb = np.array([t.bbox for t in tf.tracks], dtype=float).reshape(-1, 4)
-        tids = np.array([t.id for t in tf.tracks], dtype=np.int64)
+        tb = np.array([t.bbox for t in tracks], dtype=float).reshape(-1, 4)
+        tids = np.array([t.id for t in tracks], dtype=np.int64)
         # remove track boxes matched to don't-care vehicles (matched jointly with the scored ones)
         cand = np.nonzero(in_scope | dont_care)[0]
         sim_all = box_iou(boxes[cand], tb)
