@@ -1,5 +1,7 @@
 """Occlusion justification: eq. 4 and eq. 5 on hand-made inputs, the vertices another
 vehicle's model hides, and the reported state from the silhouettes."""
+import warnings
+
 import numpy as np
 import pytest
 
@@ -203,6 +205,17 @@ def test_a_model_wholly_behind_a_truck_is_totally_hidden_and_apart_ones_are_not(
     assert silhouette_states(h).tolist() == [TOTAL, NORMAL, NORMAL]
     assert hidden_fractions(CAMERA, shapes[:1], poses[:1]).tolist() == [0.0]  # alone
     assert hidden_fractions(CAMERA, np.zeros((0, 12)), np.zeros((0, 3))).shape == (0,)
+
+
+def test_a_model_behind_the_camera_hides_nothing_and_is_hidden_by_nothing():
+    # the camera is at (0, -25, 8) looking at the origin: a truck across it has vertices behind it, one
+    # at y = -32 has all of them (no vertex projects)
+    shapes, poses = _pair((0.0, 4.0, "sedan"), (0.0, -25.0, "truck"), (0.0, -32.0, "truck"), (0.0, 0.0, "van"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no all-NaN or cast warnings
+        h = hidden_fractions(CAMERA, shapes, poses)
+    want = hidden_fractions(CAMERA, shapes[[0, 3]], poses[[0, 3]])
+    assert h[1] == h[2] == 0.0 and h[[0, 3]].tolist() == want.tolist() and want[0] > 0.15
 
 
 def test_a_model_the_border_cuts_counts_only_its_pixels_in_the_image():

@@ -187,13 +187,16 @@ def hidden_fractions(camera: Camera, shapes: np.ndarray, poses: np.ndarray) -> n
     if T < 2:
         return h
     uv, depth = project_models(camera, shapes, poses)
-    with np.errstate(invalid="ignore"):
-        lo = np.clip(np.floor(np.nanmin(uv, axis=1)), 0, [camera.width, camera.height]).astype(int)
-        hi = np.clip(np.ceil(np.nanmax(uv, axis=1)) + 1, 0, [camera.width, camera.height]).astype(int)
+    # a model with a vertex behind the camera covers nothing (as _fill_in_box draws it): an empty box
+    drawn = np.all(np.isfinite(uv), axis=(1, 2)) & np.all(depth > 0.1, axis=1)
+    uv_ok = np.where(drawn[:, None, None], uv, 0.0)
+    lo = np.clip(np.floor(uv_ok.min(axis=1)), 0, [camera.width, camera.height]).astype(int)
+    hi = np.where(drawn[:, None], np.clip(np.ceil(uv_ok.max(axis=1)) + 1, 0, [camera.width, camera.height]),
+                  lo).astype(int)
     boxes = np.concatenate([lo, hi - 1], axis=1).astype(float)
     z = depth.mean(axis=1)
     for i in range(T):  # the tracks of a frame (a handful)
-        front = [j for j in range(T) if j != i and z[j] < z[i] and box_iou(boxes[i], boxes[j])[0, 0] > 0]
+        front = [j for j in range(T) if j != i and drawn[j] and z[j] < z[i] and box_iou(boxes[i], boxes[j])[0, 0] > 0]
         if not front or np.any(hi[i] <= lo[i]):
             continue
         # one canvas that holds every model drawn whole (a polygon cut by the canvas fills a few pixels
