@@ -21,12 +21,17 @@ def scene():
     return cam, img, shape.as_array()
 
 
-@pytest.mark.parametrize("backend", ["numpy", "numba"])
-def test_fes_is_highest_at_the_truth_and_falls_off_with_pose_error(scene, backend):
-    if backend == "numba":
+@pytest.fixture(params=["numpy", "numba"])
+def backend_features(scene, request):
+    """The scene's FES channels by each backend (numba skipped where it is not installed)."""
+    if request.param == "numba":
         pytest.importorskip("numba")
-    cam, img, P = scene
-    F = frame_features(img, FESParams(backend=backend))
+    return frame_features(scene[1], FESParams(backend=request.param))
+
+
+def test_fes_is_highest_at_the_truth_and_falls_off_with_pose_error(scene, backend_features):
+    cam, _, P = scene
+    F = backend_features
     truth = fes_scores(F, cam, P, TRUE_POSE)[0]
     margin = 0.3 * abs(truth)
     for axis, near, far in ((0, (0.04, 0.08, 0.16), (0.4, 0.8, 1.6)), (1, (0.04, 0.08, 0.16), (0.4, 0.8, 1.6)),
@@ -152,12 +157,9 @@ def test_edge_support_is_at_least_the_support_of_every_edge(scene):
         assert edge_support(feats, cam, shape, pose) >= _mean_support(feats, cam, shape, pose) - 1e-12
 
 
-@pytest.mark.parametrize("backend", ["numpy", "numba"])
-def test_neutral_pixels_add_neither_support_nor_cost(scene, backend):
-    if backend == "numba":
-        pytest.importorskip("numba")
-    cam, img, P = scene
-    F = frame_features(img, FESParams(backend=backend))
+def test_neutral_pixels_add_neither_support_nor_cost(scene, backend_features):
+    cam, _, P = scene
+    F = backend_features
     before = F.channels.copy()
     uv, _ = cam.project(vertices_world_batch(P[None], TRUE_POSE[None])[0])
     x1, y1 = np.floor(uv.min(axis=0)).astype(int) - 6

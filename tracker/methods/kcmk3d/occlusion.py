@@ -62,7 +62,7 @@ from .kernels import inside_polygons
 
 __all__ = ["OcclusionParams", "NORMAL", "PARTIAL", "TOTAL", "average_similarity", "justify", "scene_occlusion",
            "rays_blocked", "measured_similarity",
-           "hidden_by_others", "kernel_test_points", "hidden_fractions", "report_base",
+           "hidden_by_others", "kernel_test_points", "hidden_fractions", "in_front", "report_base",
            "silhouette_states", "REPORTS"]
 
 NORMAL, PARTIAL, TOTAL = 0, 1, 2  # indices into tracker.track.OCCLUSION_STATES
@@ -164,6 +164,14 @@ def silhouette_states(hidden: np.ndarray, params: OcclusionParams = OcclusionPar
     return np.where(h >= params.total_hidden, TOTAL, np.where(h > params.partial_hidden, PARTIAL, NORMAL)).astype(np.int64)
 
 
+def in_front(depth_m: np.ndarray, boxes_px: np.ndarray, i: int) -> list[int]:
+    """The models in front of model ``i``: mean camera depth smaller (``depth_m`` (T,)) and their boxes
+    (``boxes_px`` (T, 4)) touching its box — the occluders of the silhouette report and of the masked
+    refinement (:func:`.refinement.models_in_front`)."""
+    return [j for j in range(len(depth_m)) if j != i and depth_m[j] < depth_m[i]
+            and box_iou(boxes_px[i], boxes_px[j])[0, 0] > 0]
+
+
 def _fill_in_box(uv: np.ndarray, depth: np.ndarray, x0: int, y0: int, w: int, h: int) -> np.ndarray:
     """(h, w) bool: the pixels of the box at (x0, y0) that the projected models ``uv`` (M, 16, 2)
     cover (every face filled; a model with a vertex behind the camera covers nothing)."""
@@ -179,7 +187,7 @@ def _fill_in_box(uv: np.ndarray, depth: np.ndarray, x0: int, y0: int, w: int, h:
 
 def hidden_fractions(camera: Camera, shapes: np.ndarray, poses: np.ndarray) -> np.ndarray:
     """(T,) the fraction h of each model's silhouette inside the image that the silhouettes of the
-    models in front of it — mean camera depth smaller, boxes touching — cover (``shapes`` (T, 12), ``poses`` (T, 3)):
+    models in front of it (:func:`in_front`) cover (``shapes`` (T, 12), ``poses`` (T, 3)):
     h = |S_i ∩ ∪_{j in front} S_j| / |S_i|, 0 where nothing is in front or S_i is empty."""
     shapes, poses = np.asarray(shapes, float).reshape(-1, 12), np.asarray(poses, float).reshape(-1, 3)
     T = len(poses)
@@ -196,7 +204,7 @@ def hidden_fractions(camera: Camera, shapes: np.ndarray, poses: np.ndarray) -> n
     boxes = np.concatenate([lo, hi - 1], axis=1).astype(float)
     z = depth.mean(axis=1)
     for i in range(T):  # the tracks of a frame (a handful)
-        front = [j for j in range(T) if j != i and drawn[j] and z[j] < z[i] and box_iou(boxes[i], boxes[j])[0, 0] > 0]
+        front = [j for j in in_front(z, boxes, i) if drawn[j]]
         if not front or np.any(hi[i] <= lo[i]):
             continue
         # one canvas that holds every model drawn whole (a polygon cut by the canvas fills a few pixels

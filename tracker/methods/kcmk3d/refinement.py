@@ -11,11 +11,11 @@ import numpy as np
 
 from synth.camera import Camera
 
-from ...boxes import box_iou
 from .emna import PoseRefineParams, refine_pose
 from .fes import FESParams, FrameFeatures, neutral_where, visible_rectangles
 from .kernel_pose import image_scale
 from .lifecycle import silhouette_mask
+from .occlusion import in_front
 
 __all__ = ["models_in_front", "occluder_mask", "refine_track_pose"]
 
@@ -23,8 +23,7 @@ __all__ = ["models_in_front", "occluder_mask", "refine_track_pose"]
 def models_in_front(camera: Camera, V: np.ndarray, boxes: np.ndarray, i: int) -> list[int]:
     """The tracks (indices into ``V`` (T, 16, 3) world vertices, ``boxes`` (T, 4) px) in front of
     track ``i`` — mean camera depth smaller — whose boxes touch its box."""
-    z = camera.world_to_camera(V)[..., 2].mean(axis=1)  # (T,) mean depth of each model
-    return [j for j in range(len(V)) if j != i and z[j] < z[i] and box_iou(boxes[i], boxes[j])[0, 0] > 0]
+    return in_front(camera.world_to_camera(V)[..., 2].mean(axis=1), boxes, i)  # mean depth of each model
 
 
 def occluder_mask(camera: Camera, shapes: np.ndarray, poses: np.ndarray, margin_px: int) -> np.ndarray:
