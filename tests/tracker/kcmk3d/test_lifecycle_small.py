@@ -7,8 +7,8 @@ import pytest
 
 from synth.vehicle import Pose, preset
 from tracker.methods.kcmk3d.fes import frame_features
-from tracker.methods.kcmk3d.lifecycle import BirthParams, ModelBirths, SmallBirthParams, TrackModel, model_boxes, \
-    silhouette_mask
+from tracker.methods.kcmk3d.lifecycle import Birth, BirthParams, ModelBirths, SmallBirthParams, TrackModel, \
+    model_boxes, silhouette_mask
 from tracker.methods.kcmk3d.vehicles import footprint_overlap, footprints, misplaced_track, place_types_on_box
 
 from _frames import background, camera, draw  # tests/tracker/kcmk3d/_frames.py
@@ -131,3 +131,30 @@ def test_bad_new_parameters_are_named():
         BirthParams(max_footprint_overlap=2.0)
     with pytest.raises(ValueError, match="min_placed_iou"):
         BirthParams(min_placed_iou=-0.1)
+
+
+@pytest.mark.parametrize("first_every", [1, 3])
+def test_the_first_shape_fit_takes_its_frames_at_its_own_spacing(first_every):
+    # births.shape_first_every: until the first shape fit its frames are this many apart, then
+    # shape_every apart (the refits after each turnover of the kept frames)
+    cam = camera()
+    X = np.array([-1.0, -1.8, 0.0])
+    img = draw(background(cam), cam, preset("sedan"), Pose(*X))
+    F = frame_features(img)
+    box = model_boxes(cam, SEDAN, X[None])[0]
+    birth = Birth(X, 10.0, "sedan", {"sedan": 1.0}, 1.0, box)
+    P = BirthParams(type_frames=1, shape_frames=2, shape_every=4, shape_first_every=first_every, max_types=1)
+    model = TrackModel(cam, birth, P)
+    assert model.type_frames == 1  # the birth's own scores: the type is decided
+    added, fitted = [], []
+    for k in range(1, 15):
+        n = 0 if model.accumulator is None else len(model.accumulator.observations)
+        model.observe(F, X, box, np.random.default_rng(k))
+        if model.accumulator is not None and len(model.accumulator.observations) > n:
+            added.append(k)
+        fitted.append(model._fitted)
+    first = fitted.index(True) + 1  # the frame of the first fit: its second frame
+    assert added[:2] == [first_every, 2 * first_every] and first == 2 * first_every
+    assert all(b - a == 4 for a, b in zip(added[1:], added[2:])), added
+    with pytest.raises(ValueError, match="shape_first_every"):
+        BirthParams(shape_first_every=0)

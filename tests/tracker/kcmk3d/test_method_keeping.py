@@ -233,11 +233,12 @@ def test_a_partly_hidden_vehicle_is_refined_only_with_the_occluders_masked(occlu
     m.vehicles = [v, front]
     at = m._models_at_prediction()
     assert at.n_v[0] > 0 and at.n_v[1] == 0, at.n_v  # the van hides the sedan, not the other way round
-    refined = m._refined_pose(0, v, at, frame_features(img), start)
+    got = m._refined_pose(0, v, at, frame_features(img), start)
     if refined_near is None:
-        assert refined is None
+        assert got is None
     else:
-        assert refined is not None
+        assert got is not None
+        refined = got[0]
         assert np.hypot(*(refined[:2] - X_sedan[:2])) < 0.15 and abs(refined[2] - X_sedan[2]) < 0.05, refined
         assert m._refined_pose(1, front, at, frame_features(img), X_van) is not None  # nothing hides the van
 

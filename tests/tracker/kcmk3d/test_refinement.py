@@ -1,4 +1,5 @@
-"""Step 6's per-frame refinement of one track (kcmk3d/refinement.py): the retry of a refused fit.
+"""Step 6's per-frame refinement of one track (kcmk3d/refinement.py): the retry of a refused fit, the
+refined pose's noise (fixed or from the FES's curvature).
 The refinement of a partly hidden track is tested through the method (test_method_keeping.py)."""
 from __future__ import annotations
 
@@ -7,11 +8,13 @@ import pytest
 
 from synth.vehicle import Pose, preset
 from tracker.methods.kcmk3d.emna import PoseRefineParams
-from tracker.methods.kcmk3d.fes import FESParams, frame_features
+from tracker.methods.kcmk3d.fes import FESParams, fes_scores, frame_features, neutral_where
 from tracker.methods.kcmk3d.geometry import project_models
-from tracker.methods.kcmk3d.refinement import refine_track_pose
+from tracker.methods.kcmk3d.kalman3d import pose_R
+from tracker.methods.kcmk3d.kernel_pose import ground_covariance, image_scale
+from tracker.methods.kcmk3d.refinement import curvature_R, fes_information, occluder_mask, refine_track_pose
 
-from _frames import frame  # tests/tracker/kcmk3d/_frames.py
+from _frames import background, draw, frame  # tests/tracker/kcmk3d/_frames.py
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -32,5 +35,79 @@ def test_a_refused_fit_is_searched_once_more_with_the_retry_spread(seed):
                                  np.random.default_rng(seed))
 
     assert refined(0.0) is None  # the default: refused, no retry
-    x = refined(1.0)
-    assert x is not None and np.hypot(*(x[:2] - X[:2])) < 0.1 and abs(x[2] - X[2]) < 0.03, x
+    got = refined(1.0)
+    assert got is not None
+    x = got[0]
+    assert np.hypot(*(x[:2] - X[:2])) < 0.1 and abs(x[2] - X[2]) < 0.03, x
+
+
+def test_the_fes_information_is_the_curvature_of_the_fes_at_its_peak():
+    # I = −∂²FES/∂θ² by central differences: at the true pose of a rendered car it is positive
+    # definite (a maximum), and its diagonal matches a 1-D second difference taken by hand
+    sedan = preset("sedan")
+    X = np.array([-1.0, -1.8, 0.15])
+    cam, img = frame(sedan, Pose(*X))
+    F, P = frame_features(img), sedan.as_array()
+    h = np.array([0.03, 0.03, 0.01])
+    info = fes_information(F, cam, P, X, h)
+    assert np.allclose(info, info.T) and np.all(np.linalg.eigvalsh(info) > 0), info
+    f = fes_scores(F, cam, P, np.array([X - [0, 0, 0.01], X, X + [0, 0, 0.01]]))
+    assert info[2, 2] == pytest.approx(-(f[0] - 2 * f[1] + f[2]) / 0.01 ** 2, rel=1e-9)
+
+
+def test_the_curvature_noise_is_long_where_the_models_in_front_hide_the_vehicle():
+    # refine.noise=curvature: a sedan alone is measured tightly; behind a van (its pixels neutral) the
+    # direction the van hides is long, and more so the more of the sedan it hides
+    sedan, van = preset("sedan"), preset("van")
+    X = np.array([-1.0, -1.8, 0.15])
+    cam, img = frame(sedan, Pose(*X))
+    P, alone = sedan.as_array(), frame_features(img)
+    rp = PoseRefineParams(noise="curvature")
+    longest = [np.linalg.eigvalsh(curvature_R(alone, cam, P, X, rp)[:2, :2]).max()]
+    for vy in (-4.2, -3.6):  # half, then most of the sedan behind the van
+        X_van = np.array([-3.5, vy, 0.15])
+        img = draw(draw(background(cam), cam, sedan, Pose(*X)), cam, van, Pose(*X_van), colour=(40, 150, 60))
+        mask = occluder_mask(cam, van.as_array()[None], X_van[None], 2)
+        R = curvature_R(neutral_where(frame_features(img), mask), cam, P, X, rp)
+        longest.append(np.linalg.eigvalsh(R[:2, :2]).max())
+    assert longest[0] < longest[1] < longest[2] and longest[2] > 4 * longest[0], longest
+    # the temperature scales R (within the clip); the clip bounds σ, here the direction under the van
+    R1 = curvature_R(alone, cam, P, X, PoseRefineParams(noise="curvature", curvature_temperature=5.0))
+    R4 = curvature_R(alone, cam, P, X, PoseRefineParams(noise="curvature", curvature_temperature=20.0))
+    np.testing.assert_allclose(R4, 4 * R1, rtol=1e-9)
+    m_per_px, _ = image_scale(cam, P, X)
+    assert np.sqrt(longest[2]) > 2 * m_per_px  # the direction under the van: over 2 px
+    Rc = curvature_R(neutral_where(frame_features(img), mask), cam, P, X,
+                     PoseRefineParams(noise="curvature", curvature_max_px=1.0))
+    assert np.sqrt(np.linalg.eigvalsh(Rc[:2, :2]).max()) <= 1.0 * m_per_px * (1 + 1e-9)
+
+
+def test_the_refined_pose_comes_with_its_noise():
+    # refine_track_pose returns (pose, R): "fixed" — σ_px mapped to the ground and σ_ψ, times the
+    # noise factor; "curvature" — curvature_R times the factor squared
+    sedan = preset("sedan")
+    X = np.array([-1.0, -1.8, 0.15])
+    cam, img = frame(sedan, Pose(*X))
+    F, P = frame_features(img), sedan.as_array()
+    uv, _ = project_models(cam, P, X)
+    P_pred = np.diag([0.04, 0.04, 0.003, 1.0, 1.0, 0.1])
+    for noise in ("fixed", "curvature"):
+        rp = PoseRefineParams(noise=noise)
+        x1, R1 = refine_track_pose(cam, F, P, X, P_pred, uv[0], X, None, rp, FESParams(), np.random.default_rng(0))
+        x3, R3 = refine_track_pose(cam, F, P, X, P_pred, uv[0], X, None, rp, FESParams(), np.random.default_rng(0),
+                                   noise_factor=3.0)
+        np.testing.assert_array_equal(x1, x3)
+        np.testing.assert_allclose(R3, 9 * R1, rtol=1e-9)
+        assert np.hypot(*(x1[:2] - X[:2])) < 0.1
+    x, R = refine_track_pose(cam, F, P, X, P_pred, uv[0], X, None, PoseRefineParams(), FESParams(),
+                             np.random.default_rng(0))
+    np.testing.assert_allclose(R, pose_R(ground_covariance(cam, P, x, 0.5), 0.05), rtol=1e-12)
+
+
+def test_curvature_parameters_are_validated():
+    with pytest.raises(ValueError, match="noise"):
+        PoseRefineParams(noise="hessian")
+    with pytest.raises(ValueError, match="curvature_temperature"):
+        PoseRefineParams(curvature_temperature=0)
+    with pytest.raises(ValueError, match="curvature_min_px"):
+        PoseRefineParams(curvature_min_px=5.0, curvature_max_px=1.0)

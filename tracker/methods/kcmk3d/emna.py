@@ -207,6 +207,11 @@ class PoseRefineParams:
     max_hidden_fraction: float = 0.15
     min_visible_rects: float = 30.0
     retry_sigma_m: float = 0.0
+    noise: str = "fixed"
+    curvature_temperature: float = 5.0
+    curvature_step_px: float = 1.5
+    curvature_min_px: float = 0.2
+    curvature_max_px: float = 30.0
 
     def __post_init__(self) -> None:
         if self.report not in ("filter", "refined"):
@@ -218,6 +223,14 @@ class PoseRefineParams:
             raise ValueError(f"PoseRefineParams.min_visible_rects: expected ≥ 0, found {self.min_visible_rects!r}")
         if not float(self.retry_sigma_m) >= 0:
             raise ValueError(f"PoseRefineParams.retry_sigma_m: expected ≥ 0, found {self.retry_sigma_m!r}")
+        if self.noise not in ("fixed", "curvature"):
+            raise ValueError(f"PoseRefineParams.noise: expected fixed or curvature, found {self.noise!r}")
+        for name in ("curvature_temperature", "curvature_step_px", "curvature_min_px", "curvature_max_px"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"PoseRefineParams.{name}: expected > 0, found {getattr(self, name)!r}")
+        if not self.curvature_min_px < self.curvature_max_px:
+            raise ValueError(f"PoseRefineParams: expected curvature_min_px < curvature_max_px, found "
+                             f"{self.curvature_min_px} ≥ {self.curvature_max_px}")
         if self.occluded not in ("skip", "mask"):
             raise ValueError(f"PoseRefineParams.occluded: expected skip or mask, found {self.occluded!r}")
         m = self.occluder_margin_px

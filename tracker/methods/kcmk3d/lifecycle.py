@@ -78,6 +78,8 @@ class BirthParams:
     type_every : frames between two of them
     shape_frames : frames kept for the shape fit (spaced ``shape_every`` frames)
     shape_every : frames between two shape observations
+    shape_first_every : frames between two of them until the first shape fit (a vehicle is often
+        largest in its first frames, and every frame before the fit carries the preset's error)
     max_types : presets fitted at birth (those whose projected box fits the blob best)
     type_outside_weight : w_out of a type frame's score (:func:`type_score`): mean FES per rectangle
         less w_out × the fraction of the preset's projected silhouette off the foreground (the
@@ -105,12 +107,14 @@ class BirthParams:
     type_every: int = 3
     shape_frames: int = 6
     shape_every: int = 5
+    shape_first_every: int = 5
     max_types: int = 4
     type_outside_weight: float = 1.0
     cut_top: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("n_init", "type_frames", "type_every", "shape_frames", "shape_every", "max_types", "open_px", "max_history"):
+        for name in ("n_init", "type_frames", "type_every", "shape_frames", "shape_every", "shape_first_every",
+                     "max_types", "open_px", "max_history"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"BirthParams.{name}: expected an int ≥ 1, found {v!r}")
@@ -422,6 +426,7 @@ class TrackModel:
         self.accumulator: ShapeAccumulator | None = None
         self._since = 0
         self._added = 0
+        self._fitted = False
 
     def inside(self, box_px: np.ndarray, margin_px: float = 2.0) -> bool:
         """The box lies wholly inside the image, ``margin_px`` from its borders."""
@@ -457,7 +462,7 @@ class TrackModel:
         if self.accumulator is None:
             self.accumulator = ShapeAccumulator(self.camera, self.shape, self.shape_settings,
                                                 max_frames=P.shape_frames)
-        if self._since < P.shape_every:
+        if self._since < (P.shape_every if self._fitted else P.shape_first_every):
             return None
         self._since = 0
         self.accumulator.add(features.crop(box_px, margin_px=24), pose)
@@ -466,5 +471,6 @@ class TrackModel:
         if len(self.accumulator.observations) < P.shape_frames or self._added < P.shape_frames:
             return None
         self._added = 0
+        self._fitted = True
         self.shape, poses, _ = self.accumulator.estimate(rng)
         return poses[-1]

@@ -282,14 +282,10 @@ class KCMK3D(Method):
             v.state = int(states[i])
             v.avg_simi = float(average_similarity(simi, at.visible[i] & v.has_q))
             kernels = v.state != TOTAL and not v.coast and m.measured.any()
-            refined = None if v.coast else self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
-            v.refined = refined
-            if refined is not None:
-                # z = [x, y, yaw] the refined pose;  R = blockdiag(R_xy(σ_px), σ_ψ²)  (ground_covariance);
-                # σ × partial_noise_factor where other models hide part of the vehicle (refine.occluded=mask)
-                k = P.partial_noise_factor if at.hidden[i] else 1.0
-                measure(v.kf, refined, pose_R(ground_covariance(self.camera, v.shape, refined, k * P.refine.std_px),
-                                               k * P.refine.yaw_std_rad))
+            got = None if v.coast else self._refined_pose(i, v, at, features, m.pose if kernels else v.pose)
+            refined = v.refined = None if got is None else got[0]
+            if got is not None:  # z = [x, y, yaw] the refined pose, R its noise (refinement.refine_track_pose)
+                measure(v.kf, *got)
             elif kernels:
                 R_xy = ground_covariance(self.camera, v.shape, m.pose, P.pixel_std_px
                                          * (P.partial_noise_factor if v.state == PARTIAL else 1.0))
@@ -305,8 +301,8 @@ class KCMK3D(Method):
                 self._renew_references(v, at.visible[i] & ~at.occluded[i])
 
     def _refined_pose(self, i: int, v: Vehicle, at: _Frame, features: FrameFeatures,
-                      start: np.ndarray) -> np.ndarray | None:
-        """The pose refined on the FES from ``start`` (:func:`.refinement.refine_track_pose`); None where
+                      start: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The pose refined on the FES from ``start`` and its noise (:func:`.refinement.refine_track_pose`); None where
         the vehicle is totally occluded or partly hidden by another model (a vertex or kernel it hides)
         with ``refine.occluded=skip``.  With ``refine.occluded=mask`` a partly hidden vehicle is refined
         with the pixels of the tracked models in front of it neutral."""
@@ -317,8 +313,9 @@ class KCMK3D(Method):
         mask = None if front is None else occluder_mask(
             self.camera, np.array([self.vehicles[j].shape for j in front]).reshape(-1, 12), at.poses[front],
             rp.occluder_margin_px)
+        # σ × partial_noise_factor where other models hide part of the vehicle (refine.occluded=mask)
         return refine_track_pose(self.camera, features, v.shape, start, v.kf.P, at.uv[i], at.poses[i], mask, rp,
-                                 self.params.fes, self.rng)
+                                 self.params.fes, self.rng, self.params.partial_noise_factor if at.hidden[i] else 1.0)
 
     def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
         """Measurement selection: the blob that best overlaps the model's predicted box, when no

@@ -12,12 +12,13 @@ import numpy as np
 from synth.camera import Camera
 
 from .emna import PoseRefineParams, refine_pose
-from .fes import FESParams, FrameFeatures, neutral_where, visible_rectangles
-from .kernel_pose import image_scale
+from .fes import FESParams, FrameFeatures, fes_scores, neutral_where, visible_rectangles
+from .kalman3d import pose_R
+from .kernel_pose import ground_covariance, image_scale
 from .lifecycle import silhouette_mask
 from .occlusion import in_front
 
-__all__ = ["models_in_front", "occluder_mask", "refine_track_pose"]
+__all__ = ["models_in_front", "occluder_mask", "refine_track_pose", "fes_information", "curvature_R"]
 
 
 def models_in_front(camera: Camera, V: np.ndarray, boxes: np.ndarray, i: int) -> list[int]:
@@ -40,9 +41,13 @@ def occluder_mask(camera: Camera, shapes: np.ndarray, poses: np.ndarray, margin_
 
 def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray, start: np.ndarray,
                       P_pred: np.ndarray, uv_pred: np.ndarray, pose_pred: np.ndarray, mask: np.ndarray | None,
-                      rp: PoseRefineParams, fes: FESParams, rng: np.random.Generator) -> np.ndarray | None:
+                      rp: PoseRefineParams, fes: FESParams, rng: np.random.Generator,
+                      noise_factor: float = 1.0) -> tuple[np.ndarray, np.ndarray] | None:
     """One track's pose refined on the FES from ``start`` (3,) over the filter's predicted spread
-    (``P_pred`` its (6, 6) predicted covariance), or None: its predicted model (``uv_pred`` (16, 2),
+    (``P_pred`` its (6, 6) predicted covariance) with its (3, 3) noise as a measurement of the filter
+    (``rp.noise``: "fixed" — σ = ``noise_factor`` × ``rp.std_px`` at the vertices mapped to the ground,
+    σ_ψ = ``noise_factor`` × ``rp.yaw_std_rad``; "curvature" — :func:`curvature_R` × ``noise_factor``²),
+    or None: its predicted model (``uv_pred`` (16, 2),
     ``pose_pred``) not inside the image, the fit explaining no edges (support < ``rp.min_support``),
     or — a partly hidden track, ``mask`` the pixels of the models in front of it — more than
     ``rp.max_hidden_fraction`` of its predicted silhouette under the mask or fewer than
@@ -66,4 +71,54 @@ def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray
     pose, support = refine_pose(features, camera, shape, start, s_xy, s_yaw, rp, rng)
     if support < rp.min_support and rp.retry_sigma_m > s_xy:  # lost: a wider search, once
         pose, support = refine_pose(features, camera, shape, start, rp.retry_sigma_m, s_yaw, rp, rng)
-    return pose if support >= rp.min_support else None
+    if support < rp.min_support:
+        return None
+    if rp.noise == "curvature":
+        return pose, noise_factor ** 2 * curvature_R(features, camera, shape, pose, rp)
+    k = noise_factor
+    return pose, pose_R(ground_covariance(camera, shape, pose, k * rp.std_px), k * rp.yaw_std_rad)
+
+
+def fes_information(features: FrameFeatures, camera: Camera, shape: np.ndarray, pose: np.ndarray,
+                    step: np.ndarray) -> np.ndarray:
+    """(3, 3) I = −∂²FES/∂θ² of one model at ``pose`` θ = (x, y, ψ), central differences of
+    ``step`` (h_x, h_y, h_ψ), the 19 poses in one vectorised FES call:
+
+        I_ii = −(f(θ + h_i) − 2 f(θ) + f(θ − h_i)) / h_i²
+        I_ij = −(f(θ + h_i + h_j) − f(θ + h_i − h_j) − f(θ − h_i + h_j) + f(θ − h_i − h_j)) / (4 h_i h_j)"""
+    h = np.asarray(step, dtype=np.float64)
+    E = np.diag(h)
+    pairs = [(i, j) for i in range(3) for j in range(i + 1, 3)]
+    poses = [pose] + [pose + sgn * E[i] for i in range(3) for sgn in (1, -1)]
+    poses += [pose + a * E[i] + b * E[j] for i, j in pairs for a, b in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
+    f = fes_scores(features, camera, shape, np.asarray(poses))
+    info = np.empty((3, 3))
+    for i in range(3):
+        info[i, i] = -(f[1 + 2 * i] - 2 * f[0] + f[2 + 2 * i]) / h[i] ** 2
+    for k, (i, j) in enumerate(pairs):
+        q = f[7 + 4 * k: 11 + 4 * k]
+        info[i, j] = info[j, i] = -(q[0] - q[1] - q[2] + q[3]) / (4 * h[i] * h[j])
+    return info
+
+
+def curvature_R(features: FrameFeatures, camera: Camera, shape: np.ndarray, pose: np.ndarray,
+                rp: PoseRefineParams) -> np.ndarray:
+    """(3, 3) noise of a refined pose from the FES's curvature there (a Laplace approximation with
+    the FES as a log-likelihood at temperature T = ``rp.curvature_temperature``): in units of the
+    steps h (``rp.curvature_step_px`` pixels at the vehicle: h_xy = that × metres per pixel, h_ψ =
+    that / half the length in pixels), I_s = D I D (D = diag h, :func:`fes_information`), its
+    eigenvalues clipped to [T / s_max², T / s_min²] (s = ``rp.curvature_min_px``,
+    ``rp.curvature_max_px`` over the step), R = D (T I_s⁻¹) D.  A direction the image does not fix
+    (a partly hidden vehicle sliding under the models in front, a head-on vehicle's depth) gets a
+    long R; a well-placed edge a short one."""
+    m_per_px, half_px = image_scale(camera, shape, pose)
+    px = float(rp.curvature_step_px)
+    D = np.diag([px * m_per_px, px * m_per_px, px / half_px])
+    I_s = D @ fes_information(features, camera, shape, pose, np.diag(D)) @ D
+    I_s = 0.5 * (I_s + I_s.T)
+    T = float(rp.curvature_temperature)
+    w, U = np.linalg.eigh(I_s)
+    # σ in steps within [s_min, s_max]: λ ∈ [T / s_max², T / s_min²]
+    s_min, s_max = rp.curvature_min_px / px, rp.curvature_max_px / px
+    w = np.clip(np.nan_to_num(w, nan=0.0), T / s_max ** 2, T / s_min ** 2)
+    return D @ (U @ np.diag(T / w) @ U.T) @ D
