@@ -9,7 +9,8 @@ scenario with ``random_shape: true`` on every vehicle that gives no explicit ``s
 drawn by ``synth.vehicle.sample_shape`` from the seed), the given ``seed`` and the name
 ``NAME_rSEED``, as ``DIR/NAME_rSEED.yaml``: the same scripted motion with other, seeded shapes (and
 plates).  Render them with ``synth render`` or bench them with ``tracker bench --scenario-dir DIR
---scenarios NAME_rSEED …`` (docs/kcmk3d-tracking.md, "Random shapes").
+--scenarios NAME_rSEED …`` (docs/kcmk3d-tracking.md, "Where eq. 6 comes from over the ten, and with
+shapes that are not presets").
 
 Every variant is validated as ``synth render`` would validate it before anything is written; a file
 is written atomically and an existing file is never replaced.  Exits 1 with the file and the field

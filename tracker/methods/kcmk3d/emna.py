@@ -187,6 +187,13 @@ class PoseRefineParams:
     retry_sigma_m : a refined fit refused for its support is searched once more with this spread of
         the position (metres; 0: no retry) — the filter's own spread has collapsed while its
         prediction ran off (a birth's velocity wrong by half)
+    noise : the refined pose's noise as a measurement: "fixed" (``std_px`` at the vertices mapped
+        to the ground, ``yaw_std_rad``) or "curvature" (the FES's curvature at the refined pose,
+        :func:`.refinement.curvature_R`: long where the image does not fix the pose)
+    curvature_temperature : T of "curvature", R = T I⁻¹ (the FES as a log-likelihood at T)
+    curvature_step_px : the finite-difference step of the curvature, pixels at the vehicle
+    curvature_min_px, curvature_max_px : bounds of the σ of "curvature" along each of its axes,
+        pixels at the vehicle
     """
 
     enabled: bool = True
@@ -208,7 +215,7 @@ class PoseRefineParams:
     min_visible_rects: float = 30.0
     retry_sigma_m: float = 0.0
     noise: str = "fixed"
-    curvature_temperature: float = 5.0
+    curvature_temperature: float = 3.0
     curvature_step_px: float = 1.5
     curvature_min_px: float = 0.2
     curvature_max_px: float = 30.0
