@@ -125,6 +125,10 @@ def test_the_compiled_test_gives_the_reference_booleans_bit_for_bit():
         new = model_visibility(cam, P, poses, backend="numba")
         np.testing.assert_array_equal(new[0], ref[0])
         np.testing.assert_array_equal(new[1], ref[1])
+        # the edges alone (faces=False, the FES's call): the same edges, no face tested
+        edges_only = model_visibility(cam, P, poses, backend="numba", faces=False)
+        np.testing.assert_array_equal(edges_only[0], ref[0])
+        assert not edges_only[1].any()
         # the reference is row by row: a subset of the population gets the same rows
         sub = _reference_visibility(cam, V[::7], "numba")
         np.testing.assert_array_equal(sub[0], ref[0][::7])
@@ -149,7 +153,7 @@ def test_a_face_seen_edge_on_is_left_to_the_reference():
     z = Xc[..., 2]
     e, f, undecided = compiled.model_visibility(V, Xc[..., :2] / z[..., None], z, cam.center_world, cam.R, cam.t,
                                                 FACE_INDEX, _FACE_LEN, 11, EDGE_INDEX, EDGE_FACES, EDGE_SAMPLES,
-                                                _FACE_SHRINK, _EPS_S)
+                                                _FACE_SHRINK, _EPS_S, True)
     assert undecided.tolist() == [True, False]
     ref = _reference_visibility(cam, V, "numba")
     new = model_visibility(cam, SEDAN, poses, backend="numba")

@@ -313,10 +313,11 @@ def _point_hidden(P, px, py, e_p, C, Cn, normals, offsets, scale, tol_f, facing,
 
 
 def _model_visibility(V, xy_v, z_v, C, R, t, face_index, face_len, n_kernels, edge_index, edge_faces,
-                      samples, shrink, eps_s):  # pragma: no cover - compiled
+                      samples, shrink, eps_s, with_faces):  # pragma: no cover - compiled
     """Edges (N, E), faces (N, n_kernels) of :func:`.geometry.model_visibility` and (N,) bool
     undecided; ``V`` (N, 16, 3) world vertices, ``xy_v`` (N, 16, 2), ``z_v`` (N, 16) their
-    normalised image coordinates and depths as numpy computes them."""
+    normalised image coordinates and depths as numpy computes them.  ``with_faces`` false: the
+    faces are not tested (all false; the edges alone, as the FES needs them)."""
     N = V.shape[0]
     F, Kf = face_index.shape
     E = edge_index.shape[0]
@@ -382,7 +383,7 @@ def _model_visibility(V, xy_v, z_v, C, R, t, face_index, face_len, n_kernels, ed
             if not (seen * 2 > S or hidden * 2 >= S) and unsure:
                 undecided[n] = True
         for f in range(n_kernels):
-            if not facing[f]:
+            if not with_faces or not facing[f]:
                 continue
             faces[n, f] = _face_seen(V, n, f, face_index, face_len, shrink, P, R, t, t1, C, Cn, normals, offsets,
                                      scale, tol_f, facing, xy_v, box, eps_s, undecided)

@@ -288,7 +288,7 @@ def fes_scores(features: FrameFeatures, camera: Camera, shape_params: np.ndarray
         V = world_vertices(P, X)
         Xc = camera.world_to_camera(V)
         if visible is None:
-            visible = model_visibility(camera, P, X, "numba", vertices=V, camera_xyz=Xc)[0]
+            visible = model_visibility(camera, P, X, "numba", vertices=V, camera_xyz=Xc, faces=False)[0]
         with np.errstate(divide="ignore", invalid="ignore"):
             xy = Xc[..., :2] / Xc[..., 2:3]  # (N, 16, 2) undistorted, normalised
         score, count = compiled.fes_edges(features.channels, float(ox), float(oy), np.ascontiguousarray(xy),

@@ -190,7 +190,7 @@ def outline_edges(camera: Camera, shape_params: np.ndarray, poses: np.ndarray) -
 
 def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray,
                      backend: str = "auto", vertices: np.ndarray | None = None,
-                     camera_xyz: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                     camera_xyz: np.ndarray | None = None, faces: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Edge and face visibility of a population in one pass.
 
     Returns
@@ -205,7 +205,8 @@ def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray
     installed).  A hypothesis with a vertex behind the camera has nothing visible.
     Neither test looks at the image borders (the caller clips to the image where it
     matters).  ``vertices`` (N, 16, 3) and ``camera_xyz`` (their camera coordinates) where
-    the caller has them already.
+    the caller has them already.  ``faces`` false: the caller needs the edges only (the FES): the
+    compiled test skips the faces and returns them all false.
 
     With numba the whole test is one compiled pass (:func:`.compiled.model_visibility`) that
     gives the numpy-prepared test's booleans bit for bit: a candidate whose comparisons it
@@ -220,12 +221,15 @@ def model_visibility(camera: Camera, shape_params: np.ndarray, poses: np.ndarray
     z = Xc[..., 2]
     with np.errstate(divide="ignore", invalid="ignore"):
         xy = Xc[..., :2] / z[..., None]  # as _normalised
-    edges, faces, undecided = compiled.model_visibility(
+    edges, face_vis, undecided = compiled.model_visibility(
         V, xy, z, camera.center_world, camera.R, camera.t, FACE_INDEX, _FACE_LEN, N_KERNELS, EDGE_INDEX, EDGE_FACES,
-        EDGE_SAMPLES, _FACE_SHRINK, _EPS_S)
+        EDGE_SAMPLES, _FACE_SHRINK, _EPS_S, bool(faces))
     if undecided.any():
-        edges[undecided], faces[undecided] = _reference_visibility(camera, V[undecided], backend)
-    return edges, faces
+        e, f = _reference_visibility(camera, V[undecided], backend)
+        edges[undecided] = e
+        if faces:
+            face_vis[undecided] = f
+    return edges, face_vis
 
 
 def _reference_visibility(camera: Camera, V: np.ndarray, backend: str) -> tuple[np.ndarray, np.ndarray]:
