@@ -52,9 +52,8 @@ def variant(data: dict, source: str, seed: int) -> tuple[str, dict]:
 
 
 def write_new(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (staged beside it); refuse an existing file."""
-    if path.exists():
-        raise FileExistsError(f"{path}: exists; shape_variants never replaces a file (remove it or choose another -o)")
+    """Write ``text`` to ``path`` atomically (staged beside it); an existing file is refused (the link
+    fails), never replaced."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:

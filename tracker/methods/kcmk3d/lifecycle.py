@@ -76,7 +76,8 @@ class BirthParams:
     open_px : opening of the residual mask (slivers along a tracked model's outline)
     type_frames : frames whose type scores are summed before the type is fixed
     type_every : frames between two of them
-    shape_frames : frames kept for the shape fit (spaced ``shape_every`` frames)
+    shape_frames : frames kept for the shape fit (spaced ``shape_first_every`` frames until its first
+        fit, ``shape_every`` after)
     shape_every : frames between two shape observations
     shape_first_every : frames between two of them until the first shape fit (a vehicle is often
         largest in its first frames, and every frame before the fit carries the preset's error)
@@ -410,8 +411,8 @@ class TrackModel:
     the summed FES favours bigger presets) over ``type_frames`` frames ``type_every`` apart in
     which the model lies wholly inside the image (a blob cut by the border fits any preset; the
     birth's scores count only if its blob was inside); the shape starts at that preset and is fitted over ``shape_frames``
-    frames ``shape_every`` apart (:class:`.emna.ShapeAccumulator`), once they are in,
-    and again after each full turnover of them.
+    frames ``shape_first_every`` apart (:class:`.emna.ShapeAccumulator`), once they are in,
+    and again after each full turnover of them, ``shape_every`` apart.
     """
 
     def __init__(self, camera: Camera, birth: Birth, params: BirthParams = BirthParams(),
