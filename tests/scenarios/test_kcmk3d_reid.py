@@ -26,15 +26,15 @@ from tracker.eval.matching import reid_after_total_occlusion
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
 RESOLUTION = {"total_occlusion": "640x480", "sign_occlusion": "640x480", "lookalike": "640x480"}
-NO_BLOB_AFTER = ("kcmk3d tracks car 1 before the bus (one id, frames 110-220; normal and on the car in frames "
-                 "140-210) but finds neither car after it: in frames 340-460 the blob detector gives one blob only (frames "
-                 "~370-375, the lower left of car 1 as the bus uncovers it), none on car 1 "
-                 "(stopped at the spot where it stood and crept in view before the bus, frames ~200-250: the background "
-                 "model had taken it in; it leaves at 1.5 m/s nearly head-on) nor on car 2 (1.5 m/s, nearly head-on, "
-                 "partly behind car 1), so nothing is born after the bus and no reid decision is made; the episode is "
-                 "'not found after', car 2 never tracked (measured at 640x480).  With -p detector.adapt_time_s=60 (the "
-                 "background takes a still car in after ~6 s, not ~1 s) car 1 is born again at frame 419 and the plate "
-                 "matcher gives it its id back (s_ssd 0.977, plate weight 0.90, F 0.975); car 2 is still never tracked")
+NO_BLOB_AFTER = ("kcmk3d tracks car 1 before the bus (one id, frames 103-222) but finds neither car after it: the bus "
+                 "fills the telephoto view (one blob over the whole image, frames ~250-310) and MOG2 then counts its colours, "
+                 "and car 1's where it stood before the bus, as background: no foreground at all from frame 335 to the end "
+                 "but in frames 368-374 (one blob), none on car 1 (leaving at 1.5 m/s nearly head-on) nor on car 2 (silver too, creeping in "
+                 "behind it), so nothing is born after the bus and no reid decision is made; the episode is 'not found after', "
+                 "car 2 never tracked (measured at 640x480, 2026-12-18).  With -p detector.adapt_time_s=60 (the background "
+                 "takes a still car in after ~6 s, not ~1 s) car 1 is born again at frame 419 and the plate matcher gives it "
+                 "its id back (s_ssd 0.988, plate weight 0.89, F 0.969, the plate stored at frame 225: reid.plate_gain); car 2 "
+                 "is still never tracked")
 XFAIL = {"lookalike": NO_BLOB_AFTER}  # total_occlusion and sign_occlusion hold (640x480)
 
 

@@ -135,3 +135,29 @@ def test_a_lost_track_whose_plate_could_decide_is_not_revived_on_motion(plate_px
     assert m.reid.plate_decides(v, m._frame) is decides
     revived = m._reidentify(np.array([3.5, -2.0, 0.0]), preset("sedan").as_array())
     assert (revived is None) is decides, revived
+
+
+@pytest.mark.parametrize("gain", [1.0, 1.05])
+def test_a_plate_barely_longer_does_not_replace_the_stored_one(gain):
+    """The plate memory keeps a view until one ``reid.plate_gain`` times longer comes (or it is stale): a
+    vehicle creeping towards the camera before something hides it keeps an early view, not the last one
+    before the loss (with gain 1, every view a hair longer replaced it)."""
+    from synth.camera import Camera
+    from synth.vehicle import Pose, VehicleShape
+    from tracker.plates.localise import plate_view
+    cam = Camera.look_at((30.0, -2.0, 2.0), (0.0, -2.0, 0.5), 640, 480, hfov_deg=12.0)
+    reid = Reidentifier(cam, 30.0, ReidSettings(plate_gain=gain))
+    frame = np.full((480, 640, 3), 90, np.uint8)
+    shape = preset("sedan").as_array()
+    stored, lengths = [], []
+    for k, x in enumerate(np.linspace(0.0, 2.5, 11)):  # 2.5 m closer, the plate ~60 px and 9 % longer
+        v = _vehicle(1, x)
+        reid._remember(v, k, frame, frame[..., 0].copy())
+        lengths.append(plate_view(cam, VehicleShape.from_array(shape), Pose(x, -2.0, 0.0)).length_px)
+        stored.append(reid._seen[1].plate_frame)
+    assert np.all(np.diff(lengths) > 0) and 1.05 < lengths[-1] / lengths[0] < 1.1 and lengths[0] > 40, lengths
+    expected = [0] * 11
+    for k in range(1, 11):  # the rule itself, from the lengths
+        expected[k] = k if lengths[k] >= gain * lengths[expected[k - 1]] else expected[k - 1]
+    assert stored == expected
+    assert stored[-1] == 10 if gain == 1.0 else 0 < stored[-1] < 10, (stored, lengths)

@@ -55,17 +55,23 @@ class ReidSettings:
         kcmk3d's own shape-and-motion test (``KCMK3D._reidentify``) did not take (false: that test only)
     plates : the plate evidence on (false: shape, colour and motion only)
     plate_memory_s : a signature carries the largest plate of this long before (seconds)
+    plate_gain : … and a later view replaces it only when at least this many times longer: a view a few
+        per cent longer reads no better, and the last views before a loss are the likeliest to be
+        partly covered by what hides the vehicle next (measured: docs/plates.md §7, lookalike)
     matching : the matcher's thresholds (docs/plates.md §4)
     """
 
     matcher: bool = True
     plates: bool = True
     plate_memory_s: float = 3.0
+    plate_gain: float = 1.05
     matching: ReidParams = field(default_factory=ReidParams)
 
     def __post_init__(self) -> None:
         if not float(self.plate_memory_s) > 0:
             raise ValueError(f"reid 'plate_memory_s': expected > 0, found {self.plate_memory_s!r}")
+        if not float(self.plate_gain) >= 1:
+            raise ValueError(f"reid 'plate_gain': expected ≥ 1, found {self.plate_gain!r}")
 
 
 @dataclass
@@ -232,7 +238,8 @@ class Reidentifier:
         if view is None or not view.in_image or view.length_px < self.settings.matching.min_plate_px:
             return
         stale = frame - seen.plate_frame > self.settings.plate_memory_s * self.fps
-        if not (stale or view.length_px >= seen.plate_px):
+        # a longer view replaces the stored plate only when it is plate_gain × longer (or the stored one stale)
+        if not (stale or view.length_px >= self.settings.plate_gain * seen.plate_px):
             return
         corners = locate_plate(grey, view.corners_px, search_px=max(3.0, SEARCH_FRACTION * view.length_px))
         plate = warp_plate(grey, corners, self.canvas)
