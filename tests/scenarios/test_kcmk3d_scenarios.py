@@ -26,8 +26,8 @@ IDS_NOT_MET = {
     "highway_multi": (
         "a dozen vehicles in three lanes each way, many of them 3-10 px long for most of their frames: births "
         "place a preset on blobs from 10 px (fit one from 24 px), and a small track that dies or drifts is born "
-        "again (measured at 320x240: of 29 vehicles 19 keep one id, 6 get several, 4 are never tracked; IDSW 9, "
-        "recall 0.415, HOTA 0.338)"),
+        "again (measured at 320x240: of 29 vehicles 17 keep one id, 6 get several, 6 are never tracked; IDSW 10, "
+        "recall 0.405, HOTA 0.365)"),
 }
 EQ6_NOT_MET = {
     "passing": ("the SUV is 2.0 m; the oncoming pickup 54.9 m over its 98 matched frames: it is 10-25 px long for most "
@@ -36,8 +36,8 @@ EQ6_NOT_MET = {
                 "births.min_box_px=24 (before the type score) 7.8 m over 30 frames, HOTA 0.606 -> 0.521 (measured at 320x240)"),
     "partial_occlusion": ("the van is 8.5 m; the sedan it overtakes 10.3 m over its 106 matched frames, partly hidden "
                           "for many of them, where the per-frame FES refinement does not apply (measured at 320x240)"),
-    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 25 tracked ones are 1.8-133.3 m, "
-                      "median 17.5 m, 9 under 10 m: the far ones (under ~17 px the FES hardly places the depth) and "
+    "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 23 tracked ones are 1.9-119.2 m, "
+                      "median 12.4 m, 10 under 10 m: the far ones (under ~17 px the FES hardly places the depth) and "
                       "the frames right after births (measured at 320x240)"),
 }
 

@@ -7,7 +7,7 @@ import pytest
 
 from synth.vehicle import Pose, preset
 from tracker.methods.kcmk3d.fes import frame_features
-from tracker.methods.kcmk3d.lifecycle import Birth, BirthParams, ModelBirths, SmallBirthParams, TrackModel, \
+from tracker.methods.kcmk3d.lifecycle import Birth, BirthParams, ModelBirths, SmallBirthParams, TrackModel, foot_cut, \
     model_boxes, silhouette_mask
 from tracker.methods.kcmk3d.vehicles import footprint_overlap, footprints, misplaced_track, place_types_on_box
 
@@ -158,3 +158,42 @@ def test_the_first_shape_fit_takes_its_frames_at_its_own_spacing(first_every):
     assert all(b - a == 4 for a, b in zip(added[1:], added[2:])), added
     with pytest.raises(ValueError, match="shape_first_every"):
         BirthParams(shape_first_every=0)
+
+
+def test_foot_cut_reads_the_band_under_each_box():
+    tracked = np.zeros((20, 20), bool)
+    tracked[10:15, 5:9] = True
+    boxes = np.array([[4, 2, 8, 10], [10, 2, 14, 10], [4, 2, 8, 5], [0, 0, 20, 20]])  # x2, y2 exclusive
+    assert foot_cut(boxes, tracked, 3).tolist() == [True, False, False, False]
+    assert foot_cut(np.zeros((0, 4)), tracked, 3).shape == (0,)
+
+
+def _queue(births, cam, n, tracked_front=True):
+    """A van behind a tracked sedan in one lane, both at 10 m/s (10 fps) away from the camera: the
+    sedan's silhouette hides the van's foot.  Returns the first frame with a birth and the births."""
+    for k in range(n):
+        A, B = np.array([0.0 + k, -1.8, 0.0]), np.array([6.5 + k, -1.8, 0.0])
+        img = background(cam, k)
+        draw(img, cam, preset("van"), Pose(*B))
+        draw(img, cam, preset("sedan"), Pose(*A))
+        fg_a = silhouette_mask(cam, SEDAN, A)
+        fg = fg_a | silhouette_mask(cam, VAN, B)
+        tracked = fg_a if tracked_front else np.zeros_like(fg_a)
+        out = births.step(k, frame_features(img), fg, tracked, model_boxes(cam, SEDAN, A[None]))
+        if out:
+            return k, out
+    return None, []
+
+
+def test_a_vehicle_coming_into_view_behind_a_tracked_one_waits_cut_frames():
+    """Its blob's bottom is the sedan's outline (foot_cut): it is fitted once seen cut_frames frames
+    (kcmk3d's 6), not after n_init (3) as a vehicle in the clear is; the speed is the van's."""
+    cam = camera(640, 480)
+    k6, out6 = _queue(ModelBirths(cam, 10.0, SmallBirthParams()), cam, 10)
+    k3, out3 = _queue(ModelBirths(cam, 10.0, SmallBirthParams(cut_frames=3)), cam, 10)
+    assert (k3, k6) == (2, 5), (k3, k6)
+    for (b,) in (out3, out6):
+        assert b.vehicle_type == "van" and b.speed_mps == pytest.approx(10.0, rel=0.15)
+    assert BirthParams().cut_frames == BirthParams().n_init  # pf3d's births as before
+    with pytest.raises(ValueError, match="cut_frames"):
+        BirthParams(cut_frames=0)

@@ -88,6 +88,11 @@ class BirthParams:
     cut_top : a blob cut by the image's top border only, of at least ``min_size_px``, is a candidate
         too (a vehicle coming in over the top of the image: its foot is seen); its fit compares the
         model's box clipped to the image
+    cut_frames : a candidate of at least ``min_size_px`` whose blob's bottom lay on a tracked model's
+        silhouette in one of its kept frames (:func:`foot_cut`: a vehicle coming into view behind
+        another) is fitted only once it has this many frames (its speed, from its foot's motion, over
+        that longer baseline; measured: docs/kcmk3d-tracking.md, "A birth's velocity"); ``n_init``
+        (the default, ``pf3d``'s): as any other; ``kcmk3d``'s 6 (:class:`SmallBirthParams`)
     """
 
     n_init: int = 3
@@ -112,10 +117,11 @@ class BirthParams:
     max_types: int = 4
     type_outside_weight: float = 1.0
     cut_top: bool = False
+    cut_frames: int = 3
 
     def __post_init__(self) -> None:
         for name in ("n_init", "type_frames", "type_every", "shape_frames", "shape_every", "shape_first_every",
-                     "max_types", "open_px", "max_history"):
+                     "max_types", "open_px", "max_history", "cut_frames"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"BirthParams.{name}: expected an int ≥ 1, found {v!r}")
@@ -134,9 +140,11 @@ class BirthParams:
 @dataclass(frozen=True)
 class SmallBirthParams(BirthParams):
     """:class:`BirthParams` with births from blobs of 10 px on (a preset placed on the box below
-    ``min_size_px``): ``kcmk3d``'s (measured, docs/kcmk3d-tracking.md "Births and track keeping")."""
+    ``min_size_px``): ``kcmk3d``'s (measured, docs/kcmk3d-tracking.md "Births and track keeping"); and a
+    candidate whose foot a model in front cuts waits 6 frames (``cut_frames``; "A birth's velocity")."""
 
     min_box_px: float = 10.0
+    cut_frames: int = 6
 
 
 @dataclass(frozen=True)
@@ -220,6 +228,22 @@ def _touches(box: np.ndarray, others: np.ndarray, margin_px: float) -> bool:
 class _Candidate:
     feet_m: list = field(default_factory=list)
     frames: list = field(default_factory=list)
+    cut: list = field(default_factory=list)  # per kept frame: a tracked model's silhouette cut its blob's bottom
+
+
+def foot_cut(boxes_px: np.ndarray, tracked: np.ndarray, band_px: int) -> np.ndarray:
+    """(M,) bool: the residual blob's bottom edge lies on a tracked model's silhouette — the ``band_px``
+    rows below its box (x1, y1, x2, y2 px, x2/y2 exclusive) hold a tracked pixel within its columns: a
+    model in front hides its foot, and the blob's "foot" is that model's outline."""
+    H, W = tracked.shape
+    b = np.round(np.asarray(boxes_px, float).reshape(-1, 4)).astype(int)
+    if not len(b):
+        return np.zeros(0, bool)
+    # the tracked pixels in each band from the integral image: S(y2 … y2 + band, x1 … x2)
+    S = cv2.integral(tracked.astype(np.uint8))
+    x1, x2 = np.clip(b[:, 0], 0, W), np.clip(b[:, 2], 0, W)
+    ya, yb = np.clip(b[:, 3], 0, H), np.clip(b[:, 3] + band_px, 0, H)
+    return (S[yb, x2] - S[ya, x2] - S[yb, x1] + S[ya, x1]) > 0
 
 
 class ModelBirths:
@@ -250,9 +274,11 @@ class ModelBirths:
         big = area >= self.params.min_area_m2 * self._ppm_row[rows] ** 2
         return boxes[big]
 
-    def _associate(self, feet: np.ndarray, frame: int) -> list[int]:
+    def _associate(self, feet: np.ndarray, frame: int, cut: np.ndarray | None = None) -> list[int]:
         """Greedy nearest association of this frame's residual feet to the candidates;
-        returns the candidate index of each foot (new candidates appended)."""
+        returns the candidate index of each foot (new candidates appended).  ``cut`` (M,): which
+        feet a tracked model cuts (:func:`foot_cut`), kept with them."""
+        cut = np.zeros(len(feet), bool) if cut is None else cut
         out = [-1] * len(feet)
         live = [c for c in self._candidates if c.frames and frame - c.frames[-1] <= 2]
         self._candidates = live
@@ -272,7 +298,9 @@ class ModelBirths:
                 c = self._candidates[out[i]]
                 c.feet_m.append(f)
                 c.frames.append(frame)
-                del c.feet_m[:-self.params.max_history], c.frames[:-self.params.max_history]
+                c.cut.append(bool(cut[i]))
+                k = self.params.max_history
+                del c.feet_m[:-k], c.frames[:-k], c.cut[:-k]
         return out
 
     def place(self, shape_params: np.ndarray, foot_m: np.ndarray, yaw: float, blob_box: np.ndarray) -> np.ndarray:
@@ -316,7 +344,7 @@ class ModelBirths:
         boxes = boxes[(whole & (longest >= P.min_box_px)) | cut]
         feet = self.ground.point(np.stack([(boxes[:, 0] + boxes[:, 2]) / 2, boxes[:, 3]], axis=1)) \
             if len(boxes) else np.zeros((0, 2))
-        owner = self._associate(feet, frame)
+        owner = self._associate(feet, frame, foot_cut(boxes, tracked, P.open_px))
         births: list[Birth] = []
         born: set[int] = set()
         for i, j in enumerate(owner):
@@ -331,6 +359,11 @@ class ModelBirths:
                 continue
             small = max(boxes[i, 2] - boxes[i, 0], boxes[i, 3] - boxes[i, 1]) < P.min_size_px
             if small and _touches(boxes[i], tracked_boxes, P.small_clear_px):
+                continue
+            # a candidate whose foot a tracked model has cut (its "foot" then that model's outline, moving
+            # with the occluder and with how much of the vehicle shows) is fitted only once seen cut_frames
+            # frames: its speed over a longer baseline
+            if not small and any(c.cut) and len(c.frames) < P.cut_frames:
                 continue
             fit = self._place_small if small else self._fit
             birth = fit(features, boxes[i], c.feet_m[-1], float(np.arctan2(move[1], move[0])),
