@@ -80,8 +80,9 @@ def install_for_console(module_name: str, prog: str) -> None:
     if _console or not _is_main_thread():
         return
     if module_name == "__main__" or script.removesuffix(".exe") == prog:
-        _install()
+        # deferring first: a signal while the handlers go in is recorded, not raised from inside this call
         _depth += 1
+        _install()
         _console = True
 
 

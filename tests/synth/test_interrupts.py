@@ -178,3 +178,27 @@ def test_render_killed_leaves_a_partial_the_next_render_removes(previous_run, tm
     p = subprocess.run(_render_cmd(0.2), cwd=work, env=ENV, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert sorted(os.listdir(work)) == ["R"]
+
+
+_DURING_INSTALL = textwrap.dedent("""
+    import os, signal, sys
+    from synth import interrupts
+    real = signal.signal
+    def arrives_right_after(s, h):  # SIGTERM comes the moment its own handler is in
+        old = real(s, h)
+        if s == signal.SIGTERM:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return old
+    signal.signal = arrives_right_after
+    interrupts.install_for_console("__main__", "demo")
+    signal.signal = real
+    print("installed")
+    sys.exit(interrupts.run_command("demo", lambda argv: 0, []))
+""")
+
+
+def test_a_signal_while_the_handlers_go_in_is_reported_not_raised():
+    """The command defers before it installs its handlers: a SIGTERM between the two is recorded and
+    reported by run_command (143, one line), not raised from inside the install (a traceback, 1)."""
+    p = subprocess.run([sys.executable, "-c", _DURING_INSTALL], env=ENV, capture_output=True, text=True, timeout=60)
+    assert p.returncode == 143 and p.stdout == "installed\n" and "Traceback" not in p.stderr, (p.returncode, p.stderr)

@@ -39,7 +39,7 @@ from ...ground import GroundPlane
 from .emna import EMNASettings, ShapeAccumulator, fit_type
 from .fes import FrameFeatures, edge_support, fes_scores
 from .geometry import FACE_INDEX, project_models
-from .vehicles import footprint_overlap, footprints, place_types_on_box
+from .vehicles import foot_cut, footprint_overlap, footprints, place_types_on_box
 
 __all__ = ["BirthParams", "SmallBirthParams", "Birth", "ModelBirths", "TrackModel", "model_boxes", "silhouette_mask",
            "outside_fraction", "type_score"]
@@ -89,7 +89,7 @@ class BirthParams:
         too (a vehicle coming in over the top of the image: its foot is seen); its fit compares the
         model's box clipped to the image
     cut_frames : a candidate of at least ``min_size_px`` whose blob's bottom lay on a tracked model's
-        silhouette in one of its kept frames (:func:`foot_cut`: a vehicle coming into view behind
+        silhouette in one of its kept frames (:func:`.vehicles.foot_cut`: a vehicle coming into view behind
         another) is fitted only once it has this many frames (its speed, from its foot's motion, over
         that longer baseline; measured: docs/kcmk3d-tracking.md, "A birth's velocity"); ``n_init``
         (the default, ``pf3d``'s): as any other; ``kcmk3d``'s 6 (:class:`SmallBirthParams`)
@@ -231,20 +231,6 @@ class _Candidate:
     cut: list = field(default_factory=list)  # per kept frame: a tracked model's silhouette cut its blob's bottom
 
 
-def foot_cut(boxes_px: np.ndarray, tracked: np.ndarray, band_px: int) -> np.ndarray:
-    """(M,) bool: the residual blob's bottom edge lies on a tracked model's silhouette — the ``band_px``
-    rows below its box (x1, y1, x2, y2 px, x2/y2 exclusive) hold a tracked pixel within its columns: a
-    model in front hides its foot, and the blob's "foot" is that model's outline."""
-    H, W = tracked.shape
-    b = np.round(np.asarray(boxes_px, float).reshape(-1, 4)).astype(int)
-    if not len(b):
-        return np.zeros(0, bool)
-    # the tracked pixels in each band from the integral image: S(y2 … y2 + band, x1 … x2)
-    S = cv2.integral(tracked.astype(np.uint8))
-    x1, x2 = np.clip(b[:, 0], 0, W), np.clip(b[:, 2], 0, W)
-    ya, yb = np.clip(b[:, 3], 0, H), np.clip(b[:, 3] + band_px, 0, H)
-    return (S[yb, x2] - S[ya, x2] - S[yb, x1] + S[ya, x1]) > 0
-
 
 class ModelBirths:
     """Births from residual blobs that a fitted model explains (module docstring)."""
@@ -277,7 +263,7 @@ class ModelBirths:
     def _associate(self, feet: np.ndarray, frame: int, cut: np.ndarray | None = None) -> list[int]:
         """Greedy nearest association of this frame's residual feet to the candidates;
         returns the candidate index of each foot (new candidates appended).  ``cut`` (M,): which
-        feet a tracked model cuts (:func:`foot_cut`), kept with them."""
+        feet a tracked model cuts (:func:`.vehicles.foot_cut`), kept with them."""
         cut = np.zeros(len(feet), bool) if cut is None else cut
         out = [-1] * len(feet)
         live = [c for c in self._candidates if c.frames and frame - c.frames[-1] <= 2]
