@@ -9,7 +9,8 @@ from synth.vehicle import Pose, preset
 from tracker.methods.kcmk3d.fes import frame_features
 from tracker.methods.kcmk3d.lifecycle import Birth, BirthParams, ModelBirths, SmallBirthParams, TrackModel, \
     model_boxes, silhouette_mask
-from tracker.methods.kcmk3d.vehicles import foot_cut, footprint_overlap, footprints, misplaced_track, place_types_on_box
+from tracker.methods.kcmk3d.evidence import foot_cut
+from tracker.methods.kcmk3d.vehicles import footprint_overlap, footprints, misplaced_track, place_types_on_box
 
 from _frames import background, camera, draw  # tests/tracker/kcmk3d/_frames.py
 

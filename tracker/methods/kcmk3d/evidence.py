@@ -1,7 +1,9 @@
 """What a frame says of a tracked model, for the deaths step (:meth:`KCMK3D._deaths`) and the
-boxes of models: its edges' FES support, the foreground under its box, the box itself."""
+boxes of models: its edges' FES support, the foreground under its box, the box itself; and, for the
+births, whether a tracked model's silhouette cuts a blob's foot."""
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from synth.camera import Camera
@@ -12,7 +14,7 @@ from .fes import FrameFeatures, fes_scores
 from .geometry import project_models
 from .vehicles import Vehicle
 
-__all__ = ["box_cover", "boxes_inside", "fes_support", "fg_cover", "model_boxes", "scene_watch"]
+__all__ = ["box_cover", "boxes_inside", "fes_support", "fg_cover", "foot_cut", "model_boxes", "scene_watch"]
 
 
 def fes_support(features: FrameFeatures, camera: Camera, v: Vehicle) -> float:
@@ -41,6 +43,16 @@ def box_cover(integral: np.ndarray, boxes_px: np.ndarray) -> np.ndarray:
     area = (x2 - x1) * (y2 - y1)
     inside = integral[y2, x2] - integral[y1, x2] - integral[y2, x1] + integral[y1, x1]
     return np.where(ok & (area > 0), inside / np.maximum(area, 1), 0.0)
+
+
+def foot_cut(boxes_px: np.ndarray, tracked: np.ndarray, band_px: int) -> np.ndarray:
+    """(M,) bool: the residual blob's bottom edge lies on a tracked model's silhouette ``tracked`` (H, W)
+    bool — the ``band_px`` rows below its box (x1, y1, x2, y2 px, x2/y2 exclusive) hold a tracked pixel
+    within its columns: a model in front hides its foot, and the blob's "foot" is that model's outline."""
+    b = np.asarray(boxes_px, dtype=np.float64).reshape(-1, 4)
+    # the band under each box in box_cover's inclusive pixels: columns x1 … x2 − 1, rows y2 … y2 + band − 1
+    band = np.stack([b[:, 0], b[:, 3], b[:, 2] - 1, b[:, 3] + band_px - 1], axis=1)
+    return box_cover(cv2.integral(tracked.astype(np.uint8)), band) > 0
 
 
 def model_boxes(uv: np.ndarray, width: int, height: int) -> np.ndarray:

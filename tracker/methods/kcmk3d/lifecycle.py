@@ -37,9 +37,10 @@ from ...boxes import clip_boxes
 from ...detect import pixels_per_metre
 from ...ground import GroundPlane
 from .emna import EMNASettings, ShapeAccumulator, fit_type
+from .evidence import foot_cut
 from .fes import FrameFeatures, edge_support, fes_scores
 from .geometry import FACE_INDEX, project_models
-from .vehicles import foot_cut, footprint_overlap, footprints, place_types_on_box
+from .vehicles import footprint_overlap, footprints, place_types_on_box
 
 __all__ = ["BirthParams", "SmallBirthParams", "Birth", "ModelBirths", "TrackModel", "model_boxes", "silhouette_mask",
            "outside_fraction", "type_score"]
@@ -89,7 +90,7 @@ class BirthParams:
         too (a vehicle coming in over the top of the image: its foot is seen); its fit compares the
         model's box clipped to the image
     cut_frames : a candidate of at least ``min_size_px`` whose blob's bottom lay on a tracked model's
-        silhouette in one of its kept frames (:func:`.vehicles.foot_cut`: a vehicle coming into view behind
+        silhouette in one of its kept frames (:func:`.evidence.foot_cut`: a vehicle coming into view behind
         another) is fitted only once it has this many frames (its speed, from its foot's motion, over
         that longer baseline; measured: docs/kcmk3d-tracking.md, "A birth's velocity"); ``n_init``
         (the default, ``pf3d``'s): as any other; ``kcmk3d``'s 6 (:class:`SmallBirthParams`)
@@ -231,7 +232,6 @@ class _Candidate:
     cut: list = field(default_factory=list)  # per kept frame: a tracked model's silhouette cut its blob's bottom
 
 
-
 class ModelBirths:
     """Births from residual blobs that a fitted model explains (module docstring)."""
 
@@ -260,11 +260,10 @@ class ModelBirths:
         big = area >= self.params.min_area_m2 * self._ppm_row[rows] ** 2
         return boxes[big]
 
-    def _associate(self, feet: np.ndarray, frame: int, cut: np.ndarray | None = None) -> list[int]:
+    def _associate(self, feet: np.ndarray, frame: int, cut: np.ndarray) -> list[int]:
         """Greedy nearest association of this frame's residual feet to the candidates;
         returns the candidate index of each foot (new candidates appended).  ``cut`` (M,): which
-        feet a tracked model cuts (:func:`.vehicles.foot_cut`), kept with them."""
-        cut = np.zeros(len(feet), bool) if cut is None else cut
+        feet a tracked model cuts (:func:`.evidence.foot_cut`), kept with them."""
         out = [-1] * len(feet)
         live = [c for c in self._candidates if c.frames and frame - c.frames[-1] <= 2]
         self._candidates = live

@@ -3,7 +3,6 @@
 :func:`place_on_box` is the measurement selection of a vehicle whose blob no other model
 touches: a vectorised search over a grid of ground positions around the prediction for the
 projected model (the track's shape and yaw) whose box best overlaps the blob's (IoU).
-:func:`foot_cut` tells a blob whose foot a tracked model hides (the births' wait, ``cut_frames``).
 """
 from __future__ import annotations
 
@@ -21,7 +20,7 @@ from .constrained import KernelLayout
 from .geometry import project_models
 from .kalman3d import wrap_angle
 
-__all__ = ["Vehicle", "foot_cut", "footprints", "footprint_overlap", "nearest_lost", "place_on_box", "place_types_on_box", "shape_distance",
+__all__ = ["Vehicle", "footprints", "footprint_overlap", "nearest_lost", "place_on_box", "place_types_on_box", "shape_distance",
            "misplaced_track"]
 _N_CELLS = 24  # 3 × 8 (the default kernels.KernelParams); the method sets q to its own size
 
@@ -72,21 +71,6 @@ class Vehicle:
     def pose_value(self) -> Pose:
         p = self.pose
         return Pose(float(p[0]), float(p[1]), float(p[2]))
-
-def foot_cut(boxes_px: np.ndarray, tracked: np.ndarray, band_px: int) -> np.ndarray:
-    """(M,) bool: the residual blob's bottom edge lies on a tracked model's silhouette — the ``band_px``
-    rows below its box (x1, y1, x2, y2 px, x2/y2 exclusive) hold a tracked pixel within its columns: a
-    model in front hides its foot, and the blob's "foot" is that model's outline."""
-    H, W = tracked.shape
-    b = np.round(np.asarray(boxes_px, float).reshape(-1, 4)).astype(int)
-    if not len(b):
-        return np.zeros(0, bool)
-    # the tracked pixels in each band from the integral image: S(y2 … y2 + band, x1 … x2)
-    S = cv2.integral(tracked.astype(np.uint8))
-    x1, x2 = np.clip(b[:, 0], 0, W), np.clip(b[:, 2], 0, W)
-    ya, yb = np.clip(b[:, 3], 0, H), np.clip(b[:, 3] + band_px, 0, H)
-    return (S[yb, x2] - S[ya, x2] - S[yb, x1] + S[ya, x1]) > 0
-
 
 
 def shape_distance(a: np.ndarray, b: np.ndarray) -> float:
