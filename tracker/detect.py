@@ -33,6 +33,10 @@ class DetectorParams:
         uniform vehicle is absorbed, and a ghost left by a vehicle present in the first frame
         fades, after about 0.1 · adapt_time_s (MOG2's background ratio 0.9)
     var_threshold : MOG2 squared Mahalanobis threshold (KNN: squared distance)
+    background_ratio : MOG2's background ratio T_B: the strongest mixture components whose weights
+        sum past it are the background (OpenCV's 0.9: any colour seen for a tenth of the recent
+        history is background; a small ratio keeps one mode, the colour seen most, so what stood or
+        passed for a while is still foreground against it)
     detect_shadows : model shadows (marked 127 by OpenCV) and drop them from the mask
     kernel_m : size (metres on the road) of the opening/closing element at each image band
     close_factor : the closing element is this multiple of the opening element
@@ -67,6 +71,7 @@ class DetectorParams:
     history: int = 300
     adapt_time_s: float = 10.0
     var_threshold: float = 25.0
+    background_ratio: float = 0.9
     detect_shadows: bool = True
     kernel_m: float = 0.5
     close_factor: float = 1.5
@@ -91,6 +96,8 @@ class DetectorParams:
         for name in ("history", "n_bands", "work_width_px"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"detector {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
+        if not 0.0 < float(self.background_ratio) <= 1.0:
+            raise ValueError(f"detector 'background_ratio': expected in (0, 1], found {self.background_ratio!r}")
         for name in ("var_threshold", "kernel_m", "close_factor", "min_area_m2", "adapt_time_s"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"detector {name!r}: expected > 0, found {getattr(self, name)!r}")
@@ -181,6 +188,7 @@ class BlobDetector:
         self._learning_rate = 1.0 / (params.adapt_time_s * fps)
         if params.method == "mog2":
             self._bg = cv2.createBackgroundSubtractorMOG2(params.history, params.var_threshold, params.detect_shadows)
+            self._bg.setBackgroundRatio(params.background_ratio)
         else:
             self._bg = cv2.createBackgroundSubtractorKNN(params.history, params.var_threshold, params.detect_shadows)
         H, W = camera.height, camera.width

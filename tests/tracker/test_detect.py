@@ -56,3 +56,23 @@ def test_selective_update_keeps_a_stopped_vehicle(freeze, still_detected):
     for f in _still_square_frames():
         d = det(f, box if freeze else None)
     assert (len(d) == 1) is still_detected
+
+
+@pytest.mark.parametrize("ratio, still_detected", [
+    (0.9, False),  # OpenCV's T_B: a colour seen for a tenth of the history is background
+    (0.3, True),  # a single mode: the road stays the background while the square has been there less
+])
+def test_a_small_background_ratio_keeps_a_stopped_vehicle(ratio, still_detected):
+    from _synthetic_run import make_camera
+    from tracker.detect import DetectorParams
+    det = BlobDetector(make_camera(320, 240), DetectorParams(background_ratio=ratio), fps=30.0)
+    for f in _still_square_frames():
+        d = det(f)
+    assert (len(d) == 1) is still_detected
+
+
+@pytest.mark.parametrize("ratio", [0.0, 1.5, -0.1])
+def test_the_background_ratio_is_a_fraction(ratio):
+    from tracker.detect import DetectorParams
+    with pytest.raises(ValueError, match="background_ratio"):
+        DetectorParams(background_ratio=ratio)

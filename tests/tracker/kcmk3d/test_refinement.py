@@ -12,7 +12,8 @@ from tracker.methods.kcmk3d.fes import FESParams, fes_scores, frame_features, ne
 from tracker.methods.kcmk3d.geometry import project_models
 from tracker.methods.kcmk3d.kalman3d import pose_R
 from tracker.methods.kcmk3d.kernel_pose import ground_covariance, image_scale
-from tracker.methods.kcmk3d.refinement import curvature_R, fes_information, occluder_mask, refine_track_pose
+from tracker.methods.kcmk3d.refinement import (curvature_R, fes_information, grid_start, occluder_mask,
+                                                 refine_track_pose)
 
 from _frames import background, draw, frame  # tests/tracker/kcmk3d/_frames.py
 
@@ -111,3 +112,46 @@ def test_curvature_parameters_are_validated():
         PoseRefineParams(curvature_temperature=0)
     with pytest.raises(ValueError, match="curvature_min_px"):
         PoseRefineParams(curvature_min_px=5.0, curvature_max_px=1.0)
+
+
+def test_the_grid_start_takes_the_refinement_to_a_car_along_its_axis():
+    # the prediction 0.8 m behind the car along its axis, the filter's spread collapsed (0.1 m): the
+    # EMNA alone finds too few edges there and is refused (on rendered frames, where the FES is
+    # flatter, it stops part way); refine.grid_m moves the start to the best of a grid of ground
+    # positions first
+    sedan = preset("sedan")
+    X = np.array([-1.0, -1.8, 0.15])
+    cam, img = frame(sedan, Pose(*X))
+    F, P = frame_features(img), sedan.as_array()
+    P_pred = np.diag([0.01, 0.01, 0.0004, 1.0, 1.0, 0.1])
+    start = X - 0.8 * np.array([np.cos(X[2]), np.sin(X[2]), 0.0])
+    uv, _ = project_models(cam, P, start)
+
+    def error_m(grid_m, seed):
+        got = refine_track_pose(cam, F, P, start, P_pred, uv[0], start, None, PoseRefineParams(grid_m=grid_m),
+                                FESParams(), np.random.default_rng(seed))
+        return np.inf if got is None else float(np.hypot(*(got[0][:2] - X[:2])))
+
+    without = [error_m(0.0, s) for s in range(3)]
+    with_grid = [error_m(1.5, s) for s in range(3)]
+    assert min(without) > 0.3, without
+    assert max(with_grid) < 0.05, with_grid
+
+
+def test_the_grid_start_is_the_best_of_the_start_and_its_grid():
+    sedan = preset("sedan")
+    X = np.array([-1.0, -1.8, 0.15])
+    cam, img = frame(sedan, Pose(*X))
+    F, P = frame_features(img), sedan.as_array()
+    near = X + [0.5, -0.5, 0.0]
+    got = grid_start(F, cam, P, near, 1.0, 5)  # the grid holds X exactly (0.5 m steps)
+    np.testing.assert_allclose(got, X, atol=1e-12)
+    assert got[2] == near[2]
+    far = X + [5.0, 0.0, 0.0]  # nothing of the car within 0.5 m: the start itself may win, a grid point may
+    g = grid_start(F, cam, P, far, 0.5, 3)
+    cand = [far + [dx, dy, 0.0] for dx in (-0.5, 0.0, 0.5) for dy in (-0.5, 0.0, 0.5)]
+    assert any(np.allclose(g, c) for c in cand)
+    with pytest.raises(ValueError, match="grid_n"):
+        PoseRefineParams(grid_n=1)
+    with pytest.raises(ValueError, match="grid_m"):
+        PoseRefineParams(grid_m=-1.0)

@@ -187,6 +187,12 @@ class PoseRefineParams:
     retry_sigma_m : a refined fit refused for its support is searched once more with this spread of
         the position (metres; 0: no retry) — the filter's own spread has collapsed while its
         prediction ran off (a birth's velocity wrong by half)
+    grid_m, grid_n : before the EMNA, the start is moved to the best of a ``grid_n`` × ``grid_n``
+        grid of ground positions within ± ``grid_m`` of it (the start's yaw; 0: no grid).  The FES
+        is flat along the line of sight (a receding car 1 m off loses a tenth of its score) and
+        the EMNA, started off, stops part way: it keeps about 40 % of a 0.75–1.5 m offset along the
+        vehicle's axis (measured on 65 clear vehicles, docs/kcmk3d-tracking.md), a measurement
+        pulled towards the prediction
     noise : the refined pose's noise as a measurement: "fixed" (``std_px`` at the vertices mapped
         to the ground, ``yaw_std_rad``) or "curvature" (the FES's curvature at the refined pose,
         :func:`.refinement.curvature_R`: long where the image does not fix the pose)
@@ -214,6 +220,8 @@ class PoseRefineParams:
     max_hidden_fraction: float = 0.15
     min_visible_rects: float = 30.0
     retry_sigma_m: float = 0.0
+    grid_m: float = 0.0
+    grid_n: int = 17
     noise: str = "fixed"
     curvature_temperature: float = 3.0
     curvature_step_px: float = 1.5
@@ -228,6 +236,10 @@ class PoseRefineParams:
                              f"{self.max_hidden_fraction!r}")
         if not float(self.min_visible_rects) >= 0:
             raise ValueError(f"PoseRefineParams.min_visible_rects: expected ≥ 0, found {self.min_visible_rects!r}")
+        if not float(self.grid_m) >= 0:
+            raise ValueError(f"PoseRefineParams.grid_m: expected ≥ 0, found {self.grid_m!r}")
+        if isinstance(self.grid_n, bool) or not isinstance(self.grid_n, int) or self.grid_n < 2:
+            raise ValueError(f"PoseRefineParams.grid_n: expected an int ≥ 2, found {self.grid_n!r}")
         if not float(self.retry_sigma_m) >= 0:
             raise ValueError(f"PoseRefineParams.retry_sigma_m: expected ≥ 0, found {self.retry_sigma_m!r}")
         if self.noise not in ("fixed", "curvature"):

@@ -18,7 +18,7 @@ from .kernel_pose import ground_covariance, image_scale
 from .lifecycle import silhouette_mask
 from .occlusion import in_front
 
-__all__ = ["models_in_front", "occluder_mask", "refine_track_pose", "fes_information", "curvature_R"]
+__all__ = ["models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "fes_information", "curvature_R"]
 
 
 def models_in_front(camera: Camera, V: np.ndarray, boxes: np.ndarray, i: int) -> list[int]:
@@ -37,6 +37,20 @@ def occluder_mask(camera: Camera, shapes: np.ndarray, poses: np.ndarray, margin_
     if margin_px > 0:
         mask = cv2.dilate(mask.astype(np.uint8), np.ones((2 * margin_px + 1, 2 * margin_px + 1), np.uint8)) > 0
     return mask
+
+
+def grid_start(features: FrameFeatures, camera: Camera, shape: np.ndarray, start: np.ndarray, radius_m: float,
+               n: int) -> np.ndarray:
+    """The best by FES of ``start`` (3,) and the n × n ground positions within ± ``radius_m`` of it
+    (its yaw): where the EMNA begins (``refine.grid_m``)."""
+    # candidates c_ij = start + (g_i, g_j, 0),  g = linspace(−r, r, n);  the start itself kept
+    g = np.linspace(-radius_m, radius_m, n)
+    gx, gy = np.meshgrid(g, g)
+    cand = np.empty((gx.size + 1, 3))
+    cand[0] = start
+    cand[1:, 0], cand[1:, 1], cand[1:, 2] = start[0] + gx.ravel(), start[1] + gy.ravel(), start[2]
+    scores = fes_scores(features, camera, np.repeat(np.asarray(shape, float)[None], len(cand), axis=0), cand)
+    return cand[int(np.argmax(scores))]
 
 
 def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray, start: np.ndarray,
@@ -68,6 +82,8 @@ def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray
                 or visible_rectangles(camera, shape, start, mask, fes) < rp.min_visible_rects:
             return None
         features = neutral_where(features, mask)
+    if rp.grid_m > 0:
+        start = grid_start(features, camera, shape, start, rp.grid_m, rp.grid_n)
     pose, support = refine_pose(features, camera, shape, start, s_xy, s_yaw, rp, rng)
     if support < rp.min_support and rp.retry_sigma_m > s_xy:  # lost: a wider search, once
         pose, support = refine_pose(features, camera, shape, start, rp.retry_sigma_m, s_yaw, rp, rng)
