@@ -124,6 +124,21 @@ def test_a_track_reports_the_pose_its_parameter_names(report):
     assert np.allclose([t.pose.x, t.pose.y, t.pose.yaw], POSE)
 
 
+@pytest.mark.parametrize("min_px, refined", [(0.0, True), (1e4, False)])
+def test_the_large_report_reports_the_refined_pose_of_a_long_model(min_px, refined):
+    # refine.report=large (the default): the refined pose where the model at the filter's pose is at least
+    # report_min_px long in the image (the FES peaks on the truth there), the filter's elsewhere
+    cam = camera(320, 240)
+    m = create_method("kcmk3d", cam, 10.0, {"refine.report_min_px": min_px})
+    assert m.params.refine.report == "large"
+    v = Vehicle(id=1, kf=make_pose_filter(POSE, np.diag([0.1, 0.1, 0.01]), 0.1), shape=SEDAN.copy(), vtype="sedan")
+    v.refined = POSE + [0.3, -0.2, 0.05]
+    m.vehicles = [v]
+    (t,) = m._output()
+    want = v.refined if refined else POSE
+    assert np.allclose([t.pose.x, t.pose.y, t.pose.yaw], want), (t.pose, want)
+
+
 def test_the_report_parameter_is_checked():
     with pytest.raises(Exception, match="report"):
         create_method("kcmk3d", camera(320, 240), 10.0, {"refine.report": "smoothed"})

@@ -170,8 +170,12 @@ class PoseRefineParams:
     yaw_std_rad : σ of the refined yaw as a measurement (a σ of std_px / the half length in
         pixels was measured worse: a head-on vehicle, short in the image, lost its yaw)
     min_support : a fit whose mean FES support per rectangle is below this measures nothing
-    report : "filter" (a track's pose is the filter's posterior) or "refined" (where this frame
-        has a refined pose, the track reports it; the filter goes on as with "filter")
+    report : "filter" (a track's pose is the filter's posterior), "refined" (where this frame
+        has a refined pose, the track reports it; the filter goes on as with "filter") or "large"
+        (the default: "refined" where the model at the filter's pose is at least ``report_min_px``
+        long in the image — its projected box's long side — else "filter": the FES peaks on the true
+        pose from 80 px and metres off under 40 px, docs/kcmk3d.md, "Where the FES peaks")
+    report_min_px : that length (pixels)
     occluded : a vehicle that other tracked models partly hide: "skip" (not refined) or "mask"
         (refined on the FES with the pixels of the tracked models in front of it neutral: a rectangle
         there adds log 1 = 0, :func:`.fes.neutral_where`)
@@ -214,7 +218,8 @@ class PoseRefineParams:
     std_px: float = 0.5
     yaw_std_rad: float = 0.05
     min_support: float = -0.2
-    report: str = "filter"
+    report: str = "large"
+    report_min_px: float = 80.0
     occluded: str = "mask"
     occluder_margin_px: int = 2
     max_hidden_fraction: float = 0.15
@@ -229,8 +234,10 @@ class PoseRefineParams:
     curvature_max_px: float = 30.0
 
     def __post_init__(self) -> None:
-        if self.report not in ("filter", "refined"):
-            raise ValueError(f"PoseRefineParams.report: expected filter or refined, found {self.report!r}")
+        if not float(self.report_min_px) >= 0:
+            raise ValueError(f"PoseRefineParams.report_min_px: expected ≥ 0, found {self.report_min_px!r}")
+        if self.report not in ("filter", "refined", "large"):
+            raise ValueError(f"PoseRefineParams.report: expected filter, refined or large, found {self.report!r}")
         if not 0 <= float(self.max_hidden_fraction) <= 1:
             raise ValueError(f"PoseRefineParams.max_hidden_fraction: expected a number in [0, 1], found "
                              f"{self.max_hidden_fraction!r}")

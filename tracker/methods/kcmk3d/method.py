@@ -51,7 +51,7 @@ from .kernels import KernelParams, face_areas_px2, hsv_bin_image
 from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, hidden_fractions,
                         justify, measured_similarity, report_base, scene_occlusion, silhouette_states)
-from .refinement import models_in_front, occluder_mask, refine_track_pose
+from .refinement import models_in_front, occluder_mask, refine_track_pose, reports_refined
 from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, footprints, misplaced_track, nearest_lost, place_on_box
 
@@ -474,7 +474,8 @@ class KCMK3D(Method):
 
     def _output(self) -> list[Track]:
         W, H, P = self.camera.width, self.camera.height, self.params
-        poses = [v.pose if v.refined is None or P.refine.report == "filter" else v.refined for v in self.vehicles]
+        poses = [v.refined if v.refined is not None and reports_refined(self.camera, v.shape, v.pose, P.refine)
+                 else v.pose for v in self.vehicles]
         seen = (silhouette_states(hidden_fractions(self.camera, [v.shape for v in self.vehicles], poses), P.occlusion)
                 if P.occlusion.report == "silhouette" else np.zeros(len(poses), np.int64))  # what the models in front hide
         out = []

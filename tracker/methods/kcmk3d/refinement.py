@@ -13,12 +13,23 @@ from synth.camera import Camera
 
 from .emna import PoseRefineParams, refine_pose
 from .fes import FESParams, FrameFeatures, fes_scores, neutral_where, visible_rectangles
+from .geometry import project_models
 from .kalman3d import pose_R
 from .kernel_pose import ground_covariance, image_scale
 from .lifecycle import silhouette_mask
 from .occlusion import in_front
 
-__all__ = ["models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "fes_information", "curvature_R"]
+__all__ = ["reports_refined", "models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "fes_information", "curvature_R"]
+
+
+def reports_refined(camera: Camera, shape: np.ndarray, pose: np.ndarray, rp: PoseRefineParams) -> bool:
+    """Whether a track with a refined pose this frame reports it (``rp.report``): "refined" always,
+    "filter" never, "large" where its model at ``pose`` (the filter's) is at least ``rp.report_min_px``
+    long in the image (the long side of its projected box)."""
+    if rp.report != "large":
+        return rp.report == "refined"
+    uv, _ = project_models(camera, shape, pose)
+    return float(np.nanmax(uv[0].max(axis=0) - uv[0].min(axis=0))) >= rp.report_min_px
 
 
 def models_in_front(camera: Camera, V: np.ndarray, boxes: np.ndarray, i: int) -> list[int]:
