@@ -33,7 +33,7 @@ class DetectorParams:
         uniform vehicle is absorbed, and a ghost left by a vehicle present in the first frame
         fades, after about 0.1 · adapt_time_s (MOG2's background ratio 0.9)
     var_threshold : MOG2 squared Mahalanobis threshold (KNN: squared distance)
-    background_ratio : MOG2's background ratio T_B: the strongest mixture components whose weights
+    background_ratio : MOG2's background ratio T_B (MOG2 only: KNN has none): the strongest mixture components whose weights
         sum past it are the background (OpenCV's 0.9: any colour seen for a tenth of the recent
         history is background; a small ratio keeps one mode, the colour seen most, so what stood or
         passed for a while is still foreground against it)
@@ -98,6 +98,9 @@ class DetectorParams:
                 raise ValueError(f"detector {name!r}: expected ≥ 1, found {getattr(self, name)!r}")
         if not 0.0 < float(self.background_ratio) <= 1.0:
             raise ValueError(f"detector 'background_ratio': expected in (0, 1], found {self.background_ratio!r}")
+        if self.method == "knn" and self.background_ratio != 0.9:
+            raise ValueError(f"detector 'background_ratio': MOG2's parameter, not KNN's; found "
+                             f"{self.background_ratio!r} with method 'knn'")
         for name in ("var_threshold", "kernel_m", "close_factor", "min_area_m2", "adapt_time_s"):
             if not float(getattr(self, name)) > 0:
                 raise ValueError(f"detector {name!r}: expected > 0, found {getattr(self, name)!r}")

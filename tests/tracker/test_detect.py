@@ -76,3 +76,5 @@ def test_the_background_ratio_is_a_fraction(ratio):
     from tracker.detect import DetectorParams
     with pytest.raises(ValueError, match="background_ratio"):
         DetectorParams(background_ratio=ratio)
+    with pytest.raises(ValueError, match="background_ratio.*knn"):
+        DetectorParams(method="knn", background_ratio=0.5)

@@ -147,10 +147,12 @@ def test_the_grid_start_is_the_best_of_the_start_and_its_grid():
     got = grid_start(F, cam, P, near, 1.0, 5)  # the grid holds X exactly (0.5 m steps)
     np.testing.assert_allclose(got, X, atol=1e-12)
     assert got[2] == near[2]
-    far = X + [5.0, 0.0, 0.0]  # nothing of the car within 0.5 m: the start itself may win, a grid point may
+    far = X + [1.0, 0.0, 0.0]  # the truth off the grid: the grid point (or the start) of the highest FES
     g = grid_start(F, cam, P, far, 0.5, 3)
-    cand = [far + [dx, dy, 0.0] for dx in (-0.5, 0.0, 0.5) for dy in (-0.5, 0.0, 0.5)]
-    assert any(np.allclose(g, c) for c in cand)
+    cand = np.array([far + [dx, dy, 0.0] for dx in (-0.5, 0.0, 0.5) for dy in (-0.5, 0.0, 0.5)])
+    scores = fes_scores(F, cam, np.repeat(P[None], len(cand), axis=0), cand)
+    np.testing.assert_allclose(g, cand[int(np.argmax(scores))], atol=1e-12)
+    assert not np.allclose(g, far)  # nearer the car than the start
     with pytest.raises(ValueError, match="grid_n"):
         PoseRefineParams(grid_n=1)
     with pytest.raises(ValueError, match="grid_m"):

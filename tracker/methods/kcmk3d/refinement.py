@@ -13,13 +13,13 @@ from synth.camera import Camera
 
 from .emna import PoseRefineParams, refine_pose
 from .fes import FESParams, FrameFeatures, fes_scores, neutral_where, visible_rectangles
-from .geometry import project_models
 from .kalman3d import pose_R
 from .kernel_pose import ground_covariance, image_scale
-from .lifecycle import silhouette_mask
+from .lifecycle import model_boxes, silhouette_mask
 from .occlusion import in_front
 
-__all__ = ["reports_refined", "models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "fes_information", "curvature_R"]
+__all__ = ["reports_refined", "models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "fes_information",
+           "curvature_R"]
 
 
 def reports_refined(camera: Camera, shape: np.ndarray, pose: np.ndarray, rp: PoseRefineParams) -> bool:
@@ -28,8 +28,8 @@ def reports_refined(camera: Camera, shape: np.ndarray, pose: np.ndarray, rp: Pos
     long in the image (the long side of its projected box)."""
     if rp.report != "large":
         return rp.report == "refined"
-    uv, _ = project_models(camera, shape, pose)
-    return float(np.nanmax(uv[0].max(axis=0) - uv[0].min(axis=0))) >= rp.report_min_px
+    x1, y1, x2, y2 = model_boxes(camera, shape, pose[None])[0]
+    return max(x2 - x1, y2 - y1) >= rp.report_min_px
 
 
 def models_in_front(camera: Camera, V: np.ndarray, boxes: np.ndarray, i: int) -> list[int]:
