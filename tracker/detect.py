@@ -6,6 +6,7 @@ Blobs of touching vehicles merge; that is expected and left to the trackers
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -177,6 +178,25 @@ def pixels_per_metre(camera: Camera, v_px: np.ndarray, u_px: float | None = None
     return scale
 
 
+def centred_morphology(mask: np.ndarray, op: int, element: np.ndarray) -> np.ndarray:
+    """The opening (``op`` = cv2.MORPH_OPEN) or closing (cv2.MORPH_CLOSE) of ``mask`` by
+    ``element`` B as defined, A ∘ B = (A ⊖ B) ⊕ B and A • B = (A ⊕ B) ⊖ B: an opening lies
+    inside A, a closing holds it, wherever B's anchor is.  OpenCV's erosion with anchor a is
+    the erosion by B − a, but its dilation is the dilation by the reflected set a − B, so its
+    morphologyEx with an even element (anchor k // 2, not a centre) moves the mask one pixel
+    right and down per operation: the blobs' boxes came out 1–2 working pixels off (2–4 px of a
+    640×480 frame).  The dilation by B − a is OpenCV's dilation by the flipped element with
+    anchor (k − 1 − a); for an odd symmetric element this is morphologyEx."""
+    h, w = element.shape
+    a, r = (w // 2, h // 2), (w - 1 - w // 2, h - 1 - h // 2)
+    flipped = np.ascontiguousarray(element[::-1, ::-1])
+    if op == cv2.MORPH_OPEN:
+        return cv2.dilate(cv2.erode(mask, element, anchor=a), flipped, anchor=r)
+    if op == cv2.MORPH_CLOSE:
+        return cv2.erode(cv2.dilate(mask, flipped, anchor=r), element, anchor=a)
+    raise ValueError(f"centred_morphology 'op': expected cv2.MORPH_OPEN or cv2.MORPH_CLOSE, found {op!r}")
+
+
 class BlobDetector:
     """Background subtraction → cleaned mask → blobs.
 
@@ -344,8 +364,8 @@ class BlobDetector:
         H = fg.shape[0]
         for a, b_, k_open, k_close, pad in self._bands:
             a0, b0 = max(0, a - pad), min(H, b_ + pad)
-            band = cv2.morphologyEx(fg[a0:b0], cv2.MORPH_OPEN, k_open)
-            band = cv2.morphologyEx(band, cv2.MORPH_CLOSE, k_close)
+            band = centred_morphology(fg[a0:b0], cv2.MORPH_OPEN, k_open)
+            band = centred_morphology(band, cv2.MORPH_CLOSE, k_close)
             out[a:b_] = band[a - a0:b_ - a0]
         return out
 

@@ -78,3 +78,48 @@ def test_the_background_ratio_is_a_fraction(ratio):
         DetectorParams(background_ratio=ratio)
     with pytest.raises(ValueError, match="background_ratio.*knn"):
         DetectorParams(method="knn", background_ratio=0.5)
+
+
+@pytest.mark.parametrize("kernel_m", [0.3, 0.5, 0.8, 1.2])
+def test_the_cleaning_does_not_move_a_blob(kernel_m):
+    """A square moving over a textured road is found where it is, whatever the elements' sizes
+    (OpenCV's opening and closing by an even element move the mask a pixel right and down each)."""
+    from _synthetic_run import make_camera
+    from tracker.detect import DetectorParams
+    cam = make_camera(320, 240)
+    det = BlobDetector(cam, DetectorParams(kernel_m=kernel_m), fps=30.0)
+    rng = np.random.default_rng(1)
+    bg = np.clip(rng.normal(100, 6, (240, 320, 3)), 0, 255).astype(np.uint8)
+    sizes = {s for pair in det.element_sizes_px for s in pair}
+    assert any(s % 2 == 0 for s in sizes) or kernel_m == 0.3, sizes  # even elements are tested
+    for k in range(30):  # frame 0 is the empty road
+        f = bg.copy()
+        x0 = 60 + 4 * k
+        if k:
+            f[150:186, x0:x0 + 48] = (30, 30, 200)
+        d = det(f)
+    assert len(d) == 1
+    # the square's pixels x0 … x0 + 47, rows 150 … 185 (the detector's boxes: pixel indices, ends exclusive)
+    np.testing.assert_array_equal(d.bbox_px[0], [x0, 150, x0 + 48, 186])
+
+
+@pytest.mark.parametrize("k", [2, 3, 4, 5, 6, 9, 10])
+def test_centred_opening_and_closing(k):
+    """An opening lies inside the mask and a closing holds it (anchor-free, as in the
+    definitions; OpenCV's by an even element are a pixel off and break both); a rectangle wider
+    than the element keeps its box; by odd elements they are OpenCV's morphologyEx."""
+    import cv2
+    from tracker.detect import centred_morphology
+    m = np.zeros((61, 61), np.uint8)
+    m[20:41, 14:47] = 255  # a 33 × 21 rectangle
+    m[30, 8] = m[30, 52] = 255  # specks an opening removes
+    m[44:47, 30:32] = 255  # a stub below it, a 2-pixel gap away (a closing by 3 or more fills the gap)
+    e = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+    opened = centred_morphology(m, cv2.MORPH_OPEN, e)
+    closed = centred_morphology(m, cv2.MORPH_CLOSE, e)
+    assert np.all(opened <= m) and np.all(closed >= m)
+    ys, xs = np.nonzero(opened)
+    assert (xs.min(), xs.max(), ys.min(), ys.max()) == (14, 46, 20, 40 + 6 * (k <= 2))
+    if k % 2:
+        np.testing.assert_array_equal(opened, cv2.morphologyEx(m, cv2.MORPH_OPEN, e))
+        np.testing.assert_array_equal(closed, cv2.morphologyEx(m, cv2.MORPH_CLOSE, e))
