@@ -31,7 +31,7 @@ from scipy import ndimage
 
 from synth.camera import Camera
 
-from ...detect import pixels_per_metre
+from ...detect import centred_morphology, pixels_per_metre
 
 __all__ = ["three_frame_change", "ChangeMask", "ChangeRegions", "ChangeDetector"]
 
@@ -107,13 +107,12 @@ class ChangeMask:
         H = raw.shape[0]
         for a, b, k_open, k_close, pad in self._bands:
             lo, hi = max(0, a - pad), min(H, b + pad)  # each band sees its neighbours' rows
-            o = cv2.morphologyEx(raw[lo:hi], cv2.MORPH_OPEN, k_open)
+            o = centred_morphology(raw[lo:hi], cv2.MORPH_OPEN, k_open)
             opened[a:b] = o[a - lo:b - lo]
         for a, b, k_open, k_close, pad in self._bands:
             lo, hi = max(0, a - pad), min(H, b + pad)
-            c = cv2.morphologyEx(opened[lo:hi], cv2.MORPH_CLOSE, k_close)
+            c = centred_morphology(opened[lo:hi], cv2.MORPH_CLOSE, k_close)
             closed[a:b] = c[a - lo:b - lo]
-        closed = np.maximum(closed, opened)
         n, labels = cv2.connectedComponents(closed, connectivity=8)
         return self._components(opened, closed, labels.astype(np.int32), n - 1)
 

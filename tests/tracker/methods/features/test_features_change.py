@@ -76,3 +76,21 @@ def test_cleaning_joins_an_outline_and_drops_specks():
     assert np.allclose(R.bbox_px[0], [20, 20, 40, 36])
     assert R.labels[28, 30] == 1  # the inside is filled
     assert R.labels[50, 70] == 0
+
+
+@pytest.mark.parametrize("open_m, close_m", [(0.3, 2.0), (0.45, 2.3), (0.6, 1.5)])
+def test_cleaning_does_not_move_a_region(open_m, close_m):
+    """Even elements open and close in place (OpenCV's morphologyEx by one moves the mask a pixel
+    right and down per operation): the cleaned mask of a solid block is the block (but for the
+    corners an elliptic opening rounds), on every side alike."""
+    cam = top_down_camera()
+    D = np.zeros((60, 80), bool)
+    D[18:38, 22:52] = True
+    M = ChangeMask(cam, open_m, close_m, 0.5)
+    assert any(o.shape[0] % 2 == 0 or c.shape[0] % 2 == 0 for _, _, o, c, _ in M._bands)
+    R = M.clean(D)
+    assert len(R) == 1
+    assert (R.mask[19:37, 23:51] == 255).all()
+    np.testing.assert_array_equal(R.bbox_px[0], [22, 18, 52, 38])
+    ys, xs = np.nonzero(R.mask)
+    assert (xs.min(), xs.max(), ys.min(), ys.max()) == (22, 51, 18, 37)
