@@ -12,7 +12,7 @@ from tracker.methods.kcmk3d.fes import FESParams, fes_scores, frame_features, ne
 from tracker.methods.kcmk3d.geometry import project_models
 from tracker.methods.kcmk3d.kalman3d import pose_R
 from tracker.methods.kcmk3d.kernel_pose import ground_covariance, image_scale
-from tracker.methods.kcmk3d.refinement import (curvature_R, fes_information, grid_start, occluder_mask,
+from tracker.methods.kcmk3d.refinement import (curvature_R, fes_information, grid_start, image_spread, occluder_mask,
                                                  refine_track_pose)
 
 from _frames import background, draw, frame  # tests/tracker/kcmk3d/_frames.py
@@ -157,3 +157,39 @@ def test_the_grid_start_is_the_best_of_the_start_and_its_grid():
         PoseRefineParams(grid_n=1)
     with pytest.raises(ValueError, match="grid_m"):
         PoseRefineParams(grid_m=-1.0)
+
+
+@pytest.mark.parametrize("x_m, y_m, off_m", [(25.0, 1.8, -1.5), (25.0, 1.8, 1.5), (35.0, -1.8, 1.5), (15.0, 1.8, -1.5)])
+def test_the_image_spread_finds_a_far_car_along_the_line_of_sight(x_m, y_m, off_m):
+    # the prediction 1.5 m off along the line of sight of a 30–60 px sedan, the filter's spread
+    # collapsed (0.1 m): a circle of 3 px × metres per pixel on the road is under a pixel along the
+    # line of sight, and the EMNA stops 0.5–1.1 m off (or finds nothing); refine.spread=image
+    # spreads 3 px at the vertices, which is metres along the line of sight, and finds the car
+    sedan = preset("sedan")
+    X = np.array([x_m, y_m, 0.0])
+    cam, img = frame(sedan, Pose(*X))
+    F, P = frame_features(img), sedan.as_array()
+    P_pred = np.diag([0.01, 0.01, 0.0004, 1.0, 1.0, 0.1])
+    ray = (X[:2] - cam.center_world[:2]) / np.linalg.norm(X[:2] - cam.center_world[:2])
+    start = X + off_m * np.array([ray[0], ray[1], 0.0])
+    uv, _ = project_models(cam, P, start)
+
+    def error_m(spread, seed):
+        got = refine_track_pose(cam, F, P, start, P_pred, uv[0], start, None, PoseRefineParams(spread=spread),
+                                FESParams(), np.random.default_rng(seed))
+        return np.inf if got is None else float(np.hypot(*(got[0][:2] - X[:2])))
+
+    assert min(error_m("ground", s) for s in range(3)) > 0.4
+    assert max(error_m("image", s) for s in range(3)) < 0.15
+    # the spread: long along the line of sight, bounded
+    C = (lambda L: L @ L.T)(image_spread(cam, P, start, P_pred, PoseRefineParams(spread="image")))
+    lam, U = np.linalg.eigh(C)
+    assert abs(float(U[:, 1] @ ray)) > 0.95 and np.sqrt(lam[1]) > 3 * np.sqrt(lam[0])
+    assert np.sqrt(lam[1]) <= PoseRefineParams().max_spread_m + 1e-9
+
+
+def test_the_spread_parameters_are_validated():
+    with pytest.raises(ValueError, match="spread"):
+        PoseRefineParams(spread="road")
+    with pytest.raises(ValueError, match="max_spread_m"):
+        PoseRefineParams(max_spread_m=0.05)

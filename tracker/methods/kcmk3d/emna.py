@@ -204,6 +204,13 @@ class PoseRefineParams:
     curvature_step_px : the finite-difference step of the curvature, pixels at the vehicle
     curvature_min_px, curvature_max_px : bounds of the σ of "curvature" along each of its axes,
         pixels at the vehicle
+    spread : the start spread of the position: "ground" (σ · I, σ as above: a circle on the road,
+        which along the line of sight of a far vehicle is a fraction of ``sigma_px`` in the image)
+        or "image" (the default: ``sigma_px`` at the model's vertices mapped to the ground,
+        :func:`.kernel_pose.ground_covariance`, plus the filter's predicted covariance of the
+        position; its axes' σ within [``min_sigma_m``, ``max_spread_m``]: long along the line of
+        sight) where no other tracked model is near (:func:`.refinement.crowded`), else "ground"
+    max_spread_m : the longest σ of "image" (metres)
     """
 
     enabled: bool = True
@@ -232,8 +239,15 @@ class PoseRefineParams:
     curvature_step_px: float = 1.5
     curvature_min_px: float = 0.2
     curvature_max_px: float = 30.0
+    spread: str = "image"
+    max_spread_m: float = 2.0
 
     def __post_init__(self) -> None:
+        if self.spread not in ("ground", "image"):
+            raise ValueError(f"PoseRefineParams.spread: expected ground or image, found {self.spread!r}")
+        if not float(self.max_spread_m) >= float(self.min_sigma_m):
+            raise ValueError(f"PoseRefineParams.max_spread_m: expected ≥ min_sigma_m ({self.min_sigma_m}), found "
+                             f"{self.max_spread_m!r}")
         if not float(self.report_min_px) >= 0:
             raise ValueError(f"PoseRefineParams.report_min_px: expected ≥ 0, found {self.report_min_px!r}")
         if self.report not in ("filter", "refined", "large"):
@@ -280,14 +294,28 @@ class PoseRefineParams:
 
 def refine_pose(features: FrameFeatures, camera: Camera, shape_params: np.ndarray, pose0: np.ndarray,
                 sigma_xy_m: float, sigma_yaw_rad: float, params: PoseRefineParams,
-                rng: np.random.Generator) -> tuple[np.ndarray, float]:
+                rng: np.random.Generator, spread_xy: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """A local refinement of ``pose0`` (3,) on the FES, the shape known: EMNA_global from
-    N(pose0, diag(σ_xy², σ_xy², σ_ψ²)).  Returns the refined pose and its mean support per
-    rectangle (FES / rectangles over all its edges or its outline alone: :func:`.fes.edge_support`)."""
+    N(pose0, diag(σ_xy², σ_xy², σ_ψ²)), or with ``spread_xy`` (2, 2) L from N(pose0,
+    blockdiag(L Lᵀ, σ_ψ²)) (``sigma_xy_m`` unused).  Returns the refined pose and its mean support
+    per rectangle (FES / rectangles over all its edges or its outline alone: :func:`.fes.edge_support`)."""
     P = np.asarray(shape_params, dtype=np.float64)
-    fit = emna_global(lambda X: fes_scores(features, camera, P, X), np.asarray(pose0, float),
-                      np.array([sigma_xy_m, sigma_xy_m, sigma_yaw_rad]), params.settings, rng)
-    return fit.x, edge_support(features, camera, P, fit.x)
+    x0 = np.asarray(pose0, float)
+    if spread_xy is None:
+        fit = emna_global(lambda X: fes_scores(features, camera, P, X), x0,
+                          np.array([sigma_xy_m, sigma_xy_m, sigma_yaw_rad]), params.settings, rng)
+        return fit.x, edge_support(features, camera, P, fit.x)
+    L = np.asarray(spread_xy, dtype=np.float64)
+    # the search in whitened coordinates w:  (x, y) = (x₀, y₀) + L w_xy,  ψ = ψ₀ + w_ψ
+    def pose_of(W: np.ndarray) -> np.ndarray:
+        X = np.empty_like(W)
+        X[:, :2] = x0[:2] + W[:, :2] @ L.T
+        X[:, 2] = x0[2] + W[:, 2]
+        return X
+    fit = emna_global(lambda W: fes_scores(features, camera, P, pose_of(W)), np.zeros(3),
+                      np.array([1.0, 1.0, sigma_yaw_rad]), params.settings, rng)
+    x = pose_of(fit.x[None])[0]
+    return x, edge_support(features, camera, P, x)
 
 
 def fit_shape_pose(features: FrameFeatures, camera: Camera, shape0: np.ndarray, pose0: np.ndarray,

@@ -51,7 +51,7 @@ from .kernels import KernelParams, face_areas_px2, hsv_bin_image
 from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, hidden_fractions,
                         justify, measured_similarity, report_base, scene_occlusion, silhouette_states)
-from .refinement import models_in_front, occluder_mask, refine_track_pose, reports_refined
+from .refinement import crowded, models_in_front, occluder_mask, refine_track_pose, reports_refined
 from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, footprints, misplaced_track, nearest_lost, place_on_box
 
@@ -315,7 +315,8 @@ class KCMK3D(Method):
             rp.occluder_margin_px)
         # σ × partial_noise_factor where other models hide part of the vehicle (refine.occluded=mask)
         return refine_track_pose(self.camera, features, v.shape, start, v.kf.P, at.uv[i], at.poses[i], mask, rp,
-                                 self.params.fes, self.rng, self.params.partial_noise_factor if at.hidden[i] else 1.0)
+                                 self.params.fes, self.rng, self.params.partial_noise_factor if at.hidden[i] else 1.0,
+                                 crowded(at.boxes, i))
 
     def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
         """Measurement selection: the blob that best overlaps the model's predicted box, when no

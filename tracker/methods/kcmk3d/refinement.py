@@ -18,8 +18,8 @@ from .kernel_pose import ground_covariance, image_scale
 from .lifecycle import model_boxes, silhouette_mask
 from .occlusion import in_front
 
-__all__ = ["reports_refined", "models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "fes_information",
-           "curvature_R"]
+__all__ = ["reports_refined", "models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "crowded", "image_spread",
+           "fes_information", "curvature_R"]
 
 
 def reports_refined(camera: Camera, shape: np.ndarray, pose: np.ndarray, rp: PoseRefineParams) -> bool:
@@ -67,7 +67,7 @@ def grid_start(features: FrameFeatures, camera: Camera, shape: np.ndarray, start
 def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray, start: np.ndarray,
                       P_pred: np.ndarray, uv_pred: np.ndarray, pose_pred: np.ndarray, mask: np.ndarray | None,
                       rp: PoseRefineParams, fes: FESParams, rng: np.random.Generator,
-                      noise_factor: float = 1.0) -> tuple[np.ndarray, np.ndarray] | None:
+                      noise_factor: float = 1.0, crowded: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
     """One track's pose refined on the FES from ``start`` (3,) over the filter's predicted spread
     (``P_pred`` its (6, 6) predicted covariance) with its (3, 3) noise as a measurement of the filter
     (``rp.noise``: "fixed" — σ = ``noise_factor`` × ``rp.std_px`` at the vertices mapped to the ground,
@@ -95,7 +95,10 @@ def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray
         features = neutral_where(features, mask)
     if rp.grid_m > 0:
         start = grid_start(features, camera, shape, start, rp.grid_m, rp.grid_n)
-    pose, support = refine_pose(features, camera, shape, start, s_xy, s_yaw, rp, rng)
+    # refine.spread=image where no other tracked model is near (:func:`crowded`): a long search
+    # along the line of sight reaches the vehicle ahead or behind
+    L = image_spread(camera, shape, start, P_pred, rp) if rp.spread == "image" and not crowded else None
+    pose, support = refine_pose(features, camera, shape, start, s_xy, s_yaw, rp, rng, L)
     if support < rp.min_support and rp.retry_sigma_m > s_xy:  # lost: a wider search, once
         pose, support = refine_pose(features, camera, shape, start, rp.retry_sigma_m, s_yaw, rp, rng)
     if support < rp.min_support:
@@ -104,6 +107,28 @@ def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray
         return pose, noise_factor ** 2 * curvature_R(features, camera, shape, pose, rp)
     k = noise_factor
     return pose, pose_R(ground_covariance(camera, shape, pose, k * rp.std_px), k * rp.yaw_std_rad)
+
+
+def crowded(boxes: np.ndarray, i: int) -> bool:
+    """Whether another of the model boxes ``boxes`` (T, 4) px touches box ``i`` widened by its own
+    width and height on each side."""
+    b = np.asarray(boxes, float).reshape(-1, 4)
+    w, h = b[i, 2] - b[i, 0], b[i, 3] - b[i, 1]
+    x1, y1, x2, y2 = b[i, 0] - w, b[i, 1] - h, b[i, 2] + w, b[i, 3] + h
+    others = np.arange(len(b)) != i
+    return bool(np.any(others & (b[:, 0] < x2) & (b[:, 2] > x1) & (b[:, 1] < y2) & (b[:, 3] > y1)))
+
+
+def image_spread(camera: Camera, shape: np.ndarray, start: np.ndarray, P_pred: np.ndarray,
+                 rp: PoseRefineParams) -> np.ndarray:
+    """(2, 2) L, L Lᵀ = C: the start spread of ``refine.spread=image`` — ``rp.sigma_px`` at the model's
+    vertices mapped to the ground plus the filter's predicted covariance of the position, each axis's
+    σ clipped to [``rp.min_sigma_m``, ``rp.max_spread_m``]."""
+    # C = σ_px² (mean_i J_iᵀ J_i)⁻¹ + P⁻_xy;  C = U diag(λ) Uᵀ, λ clipped;  L = U diag(√λ)
+    C = ground_covariance(camera, shape, start, rp.sigma_px) + np.asarray(P_pred, float)[:2, :2]
+    lam, U = np.linalg.eigh(0.5 * (C + C.T))
+    lam = np.clip(np.nan_to_num(lam, nan=rp.max_spread_m ** 2), rp.min_sigma_m ** 2, rp.max_spread_m ** 2)
+    return U * np.sqrt(lam)
 
 
 def fes_information(features: FrameFeatures, camera: Camera, shape: np.ndarray, pose: np.ndarray,
