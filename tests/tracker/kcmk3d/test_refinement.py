@@ -21,7 +21,9 @@ from _frames import background, draw, frame  # tests/tracker/kcmk3d/_frames.py
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_a_refused_fit_is_searched_once_more_with_the_retry_spread(seed):
     # the filter's spread has collapsed to 0.1 m while its prediction ran 1 m ahead: the local search
-    # finds no edges and is refused; refine.retry_sigma_m searches once more, wide, and finds the car
+    # on the road's circle (refine.spread=ground) finds no edges and is refused; refine.retry_sigma_m
+    # searches once more, wide, and finds the car (the default spread, "image", finds it at once:
+    # test_the_image_spread_finds_a_far_car_along_the_line_of_sight)
     sedan = preset("sedan")
     X = np.array([-1.0, -1.8, 0.15])
     cam, img = frame(sedan, Pose(*X))
@@ -32,7 +34,7 @@ def test_a_refused_fit_is_searched_once_more_with_the_retry_spread(seed):
 
     def refined(retry_sigma_m):
         return refine_track_pose(cam, F, P, start, P_pred, uv[0], start, None,
-                                 PoseRefineParams(retry_sigma_m=retry_sigma_m), FESParams(),
+                                 PoseRefineParams(retry_sigma_m=retry_sigma_m, spread="ground"), FESParams(),
                                  np.random.default_rng(seed))
 
     assert refined(0.0) is None  # the default: refused, no retry
@@ -116,9 +118,9 @@ def test_curvature_parameters_are_validated():
 
 def test_the_grid_start_takes_the_refinement_to_a_car_along_its_axis():
     # the prediction 0.8 m behind the car along its axis, the filter's spread collapsed (0.1 m): the
-    # EMNA alone finds too few edges there and is refused (on rendered frames, where the FES is
-    # flatter, it stops part way); refine.grid_m moves the start to the best of a grid of ground
-    # positions first
+    # EMNA alone on the road's circle (refine.spread=ground) finds too few edges there and is refused
+    # (on rendered frames, where the FES is flatter, it stops part way); refine.grid_m moves the start
+    # to the best of a grid of ground positions first
     sedan = preset("sedan")
     X = np.array([-1.0, -1.8, 0.15])
     cam, img = frame(sedan, Pose(*X))
@@ -128,7 +130,8 @@ def test_the_grid_start_takes_the_refinement_to_a_car_along_its_axis():
     uv, _ = project_models(cam, P, start)
 
     def error_m(grid_m, seed):
-        got = refine_track_pose(cam, F, P, start, P_pred, uv[0], start, None, PoseRefineParams(grid_m=grid_m),
+        got = refine_track_pose(cam, F, P, start, P_pred, uv[0], start, None,
+                                PoseRefineParams(grid_m=grid_m, spread="ground"),
                                 FESParams(), np.random.default_rng(seed))
         return np.inf if got is None else float(np.hypot(*(got[0][:2] - X[:2])))
 
