@@ -66,6 +66,10 @@ class DetectorParams:
         ``ghost_spare_tracks`` the colour test spares the boxes the tracker passes (confirmed tracks).  A changed
         foreground pixel unchanged for ``ghost_still_s`` outside the frozen boxes is a ghost pixel
         whatever its colour
+    morphology : the opening and closing: "centred" (:func:`centred_morphology`, as defined) or
+        "opencv" (``cv2.morphologyEx``, which an even element moves a pixel right and down per
+        operation: kcmk3d's default, whose births and tests were measured with it — docs/results.md,
+        "The blob detector's cleaning moved every blob")
     """
 
     method: str = "mog2"
@@ -90,8 +94,11 @@ class DetectorParams:
     ghost_min_px: int = 20
     heal_rate: float = 0.5
     ghost_spare_tracks: bool = True
+    morphology: str = "centred"
 
     def __post_init__(self) -> None:
+        if self.morphology not in ("centred", "opencv"):
+            raise ValueError(f"detector 'morphology': expected 'centred' or 'opencv', found {self.morphology!r}")
         if self.method not in ("mog2", "knn"):
             raise ValueError(f"detector 'method': expected 'mog2' or 'knn', found {self.method!r}")
         for name in ("history", "n_bands", "work_width_px"):
@@ -362,10 +369,11 @@ class BlobDetector:
         _, fg = cv2.threshold(raw, 200, 255, cv2.THRESH_BINARY)
         out = np.empty_like(fg)
         H = fg.shape[0]
+        clean = centred_morphology if self.params.morphology == "centred" else cv2.morphologyEx
         for a, b_, k_open, k_close, pad in self._bands:
             a0, b0 = max(0, a - pad), min(H, b_ + pad)
-            band = centred_morphology(fg[a0:b0], cv2.MORPH_OPEN, k_open)
-            band = centred_morphology(band, cv2.MORPH_CLOSE, k_close)
+            band = clean(fg[a0:b0], cv2.MORPH_OPEN, k_open)
+            band = clean(band, cv2.MORPH_CLOSE, k_close)
             out[a:b_] = band[a - a0:b_ - a0]
         return out
 

@@ -123,3 +123,25 @@ def test_centred_opening_and_closing(k):
     if k % 2:
         np.testing.assert_array_equal(opened, cv2.morphologyEx(m, cv2.MORPH_OPEN, e))
         np.testing.assert_array_equal(closed, cv2.morphologyEx(m, cv2.MORPH_CLOSE, e))
+
+
+def test_the_opencv_cleaning_stays_selectable():
+    """``morphology=opencv`` (kcmk3d's default, its births measured with it) is cv2.morphologyEx:
+    the moving square's box comes back a pixel or two right of and below it."""
+    from _synthetic_run import make_camera
+    from tracker.detect import DetectorParams
+    from tracker.methods.kcmk3d.method import KCMK3DParams
+    assert KCMK3DParams().detector.morphology == "opencv" and DetectorParams().morphology == "centred"
+    with pytest.raises(ValueError, match="morphology"):
+        DetectorParams(morphology="scipy")
+    det = BlobDetector(make_camera(320, 240), DetectorParams(kernel_m=0.5, morphology="opencv"), fps=30.0)
+    rng = np.random.default_rng(1)
+    bg = np.clip(rng.normal(100, 6, (240, 320, 3)), 0, 255).astype(np.uint8)
+    for k in range(30):
+        f = bg.copy()
+        x0 = 60 + 4 * k
+        if k:
+            f[150:186, x0:x0 + 48] = (30, 30, 200)
+        d = det(f)
+    shift = d.bbox_px[0] - [x0, 150, x0 + 48, 186]
+    assert np.all(shift >= 0) and shift.max() >= 1, shift

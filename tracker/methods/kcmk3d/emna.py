@@ -206,7 +206,7 @@ class PoseRefineParams:
         pixels at the vehicle
     spread : the start spread of the position: "ground" (σ · I, σ as above: a circle on the road,
         which along the line of sight of a far vehicle is a fraction of ``sigma_px`` in the image)
-        or "image" (the default: ``sigma_px`` at the model's vertices mapped to the ground,
+        or "image" (``sigma_px`` at the model's vertices mapped to the ground,
         :func:`.kernel_pose.ground_covariance`, plus the filter's predicted covariance of the
         position; its axes' σ within [``min_sigma_m``, ``max_spread_m``]: long along the line of
         sight) where no other tracked model is near (:func:`.refinement.crowded`), else "ground"
@@ -239,7 +239,7 @@ class PoseRefineParams:
     curvature_step_px: float = 1.5
     curvature_min_px: float = 0.2
     curvature_max_px: float = 30.0
-    spread: str = "image"
+    spread: str = "ground"
     max_spread_m: float = 2.0
 
     def __post_init__(self) -> None:

@@ -70,7 +70,7 @@ class KCMK3DParams:
     kernels, constrained, occlusion, motion : the kernels' appearance, the optimisation
         (``constrained.form``: ``pose3d`` or the paper's ``kernel2d``), eq. 5's thresholds,
         the pose filter's noise
-    detector, fes, births : the blob detector (foreground, blob boxes), the FES of the fitting
+    detector, fes, births : the blob detector (foreground, blob boxes; OpenCV's cleaning, ``morphology=opencv``), the FES of the fitting
         side and its births / type / shape (:mod:`.lifecycle`)
     pixel_std_px : σ of the kernels' position measurement (pixels at the vehicle)
     yaw_std_rad : σ of the yaw measured by the kernels (pose3d)
@@ -99,7 +99,7 @@ class KCMK3DParams:
     constrained: ConstrainedParams = field(default_factory=ConstrainedParams)
     occlusion: OcclusionParams = field(default_factory=OcclusionParams)
     motion: PoseMotionParams = field(default_factory=PoseMotionParams)
-    detector: DetectorParams = field(default_factory=DetectorParams)
+    detector: DetectorParams = field(default_factory=lambda: DetectorParams(morphology="opencv"))
     fes: FESParams = field(default_factory=FESParams)
     births: SmallBirthParams = field(default_factory=SmallBirthParams)
     reid: ReidSettings = field(default_factory=ReidSettings)
