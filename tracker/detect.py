@@ -6,7 +6,6 @@ Blobs of touching vehicles merge; that is expected and left to the trackers
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 

@@ -12,8 +12,8 @@ from tracker.methods.kcmk3d.fes import FESParams, fes_scores, frame_features, ne
 from tracker.methods.kcmk3d.geometry import project_models
 from tracker.methods.kcmk3d.kalman3d import pose_R
 from tracker.methods.kcmk3d.kernel_pose import ground_covariance, image_scale
-from tracker.methods.kcmk3d.refinement import (curvature_R, fes_information, grid_start, image_spread, occluder_mask,
-                                                 refine_track_pose)
+from tracker.methods.kcmk3d.refinement import (crowded, curvature_R, fes_information, grid_start, image_spread,
+                                                 occluder_mask, refine_track_pose)
 
 from _frames import background, draw, frame  # tests/tracker/kcmk3d/_frames.py
 
@@ -196,3 +196,16 @@ def test_the_spread_parameters_are_validated():
         PoseRefineParams(spread="road")
     with pytest.raises(ValueError, match="max_spread_m"):
         PoseRefineParams(max_spread_m=0.05)
+
+
+def test_a_model_is_crowded_when_another_box_lies_within_its_own_size():
+    boxes = np.array([[100.0, 100.0, 140.0, 120.0],  # 40 × 20: crowded within x 60–180, y 80–140
+                      [170.0, 100.0, 205.0, 120.0],  # 30 px to its right: within one width either way
+                      [300.0, 300.0, 320.0, 310.0]])
+    assert crowded(boxes, 0) and crowded(boxes, 1)
+    assert not crowded(boxes, 2)
+    assert not crowded(boxes[[0, 2]], 0)  # the neighbour gone
+    far = boxes.copy()
+    far[1] += [50.0, 0.0, 50.0, 0.0]  # 80 px to its right: beyond one width either way
+    assert not crowded(far, 0)
+    assert not crowded(boxes[:1], 0)  # alone

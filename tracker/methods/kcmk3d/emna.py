@@ -301,19 +301,20 @@ def refine_pose(features: FrameFeatures, camera: Camera, shape_params: np.ndarra
     per rectangle (FES / rectangles over all its edges or its outline alone: :func:`.fes.edge_support`)."""
     P = np.asarray(shape_params, dtype=np.float64)
     x0 = np.asarray(pose0, float)
-    if spread_xy is None:
-        fit = emna_global(lambda X: fes_scores(features, camera, P, X), x0,
-                          np.array([sigma_xy_m, sigma_xy_m, sigma_yaw_rad]), params.settings, rng)
-        return fit.x, edge_support(features, camera, P, fit.x)
-    L = np.asarray(spread_xy, dtype=np.float64)
-    # the search in whitened coordinates w:  (x, y) = (x₀, y₀) + L w_xy,  ψ = ψ₀ + w_ψ
-    def pose_of(W: np.ndarray) -> np.ndarray:
-        X = np.empty_like(W)
-        X[:, :2] = x0[:2] + W[:, :2] @ L.T
-        X[:, 2] = x0[2] + W[:, 2]
-        return X
-    fit = emna_global(lambda W: fes_scores(features, camera, P, pose_of(W)), np.zeros(3),
-                      np.array([1.0, 1.0, sigma_yaw_rad]), params.settings, rng)
+    if spread_xy is None:  # the poses themselves
+        def pose_of(W: np.ndarray) -> np.ndarray:
+            return W
+        mean0, sigma0 = x0, np.array([sigma_xy_m, sigma_xy_m, sigma_yaw_rad])
+    else:  # whitened coordinates w:  (x, y) = (x₀, y₀) + L w_xy,  ψ = ψ₀ + w_ψ
+        L = np.asarray(spread_xy, dtype=np.float64)
+
+        def pose_of(W: np.ndarray) -> np.ndarray:
+            X = np.empty_like(W)
+            X[:, :2] = x0[:2] + W[:, :2] @ L.T
+            X[:, 2] = x0[2] + W[:, 2]
+            return X
+        mean0, sigma0 = np.zeros(3), np.array([1.0, 1.0, sigma_yaw_rad])
+    fit = emna_global(lambda W: fes_scores(features, camera, P, pose_of(W)), mean0, sigma0, params.settings, rng)
     x = pose_of(fit.x[None])[0]
     return x, edge_support(features, camera, P, x)
 

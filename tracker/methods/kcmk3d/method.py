@@ -70,8 +70,8 @@ class KCMK3DParams:
     kernels, constrained, occlusion, motion : the kernels' appearance, the optimisation
         (``constrained.form``: ``pose3d`` or the paper's ``kernel2d``), eq. 5's thresholds,
         the pose filter's noise
-    detector, fes, births : the blob detector (foreground, blob boxes; OpenCV's cleaning, ``morphology=opencv``), the FES of the fitting
-        side and its births / type / shape (:mod:`.lifecycle`)
+    detector, fes, births : the blob detector (foreground, blob boxes; OpenCV's cleaning,
+        ``morphology=opencv``), the FES of the fitting side and its births / type / shape (:mod:`.lifecycle`)
     pixel_std_px : σ of the kernels' position measurement (pixels at the vehicle)
     yaw_std_rad : σ of the yaw measured by the kernels (pose3d)
     partial_noise_factor : measurement σ multiplier in partial occlusion
@@ -316,7 +316,7 @@ class KCMK3D(Method):
         # σ × partial_noise_factor where other models hide part of the vehicle (refine.occluded=mask)
         return refine_track_pose(self.camera, features, v.shape, start, v.kf.P, at.uv[i], at.poses[i], mask, rp,
                                  self.params.fes, self.rng, self.params.partial_noise_factor if at.hidden[i] else 1.0,
-                                 crowded(at.boxes, i))
+                                 rp.spread == "image" and crowded(at.boxes, i))
 
     def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
         """Measurement selection: the blob that best overlaps the model's predicted box, when no

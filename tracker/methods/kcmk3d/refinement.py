@@ -11,6 +11,7 @@ import numpy as np
 
 from synth.camera import Camera
 
+from ...boxes import box_iou
 from .emna import PoseRefineParams, refine_pose
 from .fes import FESParams, FrameFeatures, fes_scores, neutral_where, visible_rectangles
 from .kalman3d import pose_R
@@ -18,8 +19,8 @@ from .kernel_pose import ground_covariance, image_scale
 from .lifecycle import model_boxes, silhouette_mask
 from .occlusion import in_front
 
-__all__ = ["reports_refined", "models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "crowded", "image_spread",
-           "fes_information", "curvature_R"]
+__all__ = ["reports_refined", "models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "crowded",
+           "image_spread", "fes_information", "curvature_R"]
 
 
 def reports_refined(camera: Camera, shape: np.ndarray, pose: np.ndarray, rp: PoseRefineParams) -> bool:
@@ -114,9 +115,8 @@ def crowded(boxes: np.ndarray, i: int) -> bool:
     width and height on each side."""
     b = np.asarray(boxes, float).reshape(-1, 4)
     w, h = b[i, 2] - b[i, 0], b[i, 3] - b[i, 1]
-    x1, y1, x2, y2 = b[i, 0] - w, b[i, 1] - h, b[i, 2] + w, b[i, 3] + h
-    others = np.arange(len(b)) != i
-    return bool(np.any(others & (b[:, 0] < x2) & (b[:, 2] > x1) & (b[:, 1] < y2) & (b[:, 3] > y1)))
+    wide = b[i] + [-w, -h, w, h]
+    return bool((box_iou(wide, np.delete(b, i, axis=0)) > 0).any())
 
 
 def image_spread(camera: Camera, shape: np.ndarray, start: np.ndarray, P_pred: np.ndarray,
