@@ -350,6 +350,10 @@ class BlobDetector:
                 raw = np.where(ghost, np.uint8(0), raw)
         return self._clean(raw)
 
+    def background_image(self) -> np.ndarray | None:
+        """The background model's image (BGR, working scale), None before the first frame."""
+        return None if self._n_seen == 0 else self._bg.getBackgroundImage()
+
     def _box_mask(self, boxes_px: np.ndarray) -> np.ndarray:
         """(h, w) bool working-scale mask of full-resolution boxes (M, 4)."""
         m = np.zeros(self._grey.shape, bool)

@@ -145,3 +145,21 @@ def test_the_opencv_cleaning_stays_selectable():
         d = det(f)
     shift = d.bbox_px[0] - [x0, 150, x0 + 48, 186]
     assert np.all(shift >= 0) and shift.max() >= 1, shift
+
+
+def test_the_background_image_is_the_models_at_the_working_scale():
+    # None before the first frame; then the model's image at work_width_px (what kcmk3d's
+    # refine.static_edges reads): the road, and once the stopped square is a background mode, the
+    # modes' weighted mean (OpenCV's MOG2: measured 119 of road 100 and square 200 after 2.5 s)
+    from _synthetic_run import make_camera
+    from tracker.detect import DetectorParams
+    det = BlobDetector(make_camera(640, 480), DetectorParams(work_width_px=320), fps=30.0)
+    assert det.background_image() is None
+    frames = [np.kron(f, np.ones((2, 2, 1), np.uint8)) for f in _still_square_frames()]  # 640 × 480
+    det(frames[0])
+    first = det.background_image()
+    assert first.shape == (240, 320, 3) and abs(float(first[200, 170, 2]) - 100) < 20  # road under the square
+    for f in frames[1:]:
+        det(f)
+    assert float(det.background_image()[200, 170, 2]) > 110  # the square, absorbed
+    assert abs(float(det.background_image()[100, 100, 2]) - 100) < 20  # the road beside it

@@ -3,6 +3,9 @@ refined pose's noise (fixed or from the FES's curvature).
 The refinement of a partly hidden track is tested through the method (test_method_keeping.py)."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
+import cv2
 import numpy as np
 import pytest
 
@@ -12,10 +15,12 @@ from tracker.methods.kcmk3d.fes import FESParams, fes_scores, frame_features, ne
 from tracker.methods.kcmk3d.geometry import project_models
 from tracker.methods.kcmk3d.kalman3d import pose_R
 from tracker.methods.kcmk3d.kernel_pose import ground_covariance, image_scale
+from tracker.methods.kcmk3d.lifecycle import silhouette_mask
 from tracker.methods.kcmk3d.refinement import (crowded, curvature_R, fes_information, grid_start, image_spread,
-                                                 occluder_mask, refine_track_pose)
+                                                 occluder_mask, refine_track_pose, static_edge_mask,
+                                                 static_edges)
 
-from _frames import background, draw, frame  # tests/tracker/kcmk3d/_frames.py
+from _frames import background, camera, draw, frame  # tests/tracker/kcmk3d/_frames.py
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -209,3 +214,100 @@ def test_a_model_is_crowded_when_another_box_lies_within_its_own_size():
     far[1] += [50.0, 0.0, 50.0, 0.0]  # 80 px to its right: beyond one width either way
     assert not crowded(far, 0)
     assert not crowded(boxes[:1], 0)  # alone
+
+
+def _parked_car_scene(X, d):
+    """A flat road with a parked car (red, in the background model) at X + d and the tracked car (blue)
+    at X in front of it: the frame, and the background image without the tracked car."""
+    cam = camera()
+    road = np.full((cam.height, cam.width, 3), 105, np.uint8)
+    bg = draw(road, cam, preset("sedan"), Pose(*(X + d)), colour=(150, 60, 60))
+    return cam, draw(bg.copy(), cam, preset("sedan"), Pose(*X)), bg
+
+
+def test_the_static_edge_mask_is_the_backgrounds_edges_at_full_resolution():
+    cam = camera()
+    bg = np.full((cam.height, cam.width, 3), 105, np.uint8)
+    bg[200:, 300:304] = 230  # a lane mark, 4 px wide
+    small = cv2.resize(bg, (320, 240), interpolation=cv2.INTER_AREA)  # the detector's working scale
+    for image, r in ((bg, 1), (small, 1), (bg, 0), (bg, 3)):
+        S = static_edge_mask(image, (cam.width, cam.height), PoseRefineParams(static_edge_px=r))
+        assert S.shape == (cam.height, cam.width)
+        assert S[300, 299] and S[300, 304]  # the mark's two edges
+        assert not S[100].any() and not S[300, :290].any() and not S[300, 315:].any()  # flat road: no edge
+        assert S[300, 290:315].sum() <= 2 * (3 + 2 * r) + 2 * int(image is small)  # each edge 3 px wide + 2r
+
+
+def test_the_static_edges_are_the_backgrounds_edges_the_frame_shows():
+    # a vehicle (foreground) over a lane mark hides it: the mark's edges under it are not static; with
+    # static_inside_px the foreground's rim stays static (the vehicle's side of an occluder's outline)
+    cam = camera()
+    bg = np.full((cam.height, cam.width, 3), 105, np.uint8)
+    bg[200:, 300:304] = 230
+    det = SimpleNamespace(camera=cam, background_image=lambda: bg)
+    fg = np.zeros((cam.height, cam.width), bool)
+    fg[250:330, 280:330] = True  # a vehicle over the mark
+    on = PoseRefineParams(static_edges=True)
+    S = static_edges(det, on, fg)
+    assert S[220, 299] and S[350, 299] and not S[260:320, 280:330].any()
+    rim = static_edges(det, PoseRefineParams(static_edges=True, static_inside_px=3), fg)
+    assert rim[251, 299] and rim[252, 299] and not rim[254:326, 283:327].any()
+    assert static_edges(det, PoseRefineParams(), fg) is None  # off
+    assert static_edges(SimpleNamespace(camera=cam, background_image=lambda: None), on, fg) is None  # no frame yet
+
+
+def test_with_the_static_edges_the_refinement_never_settles_on_a_parked_car_of_the_background():
+    # the tracked car (the foreground) drives past a parked one (in the background model); the prediction
+    # starts 0.7 of the way to the parked car: on the plain FES the refinement settles on the parked car
+    # in 5 of these 24 fits; with refine.static_edges the parked car's edges are neutral, and a pose that
+    # shows too few rectangles outside them is refused: it finds the tracked car or nothing (measured:
+    # 0 of 24 on the parked car, 15 within 0.3 m of the tracked car)
+    P_pred = np.diag([0.09, 0.09, 0.0004, 1.0, 1.0, 0.1])
+    P = preset("sedan").as_array()
+    off = {"plain": [], "static": []}
+    near = {"plain": [], "static": []}
+    for X in (np.array([-1.0, -1.8, 0.0]), np.array([8.0, -1.8, 0.0])):
+        for d in ([1.5, 0, 0], [-1.5, 0, 0], [0, 1.2, 0], [0, -1.2, 0]):
+            cam, img, bg = _parked_car_scene(X, np.array(d, float))
+            F = frame_features(img)
+            # the tracked car is the foreground: the parked car's edges it covers are not seen
+            det = SimpleNamespace(camera=cam, background_image=lambda: bg)
+            S = static_edges(det, PoseRefineParams(static_edges=True), silhouette_mask(cam, P, X))
+            for frac, tally in ((0.7, off), (0.5, near)):
+                start = X + frac * np.array(d, float)
+                uv, _ = project_models(cam, P, start)
+                for name, static in (("plain", None), ("static", S)):
+                    for seed in range(3):
+                        got = refine_track_pose(cam, F, P, start, P_pred, uv[0], start, None,
+                                                PoseRefineParams(spread="ground"), FESParams(),
+                                                np.random.default_rng(seed), static=static)
+                        tally[name].append(np.inf if got is None else float(np.hypot(*(got[0][:2] - X[:2]))))
+    wrong = {k: sum(np.isfinite(e) and e > 1.0 for e in v) for k, v in off.items()}
+    assert wrong["plain"] >= 3 and wrong["static"] == 0, (wrong, off)
+    assert sum(e < 0.3 for e in off["static"]) >= 12, off["static"]
+    assert max(near["static"]) < 0.25, near["static"]  # half-way: the tracked car, every time
+
+
+def test_a_coasting_tracks_spread_is_not_wide_across_the_line_of_sight():
+    # refine.spread=image adds the filter's predicted covariance, its axes at most max_sigma_m: a track that
+    # coasted (P⁻ metres wide) searches long along the line of sight only where the image cannot fix it
+    sedan = preset("sedan")
+    X = np.array([5.0, -1.8, 0.0])
+    cam, _ = frame(sedan, Pose(*X))
+    P, rp = sedan.as_array(), PoseRefineParams(spread="image")
+    lam = np.linalg.eigvalsh((lambda L: L @ L.T)(image_spread(cam, P, X, np.diag([9.0, 9.0, 0.1, 1.0, 1.0, 0.1]), rp)))
+    G = np.linalg.eigvalsh(ground_covariance(cam, P, X, rp.sigma_px))
+    assert np.sqrt(lam[0]) <= np.sqrt(G[0] + rp.max_sigma_m ** 2) + 1e-9 < rp.max_spread_m, (lam, G)
+
+
+def test_the_static_edge_parameters_are_validated():
+    with pytest.raises(ValueError, match="static_edges"):
+        PoseRefineParams(static_edges="yes")
+    with pytest.raises(ValueError, match="static_threshold"):
+        PoseRefineParams(static_threshold=0.0)
+    with pytest.raises(ValueError, match="static_edge_px"):
+        PoseRefineParams(static_edge_px=-1)
+    with pytest.raises(ValueError, match="static_inside_px"):
+        PoseRefineParams(static_inside_px=1.5)
+    with pytest.raises(ValueError, match="static_min_fraction"):
+        PoseRefineParams(static_min_fraction=1.2)

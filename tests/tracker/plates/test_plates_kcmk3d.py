@@ -63,6 +63,22 @@ def test_without_the_scene_rule_the_track_stops_at_the_wall(hidden_run, hidden_t
     assert not any(f.reid for f in frames)
 
 
+@pytest.mark.parametrize("inside_px, same_id", [(0, False), (3, True)])
+def test_the_static_edges_with_the_foregrounds_rim_release_the_wall(hidden_run, inside_px, same_id):
+    """The same without the scene rule, with ``refine.static_edges``: the wall's outline is in the
+    background model and neutral to the refinement where the frame shows it — but the car's own side
+    of the outline is foreground, and it holds the track (``static_inside_px`` 0, the default: a new
+    id); with the foreground's rim 3 px wide static too, the track is not held at the wall, coasts
+    through it and takes the car again where it comes out (kcmk3d's own test: same id)."""
+    gt = read_ground_truth(hidden_run)
+    frames = _track(hidden_run, {**NO_SCENE_RULE, "reid.matcher": "false", "refine.static_edges": "true",
+                                 "refine.static_inside_px": str(inside_px)})
+    r = reid_after_total_occlusion(gt.frames, frames, match_frames(gt.frames, frames))
+    assert (r["scored"], r["reidentified"]) == (1, int(same_id)), r["details"]
+    if same_id:
+        assert max(len(f.tracks) for f in frames) == 1, "a second track"
+
+
 def _vehicle(vid, x):
     return SimpleNamespace(id=vid, lost=0, state=0, unsupported=0, shape=preset("sedan").as_array(),
                            pose=np.array([x, -2.0, 0.0]), kf=SimpleNamespace(x=np.array([[x], [-2.0], [0], [10.0], [0], [0]])))

@@ -211,6 +211,13 @@ class PoseRefineParams:
         position; its axes' σ within [``min_sigma_m``, ``max_spread_m``]: long along the line of
         sight) where no other tracked model is near (:func:`.refinement.crowded`), else "ground"
     max_spread_m : the longest σ of "image" (metres)
+    static_edges : the edges of the background model (an untracked occluder's outline, kerbs, lane
+        marks) are neutral to the refinement: pixels within ``static_edge_px`` of a background-image
+        gradient above ``static_threshold`` (grey levels per pixel, Sobel / 8), outside the frame's
+        foreground (its rim ``static_inside_px`` wide excepted: :func:`.refinement.static_edges`);
+        a model with under
+        ``static_min_fraction`` of its rectangles elsewhere, at the start or the refined pose, is not
+        refined (:func:`.refinement.static_edge_mask`)
     """
 
     enabled: bool = True
@@ -241,8 +248,24 @@ class PoseRefineParams:
     curvature_max_px: float = 30.0
     spread: str = "ground"
     max_spread_m: float = 2.0
+    static_edges: bool = False
+    static_threshold: float = 8.0
+    static_edge_px: int = 1
+    static_min_fraction: float = 0.5
+    static_inside_px: int = 0
 
     def __post_init__(self) -> None:
+        if not isinstance(self.static_edges, bool):
+            raise ValueError(f"PoseRefineParams.static_edges: expected true or false, found {self.static_edges!r}")
+        if not 0 <= float(self.static_min_fraction) <= 1:
+            raise ValueError(f"PoseRefineParams.static_min_fraction: expected in [0, 1], found "
+                             f"{self.static_min_fraction!r}")
+        if not float(self.static_threshold) > 0:
+            raise ValueError(f"PoseRefineParams.static_threshold: expected > 0, found {self.static_threshold!r}")
+        for name in ("static_edge_px", "static_inside_px"):
+            e = getattr(self, name)
+            if isinstance(e, bool) or not isinstance(e, int) or e < 0:
+                raise ValueError(f"PoseRefineParams.{name}: expected an int ≥ 0, found {e!r}")
         if self.spread not in ("ground", "image"):
             raise ValueError(f"PoseRefineParams.spread: expected ground or image, found {self.spread!r}")
         if not float(self.max_spread_m) >= float(self.min_sigma_m):

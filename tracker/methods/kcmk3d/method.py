@@ -51,7 +51,7 @@ from .kernels import KernelParams, face_areas_px2, hsv_bin_image
 from .kernel_pose import ground_covariance, in_image, image_scale, measure_pose, reference_histograms, similarities
 from .occlusion import (NORMAL, PARTIAL, TOTAL, OcclusionParams, average_similarity, hidden_by_others, hidden_fractions,
                         justify, measured_similarity, report_base, scene_occlusion, silhouette_states)
-from .refinement import crowded, models_in_front, occluder_mask, refine_track_pose, reports_refined
+from .refinement import crowded, models_in_front, occluder_mask, refine_track_pose, reports_refined, static_edges
 from .reid import Reidentifier, ReidSettings
 from .vehicles import Vehicle, footprints, misplaced_track, nearest_lost, place_on_box
 
@@ -193,6 +193,7 @@ class KCMK3D(Method):
         foreground mask (H, W) bool and its blob boxes (B, 4) px."""
         features = frame_features(frame_bgr, self.params.fes)
         det = self.detector(frame_bgr, None, at.boxes if len(at.boxes) else None)
+        self._static = static_edges(self.detector, self.params.refine, det.mask > 0)  # refine.static_edges
         return features, det.mask > 0, px_box_from_index(det.bbox_px).reshape(-1, 4)
 
     def _predict(self) -> None:
@@ -316,7 +317,7 @@ class KCMK3D(Method):
         # σ × partial_noise_factor where other models hide part of the vehicle (refine.occluded=mask)
         return refine_track_pose(self.camera, features, v.shape, start, v.kf.P, at.uv[i], at.poses[i], mask, rp,
                                  self.params.fes, self.rng, self.params.partial_noise_factor if at.hidden[i] else 1.0,
-                                 rp.spread == "image" and crowded(at.boxes, i))
+                                 rp.spread == "image" and crowded(at.boxes, i), self._static)
 
     def _blob_update(self, i: int, v: Vehicle, at: _Frame, blob_boxes: np.ndarray) -> bool:
         """Measurement selection: the blob that best overlaps the model's predicted box, when no

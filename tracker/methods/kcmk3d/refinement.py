@@ -20,7 +20,8 @@ from .lifecycle import model_boxes, silhouette_mask
 from .occlusion import in_front
 
 __all__ = ["reports_refined", "models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "crowded",
-           "image_spread", "fes_information", "curvature_R"]
+           "image_spread", "fes_information", "curvature_R", "static_edge_mask",
+           "static_edges"]
 
 
 def reports_refined(camera: Camera, shape: np.ndarray, pose: np.ndarray, rp: PoseRefineParams) -> bool:
@@ -68,7 +69,8 @@ def grid_start(features: FrameFeatures, camera: Camera, shape: np.ndarray, start
 def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray, start: np.ndarray,
                       P_pred: np.ndarray, uv_pred: np.ndarray, pose_pred: np.ndarray, mask: np.ndarray | None,
                       rp: PoseRefineParams, fes: FESParams, rng: np.random.Generator,
-                      noise_factor: float = 1.0, crowded: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
+                      noise_factor: float = 1.0, crowded: bool = False,
+                      static: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
     """One track's pose refined on the FES from ``start`` (3,) over the filter's predicted spread
     (``P_pred`` its (6, 6) predicted covariance) with its (3, 3) noise as a measurement of the filter
     (``rp.noise``: "fixed" — σ = ``noise_factor`` × ``rp.std_px`` at the vertices mapped to the ground,
@@ -77,7 +79,9 @@ def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray
     ``pose_pred``) not inside the image, the fit explaining no edges (support < ``rp.min_support``),
     or — a partly hidden track, ``mask`` the pixels of the models in front of it — more than
     ``rp.max_hidden_fraction`` of its predicted silhouette under the mask or fewer than
-    ``rp.min_visible_rects`` of its rectangles outside it.  ``mask`` None: nothing hides it."""
+    ``rp.min_visible_rects`` of its rectangles outside it.  ``mask`` None: nothing hides it.  ``static``
+    ((H, W) bool or None, :func:`static_edge_mask`): the background's edges, neutral too; a model at the
+    start or refined pose with under ``rp.static_min_fraction`` of its rectangles off them: None."""
     W, H = camera.width, camera.height
     if not np.all(np.isfinite(uv_pred)) or uv_pred[:, 0].min() < 1 or uv_pred[:, 1].min() < 1 \
             or uv_pred[:, 0].max() > W - 2 or uv_pred[:, 1].max() > H - 2:
@@ -94,6 +98,10 @@ def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray
                 or visible_rectangles(camera, shape, start, mask, fes) < rp.min_visible_rects:
             return None
         features = neutral_where(features, mask)
+    if static is not None:
+        if not _shows_enough(camera, shape, start, static, mask, rp, fes):
+            return None
+        features = neutral_where(features, static)
     if rp.grid_m > 0:
         start = grid_start(features, camera, shape, start, rp.grid_m, rp.grid_n)
     # refine.spread=image where no other tracked model is near (:func:`crowded`): a long search
@@ -102,12 +110,22 @@ def refine_track_pose(camera: Camera, features: FrameFeatures, shape: np.ndarray
     pose, support = refine_pose(features, camera, shape, start, s_xy, s_yaw, rp, rng, L)
     if support < rp.min_support and rp.retry_sigma_m > s_xy:  # lost: a wider search, once
         pose, support = refine_pose(features, camera, shape, start, rp.retry_sigma_m, s_yaw, rp, rng)
-    if support < rp.min_support:
-        return None
+    if support < rp.min_support or (static is not None
+                                    and not _shows_enough(camera, shape, pose, static, mask, rp, fes)):
+        return None  # … or found where the background's edges are
     if rp.noise == "curvature":
         return pose, noise_factor ** 2 * curvature_R(features, camera, shape, pose, rp)
     k = noise_factor
     return pose, pose_R(ground_covariance(camera, shape, pose, k * rp.std_px), k * rp.yaw_std_rad)
+
+
+def _shows_enough(camera: Camera, shape: np.ndarray, pose: np.ndarray, static: np.ndarray, mask: np.ndarray | None,
+                  rp: PoseRefineParams, fes: FESParams) -> bool:
+    """Whether the model at ``pose`` has at least ``rp.static_min_fraction`` of its rectangles (in the
+    image, outside ``mask``) off the background's edges ``static``."""
+    free = np.zeros_like(static) if mask is None else mask
+    n = visible_rectangles(camera, shape, pose, free, fes)
+    return n > 0 and visible_rectangles(camera, shape, pose, static | free, fes) >= rp.static_min_fraction * n
 
 
 def crowded(boxes: np.ndarray, i: int) -> bool:
@@ -122,10 +140,14 @@ def crowded(boxes: np.ndarray, i: int) -> bool:
 def image_spread(camera: Camera, shape: np.ndarray, start: np.ndarray, P_pred: np.ndarray,
                  rp: PoseRefineParams) -> np.ndarray:
     """(2, 2) L, L Lᵀ = C: the start spread of ``refine.spread=image`` — ``rp.sigma_px`` at the model's
-    vertices mapped to the ground plus the filter's predicted covariance of the position, each axis's
-    σ clipped to [``rp.min_sigma_m``, ``rp.max_spread_m``]."""
-    # C = σ_px² (mean_i J_iᵀ J_i)⁻¹ + P⁻_xy;  C = U diag(λ) Uᵀ, λ clipped;  L = U diag(√λ)
-    C = ground_covariance(camera, shape, start, rp.sigma_px) + np.asarray(P_pred, float)[:2, :2]
+    vertices mapped to the ground plus the filter's predicted covariance of the position (its axes' σ
+    at most ``rp.max_sigma_m``, as in "ground": a track that coasted does not search wide across the
+    line of sight), each axis's σ clipped to [``rp.min_sigma_m``, ``rp.max_spread_m``]."""
+    # P' = V diag(min(μ, σ_max²)) Vᵀ of P⁻_xy = V diag(μ) Vᵀ
+    mu, V = np.linalg.eigh(0.5 * (np.asarray(P_pred, float)[:2, :2] + np.asarray(P_pred, float)[:2, :2].T))
+    P_xy = (V * np.clip(np.nan_to_num(mu, nan=0.0), 0.0, rp.max_sigma_m ** 2)) @ V.T
+    # C = σ_px² (mean_i J_iᵀ J_i)⁻¹ + P';  C = U diag(λ) Uᵀ, λ clipped;  L = U diag(√λ)
+    C = ground_covariance(camera, shape, start, rp.sigma_px) + P_xy
     lam, U = np.linalg.eigh(0.5 * (C + C.T))
     lam = np.clip(np.nan_to_num(lam, nan=rp.max_spread_m ** 2), rp.min_sigma_m ** 2, rp.max_spread_m ** 2)
     return U * np.sqrt(lam)
@@ -174,3 +196,37 @@ def curvature_R(features: FrameFeatures, camera: Camera, shape: np.ndarray, pose
     s_min, s_max = rp.curvature_min_px / px, rp.curvature_max_px / px
     w = np.clip(np.nan_to_num(w, nan=0.0), T / s_max ** 2, T / s_min ** 2)
     return D @ (U @ np.diag(T / w) @ U.T) @ D
+
+
+def static_edge_mask(background_bgr: np.ndarray, size: tuple[int, int], rp: PoseRefineParams) -> np.ndarray:
+    """(H, W) bool of ``size`` (W, H): the pixels within ``rp.static_edge_px`` of an edge of the
+    background model's image ``background_bgr`` (any scale) — |∇B| > ``rp.static_threshold``
+    (grey levels per pixel, Sobel / 8, at full resolution), B the background's grey image
+    brought to ``size``.  What stands still there (an untracked occluder's outline, a kerb) is no
+    vehicle's edge; a vehicle's edge is not in the background unless it stood still."""
+    W, H = size
+    grey = cv2.cvtColor(np.asarray(background_bgr), cv2.COLOR_BGR2GRAY).astype(np.float32)
+    if grey.shape != (H, W):
+        grey = cv2.resize(grey, (W, H), interpolation=cv2.INTER_LINEAR)
+    # |∇B| = √(Sx² + Sy²) / 8
+    gx, gy = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3)
+    edge = (np.hypot(gx, gy) / 8.0 > rp.static_threshold).astype(np.uint8)
+    r = int(rp.static_edge_px)
+    if r > 0:
+        edge = cv2.dilate(edge, cv2.getStructuringElement(cv2.MORPH_RECT, (2 * r + 1, 2 * r + 1)))
+    return edge.astype(bool)
+
+
+def static_edges(detector, rp: PoseRefineParams, foreground: np.ndarray) -> np.ndarray | None:
+    """(H, W) bool: the background's edges that the frame shows — :func:`static_edge_mask` of
+    ``detector``'s (:class:`~tracker.detect.BlobDetector`) background model, at its camera's resolution,
+    outside this frame's ``foreground`` ((H, W) bool: where a vehicle covers a lane mark the mark is not
+    seen); None with ``rp.static_edges`` false or before the first frame."""
+    bg = detector.background_image() if rp.static_edges else None
+    if bg is None:
+        return None
+    fg = np.asarray(foreground, np.uint8)
+    e = int(rp.static_inside_px)
+    if e > 0:  # the foreground's rim stays static: the vehicle's side of an occluder's outline
+        fg = cv2.erode(fg, cv2.getStructuringElement(cv2.MORPH_RECT, (2 * e + 1, 2 * e + 1)))
+    return static_edge_mask(bg, (detector.camera.width, detector.camera.height), rp) & (fg == 0)
