@@ -67,8 +67,8 @@ class DetectorParams:
         whatever its colour
     morphology : the opening and closing: "centred" (:func:`centred_morphology`, as defined) or
         "opencv" (``cv2.morphologyEx``, which an even element moves a pixel right and down per
-        operation: kcmk3d's default, whose births and tests were measured with it — docs/results.md,
-        "The blob detector's cleaning moved every blob")
+        operation: every method's until 2026-12-18, kcmk3d's and pf3d's until the thirteenth session —
+        docs/results.md, "The blob detector's cleaning moved every blob")
     """
 
     method: str = "mog2"

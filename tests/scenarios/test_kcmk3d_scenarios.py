@@ -34,8 +34,6 @@ EQ6_NOT_MET = {
                 "of them, born small as a hatchback by a preset placed on its blob (from 10 px; the pickup is not among "
                 "the presets its type frames weigh), its depth off (under ~17 px the FES hardly places it); with "
                 "births.min_box_px=24 (before the type score) 7.8 m over 30 frames, HOTA 0.606 -> 0.521 (measured at 320x240)"),
-    "partial_occlusion": ("the van is 8.5 m; the sedan it overtakes 10.3 m over its 106 matched frames, partly hidden "
-                          "for many of them, where the per-frame FES refinement does not apply (measured at 320x240)"),
     "highway_multi": ("vehicles never tracked have no eq. 6 (see the id test); the 23 tracked ones are 1.9-119.2 m, "
                       "median 12.4 m, 10 under 10 m: the far ones (under ~17 px the FES hardly places the depth) and "
                       "the frames right after births (measured at 320x240)"),

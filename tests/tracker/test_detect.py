@@ -126,12 +126,15 @@ def test_centred_opening_and_closing(k):
 
 
 def test_the_opencv_cleaning_stays_selectable():
-    """``morphology=opencv`` (kcmk3d's default, its births measured with it) is cv2.morphologyEx:
-    the moving square's box comes back a pixel or two right of and below it."""
+    """``morphology=opencv`` (every method's default until 2026-12-18, kcmk3d's and pf3d's until the
+    thirteenth session) is cv2.morphologyEx: the moving square's box comes back a pixel or two right
+    of and below it."""
     from _synthetic_run import make_camera
     from tracker.detect import DetectorParams
     from tracker.methods.kcmk3d.method import KCMK3DParams
-    assert KCMK3DParams().detector.morphology == "opencv" and DetectorParams().morphology == "centred"
+    from tracker.methods.pf3d import PF3DParams
+    assert DetectorParams().morphology == "centred"
+    assert KCMK3DParams().detector == DetectorParams() and PF3DParams().detector == DetectorParams()
     with pytest.raises(ValueError, match="morphology"):
         DetectorParams(morphology="scipy")
     det = BlobDetector(make_camera(320, 240), DetectorParams(kernel_m=0.5, morphology="opencv"), fps=30.0)

@@ -45,8 +45,8 @@ class PF3DParams:
 
     Attributes
     ----------
-    detector, fes, births : the blob detector (OpenCV's cleaning, ``morphology=opencv``, as kcmk3d's:
-        Table II compares the two on the same blobs), the FES and the births / type / shape
+    detector, fes, births : the blob detector (the shared one, as kcmk3d's: Table II compares the two on
+        the same blobs), the FES and the births / type / shape
     n_particles : particles per vehicle
     sigma_xy_m, sigma_yaw_rad, sigma_speed_mps : the fixed proposal spread per frame
     temperature : T of the weights w ∝ exp((FES − max) / T) (FES units)
@@ -55,7 +55,7 @@ class PF3DParams:
     seed : of every random draw
     """
 
-    detector: DetectorParams = field(default_factory=lambda: DetectorParams(morphology="opencv"))
+    detector: DetectorParams = field(default_factory=DetectorParams)
     fes: FESParams = field(default_factory=FESParams)
     births: BirthParams = field(default_factory=BirthParams)
     n_particles: int = 200

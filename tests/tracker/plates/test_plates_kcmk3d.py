@@ -177,3 +177,30 @@ def test_a_plate_barely_longer_does_not_replace_the_stored_one(gain):
         expected[k] = k if lengths[k] >= gain * lengths[expected[k - 1]] else expected[k - 1]
     assert stored == expected
     assert stored[-1] == 10 if gain == 1.0 else 0 < stored[-1] < 10, (stored, lengths)
+
+
+@pytest.mark.parametrize("window_s", [0.0, 2.0])
+def test_a_lost_tracks_motion_is_the_line_through_its_clear_views(window_s):
+    """A track drives straight at 10 m/s for 2 s, then, as an occluder starts to hide it, its last
+    clear views slide 0.9 m sideways in 0.5 s (its filter's lateral velocity 2.75 m/s; measured on
+    total_occlusion, docs/kcmk3d-tracking.md): with ``reid.motion_window_s`` the lost signature's
+    velocity is the line fitted to the last 2 s of clear views (sideways 0.29 m/s, its position 0.5 m
+    back towards the lane), with 0 the filter's state at the last view."""
+    from synth.camera import Camera
+    cam = Camera.look_at((0.0, -20.0, 6.0), (0.0, 0.0, 0.0), 640, 480, hfov_deg=40.0)
+    fps = 30.0
+    reid = Reidentifier(cam, fps, ReidSettings(plates=False, motion_window_s=window_s))
+    frame = np.full((480, 640, 3), 90, np.uint8)
+    for k in range(75):
+        y = -2.0 + (0.9 * (k - 59) / 15 if k > 59 else 0.0)  # the slide over the last 15 frames
+        v = _vehicle(1, -10.0 + 10.0 * k / fps)
+        v.pose[1] = y
+        v.kf.x[4, 0] = 2.75 if k > 59 else 0.0
+        reid._remember(v, k, frame, None)
+    s = reid._signature(v, 80, 80 / fps, lost=True)
+    if window_s == 0:
+        assert np.allclose(s.velocity_mps, [10.0, 2.75]) and s.position_xy_m[1] == pytest.approx(-1.1)
+    else:
+        assert abs(s.velocity_mps[0] - 10.0) < 0.5 and 0 < s.velocity_mps[1] < 0.5, s.velocity_mps
+        assert -1.8 < s.position_xy_m[1] < -1.4, s.position_xy_m
+        assert abs(s.position_xy_m[0] - (-10.0 + 10.0 * 74 / fps)) < 0.2, s.position_xy_m

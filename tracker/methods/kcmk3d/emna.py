@@ -206,10 +206,11 @@ class PoseRefineParams:
         pixels at the vehicle
     spread : the start spread of the position: "ground" (σ · I, σ as above: a circle on the road,
         which along the line of sight of a far vehicle is a fraction of ``sigma_px`` in the image)
-        or "image" (``sigma_px`` at the model's vertices mapped to the ground,
-        :func:`.kernel_pose.ground_covariance`, plus the filter's predicted covariance of the
-        position; its axes' σ within [``min_sigma_m``, ``max_spread_m``]: long along the line of
-        sight) where no other tracked model is near (:func:`.refinement.crowded`), else "ground"
+        or "image" (the default since the thirteenth session: ``sigma_px`` at the model's vertices
+        mapped to the ground, :func:`.kernel_pose.ground_covariance`, plus the filter's predicted
+        covariance of the position, its axes' σ at most ``max_sigma_m``; the sum's axes' σ within
+        [``min_sigma_m``, ``max_spread_m``]: long along the line of sight) where no other tracked
+        model is near (:func:`.refinement.crowded`), else "ground"
     max_spread_m : the longest σ of "image" (metres)
     static_edges : the edges of the background model (an untracked occluder's outline, kerbs, lane
         marks) are neutral to the refinement: pixels within ``static_edge_px`` of a background-image
@@ -246,7 +247,7 @@ class PoseRefineParams:
     curvature_step_px: float = 1.5
     curvature_min_px: float = 0.2
     curvature_max_px: float = 30.0
-    spread: str = "ground"
+    spread: str = "image"
     max_spread_m: float = 2.0
     static_edges: bool = False
     static_threshold: float = 8.0

@@ -99,7 +99,7 @@ class KCMK3DParams:
     constrained: ConstrainedParams = field(default_factory=ConstrainedParams)
     occlusion: OcclusionParams = field(default_factory=OcclusionParams)
     motion: PoseMotionParams = field(default_factory=PoseMotionParams)
-    detector: DetectorParams = field(default_factory=lambda: DetectorParams(morphology="opencv"))
+    detector: DetectorParams = field(default_factory=DetectorParams)
     fes: FESParams = field(default_factory=FESParams)
     births: SmallBirthParams = field(default_factory=SmallBirthParams)
     reid: ReidSettings = field(default_factory=ReidSettings)
@@ -166,7 +166,7 @@ class KCMK3D(Method):
         self.vehicles: list[Vehicle] = []
         self.ids = IdCounter()
         self._bins: np.ndarray | None = None
-        self._frame = 0
+        self._frame, self._static = 0, None  # _static: refine.static_edges of this frame (step 3)
         self.reid = Reidentifier(camera, self.fps, P.reid)
 
     # -- the loop ---------------------------------------------------------------

@@ -58,6 +58,10 @@ class ReidSettings:
     plate_gain : … and a later view replaces it only when at least this many times longer: a view a few
         per cent longer reads no better, and the last views before a loss are the likeliest to be
         partly covered by what hides the vehicle next (measured: docs/plates.md §7, lookalike)
+    motion_window_s : a lost track's signature carries the position and velocity of a straight line
+        fitted (least squares) to its clear views' positions of this long before its last one, not the
+        filter's state at that view — the views as an occluder starts to hide the vehicle are the least
+        trusted (docs/kcmk3d-tracking.md, "The background's edges"); 0: the filter's state
     matching : the matcher's thresholds (docs/plates.md §4)
     """
 
@@ -65,6 +69,7 @@ class ReidSettings:
     plates: bool = True
     plate_memory_s: float = 3.0
     plate_gain: float = 1.05
+    motion_window_s: float = 2.0
     matching: ReidParams = field(default_factory=ReidParams)
 
     def __post_init__(self) -> None:
@@ -72,6 +77,8 @@ class ReidSettings:
             raise ValueError(f"reid 'plate_memory_s': expected > 0, found {self.plate_memory_s!r}")
         if not float(self.plate_gain) >= 1:
             raise ValueError(f"reid 'plate_gain': expected ≥ 1, found {self.plate_gain!r}")
+        if not float(self.motion_window_s) >= 0:
+            raise ValueError(f"reid 'motion_window_s': expected ≥ 0, found {self.motion_window_s!r}")
 
 
 @dataclass
@@ -88,6 +95,7 @@ class _Seen:
     frame: int = -1
     pose: np.ndarray | None = None
     velocity_mps: np.ndarray | None = None
+    path: list = field(default_factory=list)  # (frame, x, y) of the clear views of the motion window
     colours: list = field(default_factory=list)  # the last clear views' colours (RGB in [0, 1])
     plate: np.ndarray | None = None
     plate_px: float = 0.0
@@ -216,6 +224,7 @@ class Reidentifier:
         seen = self._seen.get(v.id, _Seen())
         if lost and seen.pose is not None:
             frame, time_s, pose, vel = seen.frame, seen.frame / self.fps, seen.pose, seen.velocity_mps
+            pose, vel = _line_fit(seen.path, frame, self.fps, pose, vel)
         else:
             pose, vel = v.pose, np.array([float(v.kf.x[3, 0]), float(v.kf.x[4, 0])])
         fresh = seen.plate is not None and frame - seen.plate_frame <= self.settings.plate_memory_s * self.fps
@@ -228,6 +237,8 @@ class Reidentifier:
         shape, pose = np.asarray(v.shape, float), v.pose
         seen.frame, seen.pose = frame, pose
         seen.velocity_mps = np.array([float(v.kf.x[3, 0]), float(v.kf.x[4, 0])])
+        window = self.settings.motion_window_s * self.fps
+        seen.path = [p for p in seen.path if frame - p[0] <= window] + [(frame, float(pose[0]), float(pose[1]))]
         uv, depth = self.camera.project(vertices_world_batch(shape[None], pose[None])[0])
         colour = _hull_colour(frame_bgr, uv) if np.all(np.isfinite(uv)) and np.all(depth > 0) else None
         if colour is not None:
@@ -245,6 +256,20 @@ class Reidentifier:
         plate = warp_plate(grey, corners, self.canvas)
         seen.plate, seen.plate_px, seen.plate_frame = plate, view.length_px, frame
         seen.sharpness = plate_sharpness(plate, self.canvas)
+
+
+def _line_fit(path: list, frame: int, fps: float, pose: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(pose, velocity) at ``frame`` of the least-squares line x(t) = a + b (t − t_frame) through the
+    clear views ``path`` [(frame, x, y), …] (the pose's yaw kept); ``pose``, ``vel`` where fewer than
+    three views span at least ½ s."""
+    if len(path) < 3 or (path[-1][0] - path[0][0]) < 0.5 * fps:
+        return pose, vel
+    P = np.asarray(path, dtype=np.float64)
+    t = (P[:, 0] - frame) / fps
+    # [a b] = argmin Σ ‖x_k − a − b t_k‖², per coordinate
+    A = np.stack([np.ones_like(t), t], axis=1)
+    (a, b), *_ = np.linalg.lstsq(A, P[:, 1:], rcond=None)
+    return np.array([a[0], a[1], float(pose[2])]), np.asarray(b, dtype=np.float64)
 
 
 def _is_lost(v) -> bool:
