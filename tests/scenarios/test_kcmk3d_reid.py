@@ -14,9 +14,11 @@ three scenarios driven by tracks made from the ground truth.
 
 total_occlusion runs at 640×480 too: at 320×240 the hatchback comes out from behind the truck
 6–8 px long, under the smallest blob births use (``births.min_box_px``, 10 px), and is never
-born again (measured); at 640×480 it is born 12–16 px long at frame 234, its track lost behind
-the truck (occlusion by what no model stands for: docs/kcmk3d-tracking.md) is given back by the
-matcher on shape, colour and motion (its plate is far under 40 px).
+born again (measured); at 640×480 it is born 12–16 px long at frame 219, still partly behind the
+truck, and its track lost behind the truck (occlusion by what no model stands for:
+docs/kcmk3d-tracking.md) is given back by the matcher on shape, colour and motion (its plate is far
+under 40 px; measured with the defaults of 2026-12-18's thirteenth session: s_shape 0.47, motion error
+4.2 m after 4.1 s from the line through the lost track's clear views, ``reid.motion_window_s``; F 0.665).
 """
 import pytest
 
