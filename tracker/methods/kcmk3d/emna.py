@@ -215,10 +215,9 @@ class PoseRefineParams:
     static_edges : the edges of the background model (an untracked occluder's outline, kerbs, lane
         marks) are neutral to the refinement: pixels within ``static_edge_px`` of a background-image
         gradient above ``static_threshold`` (grey levels per pixel, Sobel / 8), outside the frame's
-        foreground (its rim ``static_inside_px`` wide excepted: :func:`.refinement.static_edges`);
-        a model with under
-        ``static_min_fraction`` of its rectangles elsewhere, at the start or the refined pose, is not
-        refined (:func:`.refinement.static_edge_mask`)
+        foreground (its rim ``static_inside_px`` wide excepted: :func:`.refinement.static_edges`); a
+        model with under ``static_min_fraction`` of its rectangles elsewhere, at the start or the
+        refined pose, is not refined
     """
 
     enabled: bool = True

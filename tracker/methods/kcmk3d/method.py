@@ -70,8 +70,8 @@ class KCMK3DParams:
     kernels, constrained, occlusion, motion : the kernels' appearance, the optimisation
         (``constrained.form``: ``pose3d`` or the paper's ``kernel2d``), eq. 5's thresholds,
         the pose filter's noise
-    detector, fes, births : the blob detector (foreground, blob boxes; OpenCV's cleaning,
-        ``morphology=opencv``), the FES of the fitting side and its births / type / shape (:mod:`.lifecycle`)
+    detector, fes, births : the blob detector (foreground, blob boxes), the FES of the fitting
+        side and its births / type / shape (:mod:`.lifecycle`)
     pixel_std_px : σ of the kernels' position measurement (pixels at the vehicle)
     yaw_std_rad : σ of the yaw measured by the kernels (pose3d)
     partial_noise_factor : measurement σ multiplier in partial occlusion

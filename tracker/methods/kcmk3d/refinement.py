@@ -20,8 +20,7 @@ from .lifecycle import model_boxes, silhouette_mask
 from .occlusion import in_front
 
 __all__ = ["reports_refined", "models_in_front", "occluder_mask", "grid_start", "refine_track_pose", "crowded",
-           "image_spread", "fes_information", "curvature_R", "static_edge_mask",
-           "static_edges"]
+           "image_spread", "fes_information", "curvature_R", "static_edge_mask", "static_edges"]
 
 
 def reports_refined(camera: Camera, shape: np.ndarray, pose: np.ndarray, rp: PoseRefineParams) -> bool:
@@ -144,7 +143,8 @@ def image_spread(camera: Camera, shape: np.ndarray, start: np.ndarray, P_pred: n
     at most ``rp.max_sigma_m``, as in "ground": a track that coasted does not search wide across the
     line of sight), each axis's σ clipped to [``rp.min_sigma_m``, ``rp.max_spread_m``]."""
     # P' = V diag(min(μ, σ_max²)) Vᵀ of P⁻_xy = V diag(μ) Vᵀ
-    mu, V = np.linalg.eigh(0.5 * (np.asarray(P_pred, float)[:2, :2] + np.asarray(P_pred, float)[:2, :2].T))
+    P_xy = np.asarray(P_pred, float)[:2, :2]
+    mu, V = np.linalg.eigh(0.5 * (P_xy + P_xy.T))
     P_xy = (V * np.clip(np.nan_to_num(mu, nan=0.0), 0.0, rp.max_sigma_m ** 2)) @ V.T
     # C = σ_px² (mean_i J_iᵀ J_i)⁻¹ + P';  C = U diag(λ) Uᵀ, λ clipped;  L = U diag(√λ)
     C = ground_covariance(camera, shape, start, rp.sigma_px) + P_xy
